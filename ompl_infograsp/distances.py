@@ -103,6 +103,48 @@ def to_object_frame(points: NDArray[np.float64], rotations: NDArray[np.float64],
     return local.reshape(points.shape[0], k, 3)
 
 
+def _object_frame_components(points: NDArray[np.float64], rotations: NDArray[np.float64],
+                             translations: NDArray[np.float64]
+                             ) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                        NDArray[np.float64]]:
+    """Like :func:`to_object_frame` but as three contiguous (P, K) arrays ``x, y, z``.
+
+    Three small GEMMs instead of one (P, K, 3) array: keeps the temporaries small and
+    contiguous (about 3x faster than the interleaved layout at K = 256).
+    """
+    b = np.einsum("kji,kj->ik", rotations, translations)            # (3, K): R_k^T t_k
+    a = rotations.transpose(1, 2, 0)                                 # (3 j, 3 i, K)
+    out = []
+    for i in range(3):
+        comp = points @ a[:, i, :]
+        comp -= b[i]
+        out.append(comp)
+    return out[0], out[1], out[2]
+
+
+def _cylinder_sd_inplace(x: NDArray[np.float64], y: NDArray[np.float64],
+                         z: NDArray[np.float64], radius: float,
+                         height: float) -> NDArray[np.float64]:
+    """:func:`point_cylinder_signed_distance` on separate coordinates, overwriting them."""
+    x *= x
+    y *= y
+    x += y
+    np.sqrt(x, out=x)
+    x -= radius                                   # dr
+    np.abs(z, out=z)
+    z -= 0.5 * height                             # dz
+    inside = np.maximum(x, z)
+    np.minimum(inside, 0.0, out=inside)           # max(dr, dz) if inside, else 0
+    np.maximum(x, 0.0, out=x)
+    np.maximum(z, 0.0, out=z)
+    x *= x
+    z *= z
+    x += z
+    np.sqrt(x, out=x)
+    x += inside
+    return x
+
+
 def point_cylinder_signed_distance(local: NDArray[np.float64], radius: float,
                                    height: float) -> NDArray[np.float64]:
     """Exact signed distance from points (..., 3) in the cylinder frame to a finite cylinder.
@@ -184,13 +226,14 @@ def sensor_object_distances(centers: ArrayLike, radii: ArrayLike, rotations: Arr
     w, s, _ = c.shape
     k = rot.shape[0]
     kind = shape_kind(shape)
-    local = to_object_frame(c.reshape(w * s, 3), rot, tr)          # (W*S, K, 3)
+    pts = c.reshape(w * s, 3)
     if kind == "cylinder":
-        d = point_cylinder_signed_distance(local, float(shape.radius), float(shape.height))
+        x, y, z = _object_frame_components(pts, rot, tr)            # each (W*S, K)
+        d = _cylinder_sd_inplace(x, y, z, float(shape.radius), float(shape.height))
     elif kind == "box":
-        d = point_box_signed_distance(local, shape.size)
+        d = point_box_signed_distance(to_object_frame(pts, rot, tr), shape.size)
     else:
-        d = point_sphere_signed_distance(local, float(shape.radius))
+        d = point_sphere_signed_distance(to_object_frame(pts, rot, tr), float(shape.radius))
     d = d.reshape(w, s, k)
     d -= r[None, :, None]
     return d

@@ -192,3 +192,22 @@ def test_bad_inputs_are_rejected():
         sensor_object_distances(*ok, Sphere(-0.05))
     with pytest.raises(TypeError):
         sensor_object_distances(*ok, object())
+
+
+def test_batched_fast_path_equals_pointwise_formula():
+    """The in-place per-axis fast path equals the generic (..., 3) formula."""
+    from ompl_infograsp.distances import point_cylinder_signed_distance, to_object_frame
+
+    rng = np.random.default_rng(5)
+    cyl = Cylinder(0.03, 0.15)
+    centers, radii, rot, tr = random_scene(rng, w=7, s=6, k=33, spread=0.2)
+    d = sensor_object_distances(centers, radii, rot, tr, cyl)
+    local = to_object_frame(centers.reshape(-1, 3), rot, tr)
+    ref = point_cylinder_signed_distance(local, 0.03, 0.15).reshape(7, 6, 33) - radii[:, None]
+    np.testing.assert_allclose(d, ref, atol=1e-14)
+    # the loop-free result equals an explicit loop over particles
+    for j in range(33):
+        loc = (centers - tr[j]) @ rot[j]
+        np.testing.assert_allclose(
+            d[:, :, j], point_cylinder_signed_distance(loc, 0.03, 0.15) - radii, atol=1e-14)
+    assert (d < 0).any() and (d > 0).any()
