@@ -140,3 +140,199 @@ def make_result(kind: str = "sweep", n_waypoints: int = 40, k: int = 32,
         "config": {"name": f"synthetic {kind} along x"},
         "J_along_path": np.linspace(1.0, 0.4, n_waypoints - 1).tolist(),
     }
+
+
+def _rgb(hex_colour: str) -> np.ndarray:
+    """``#rrggbb`` as an int array (3,)."""
+    return np.array([int(hex_colour[i:i + 2], 16) for i in (1, 3, 5)])
+
+
+def _load_rgb(path: Path) -> np.ndarray:
+    """An image file as an ``(H, W, 3)`` int array."""
+    from PIL import Image
+
+    with Image.open(path) as im:
+        return np.asarray(im.convert("RGB")).astype(int)
+
+
+def _near(img: np.ndarray, colour: str, tol: int = 12) -> np.ndarray:
+    """Mask of pixels within ``tol`` (per channel) of ``colour``."""
+    return np.all(np.abs(img - _rgb(colour)) <= tol, axis=-1)
+
+
+def _bluish(img: np.ndarray) -> np.ndarray:
+    """Mask of clearly blue pixels (the particle cylinders, blended or not)."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (b > r + 60) & (b > g + 25)
+
+
+# --------------------------------------------------------------------------------------------
+# The PNG figure
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def sweep() -> dict[str, Any]:
+    return make_result("sweep")
+
+
+def test_figure_is_a_png_of_sensible_size_and_not_blank(tmp_path: Path,
+                                                        sweep: dict[str, Any]) -> None:
+    out = render_figure(sweep, tmp_path / "figure.png")
+    assert out == tmp_path / "figure.png"
+    raw = out.read_bytes()
+    assert raw[:8] == b"\x89PNG\r\n\x1a\n"
+    img = _load_rgb(out)
+    h, w, _ = img.shape
+    assert 800 <= w <= 4000 and 400 <= h <= 3000, img.shape
+    assert img.std() > 20.0, "figure looks blank"
+    assert _bluish(img).sum() > 2000, "particle cylinders (blue) not visible"
+    assert _near(img, "#f2f2ec", 6).sum() > 300, "most likely cylinder (white-ish) not visible"
+    # Nothing but the result file is left in the folder (atomic write via a temporary file).
+    assert [p.name for p in tmp_path.iterdir()] == ["figure.png"]
+
+
+def test_figure_draws_the_fingertip_traces(tmp_path: Path, sweep: dict[str, Any]) -> None:
+    with_traces = _near(_load_rgb(render_figure(sweep, tmp_path / "a.png")), TRACE_COLOR, 8)
+    # The same run with the sensors renamed so that none is a fingertip: no white traces.
+    no_tips = dict(sweep, sensors=[{"name": f"s{i}", "radius": 0.01}
+                                   for i in range(len(sweep["sensors"]))],
+                   palm_positions=None)
+    without = _near(_load_rgb(render_figure(no_tips, tmp_path / "b.png")), TRACE_COLOR, 8)
+    assert with_traces.sum() > 1500, with_traces.sum()
+    assert with_traces.sum() > 3 * without.sum(), (with_traces.sum(), without.sum())
+
+
+def test_figure_overwrites_atomically_and_keeps_old_file_on_error(tmp_path: Path,
+                                                                 sweep: dict[str, Any]) -> None:
+    path = tmp_path / "sub" / "figure.png"
+    render_figure(make_result("straight", n_waypoints=12), path)
+    first = path.read_bytes()
+    render_figure(sweep, path)
+    second = path.read_bytes()
+    assert first != second
+    assert oct(path.stat().st_mode & 0o777) != oct(0o600)
+    broken = dict(sweep, sensor_positions=[[[0.0, 0.0]]])
+    with pytest.raises(ValueError, match="sensor_positions"):
+        render_figure(broken, path)
+    assert path.read_bytes() == second
+    assert sorted(p.name for p in path.parent.iterdir()) == ["figure.png"]
+
+
+def test_read_view_data_names_the_missing_key(sweep: dict[str, Any]) -> None:
+    data = read_view_data(sweep)
+    assert data.title == "synthetic sweep along x"
+    assert data.sensor_positions.shape == (40, 6, 3)
+    assert [data.sensor_names[i] for i in data.tip_indices] == list(TIP_NAMES)
+    with pytest.raises(ValueError, match="particles"):
+        read_view_data({k: v for k, v in sweep.items() if k != "particles"})
+    with pytest.raises(ValueError, match="palm_positions"):
+        read_view_data(dict(sweep, palm_positions=sweep["palm_positions"][:-1]))
+
+
+def test_geometry_helpers() -> None:
+    from ompl_infograsp.viz.figure import quat_to_matrix
+    from ompl_infograsp.viz.html import frame_indices, primitive_mesh
+
+    s = math.sqrt(0.5)
+    r = quat_to_matrix(np.array([0.0, 0.0, s, s]))  # +90 deg about z
+    assert np.allclose(r @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+    assert np.allclose(quat_to_matrix(np.array([0.0, 0.0, 0.0, 2.0])), np.eye(3))
+    v, t = primitive_mesh({"type": "capsule", "radius": 0.05, "length": 0.3})
+    assert np.isclose(v[:, 2].max(), 0.2) and np.isclose(v[:, 2].min(), -0.2)
+    assert np.isclose(np.linalg.norm(v[:, :2], axis=1).max(), 0.05)
+    assert t.min() >= 0 and t.max() < len(v)
+    v, t = primitive_mesh({"type": "box", "size": [0.2, 0.4, 0.6]})
+    assert np.allclose(v.max(0), [0.1, 0.2, 0.3]) and len(t) == 12
+    v, _ = primitive_mesh({"type": "sphere", "radius": 0.1})
+    assert np.allclose(np.linalg.norm(v, axis=1), 0.1)
+    with pytest.raises(ValueError, match="unknown primitive"):
+        primitive_mesh({"type": "cone", "radius": 0.1})
+    idx = frame_indices(200, 50)
+    assert idx[0] == 0 and idx[-1] == 199 and len(idx) <= 50
+    assert list(frame_indices(5, 50)) == [0, 1, 2, 3, 4]
+
+
+# --------------------------------------------------------------------------------------------
+# The interactive HTML
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def html_file(tmp_path_factory: pytest.TempPathFactory, sweep: dict[str, Any]) -> Path:
+    return render_html(sweep, tmp_path_factory.mktemp("html") / "view.html")
+
+
+def test_html_is_offline_and_names_the_traces(html_file: Path) -> None:
+    text = html_file.read_text(encoding="utf-8")
+    assert text.lstrip().lower().startswith("<html") or text.lstrip().lower().startswith(
+        "<!doctype")
+    remote = re.findall(r"<(?:script|link|img|iframe)\b[^>]*\b(?:src|href)\s*=\s*[\"']?"
+                        r"(?:https?:)?//", text, flags=re.I)
+    assert remote == [], remote
+    assert re.search(r"@import\s+url\(\s*[\"']?https?:", text) is None
+    assert text.count("plotly.js v") >= 1 and len(text) < 9_000_000, len(text)
+    for name in (*TIP_NAMES, "palm", "most likely pose", "particles (k=32)", "table", "arm",
+                 "hand"):
+        assert f'"name":"{name}"' in text.replace(": ", ":"), name
+    assert '"label":"play"' in text.replace(": ", ":")
+    assert '"name":"39"' in text.replace(": ", ":"), "no animation frame for the last waypoint"
+    assert [p.name for p in html_file.parent.iterdir()] == ["view.html"]
+
+
+def test_html_without_geometry_still_renders(tmp_path: Path, sweep: dict[str, Any]) -> None:
+    bare = {k: v for k, v in sweep.items() if k not in ("geometry", "scene", "J_along_path")}
+    text = render_html(bare, tmp_path / "v.html", max_frames=10).read_text(encoding="utf-8")
+    assert '"name":"index_tip"' in text.replace(": ", ":")
+    assert '"name":"arm"' not in text.replace(": ", ":")
+
+
+def _chromium() -> str | None:
+    """Path of a Chromium/Chrome binary, or None."""
+    for name in (os.environ.get("CHROMIUM", ""), "chromium", "chromium-browser",
+                 "google-chrome", "google-chrome-stable"):
+        if name and shutil.which(name):
+            return shutil.which(name)
+    return None
+
+
+def screenshot(html: Path, png: Path, *, fragment: str = "", size: tuple[int, int] = (1000, 800),
+               budget_ms: int = 10000) -> Path:
+    """Screenshot ``html`` with headless Chromium (software WebGL via SwiftShader)."""
+    binary = _chromium()
+    assert binary is not None
+    cmd = [binary, "--headless", "--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
+           "--enable-unsafe-swiftshader", "--disable-background-networking",
+           "--disable-component-update", "--disable-sync", "--no-first-run",
+           "--hide-scrollbars", f"--user-data-dir={png.parent / ('chrome-' + png.stem)}",
+           f"--window-size={size[0]},{size[1]}", f"--virtual-time-budget={budget_ms}",
+           f"--screenshot={png}", html.resolve().as_uri() + fragment]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=90,
+                          stdin=subprocess.DEVNULL)
+    assert png.exists(), f"chromium wrote no screenshot (rc {proc.returncode}): {proc.stderr[-2000:]}"
+    return png
+
+
+@pytest.mark.skipif(_chromium() is None,
+                    reason="no chromium binary on PATH (Debian: apt-get install -y chromium)")
+def test_html_screenshot_shows_the_3d_scene(tmp_path: Path, html_file: Path) -> None:
+    from ompl_infograsp.viz.html import SCENE_BACKGROUND
+    from ompl_infograsp.viz.figure import TABLE_COLOR
+
+    first = _load_rgb(screenshot(html_file, tmp_path / "first.png", fragment="#frame=0"))
+    last = _load_rgb(screenshot(html_file, tmp_path / "last.png", fragment="#frame=last"))
+    assert first.shape[:2] == (800, 1000), first.shape
+    plot = first[60:580, 150:1000]  # right of the legend, above the play/slider controls
+    background = _near(plot, SCENE_BACKGROUND, 4)
+    # Without WebGL plotly shows a light-grey "WebGL is not supported" page instead.
+    assert np.median(first.sum(-1)) < 3 * 110, "page is not the dark scene: did WebGL render?"
+    assert 0.3 < (~background).mean() < 0.98, "the 3D scene is (nearly) empty"
+    assert _near(plot, "#3b4252", 4).sum() > 5000, "the scene's axis panes are not drawn"
+    colours = {tuple(c) for c in (plot[::2, ::2] // 16).reshape(-1, 3)}
+    assert len(colours) >= 30, len(colours)
+    assert _near(plot, TABLE_COLOR, 30).sum() > 5000, "table not drawn"
+    assert _bluish(plot).sum() > 500, "particle cylinders not drawn"
+    assert _near(plot, TRACE_COLOR, 20).sum() > 200, "fingertip traces not drawn"
+    # Jumping to the last waypoint moves the robot: the scene changes.
+    moved = np.any(np.abs(first[60:580, 150:1000] - last[60:580, 150:1000]) > 40, axis=-1)
+    assert moved.mean() > 0.01, moved.mean()
