@@ -111,7 +111,8 @@ class RobotModel:
         hand_urdf = resolve(need(hand, "urdf", "hand."), here)
         arm_model = pin.buildModelFromUrdf(str(arm_urdf))
         hand_model = pin.buildModelFromUrdf(str(hand_urdf))
-        mount_frame = need(mount, "frame", "mount.")
+        mount_frame = str(need(mount, "frame", "mount."))
+        self.mount_frame: str = mount_frame
         if not arm_model.existFrame(mount_frame):
             raise ModelError(f"{spec_path}: mount frame {mount_frame!r} not in {arm_urdf.name}")
         arm_joint_names = tuple(arm_model.names[1:])
