@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from ompl_infograsp.viz import render_figure, render_html
-from ompl_infograsp.viz.figure import PARTICLE_COLOR, TRACE_COLOR, read_view_data
+from ompl_infograsp.viz.figure import TRACE_COLOR, read_view_data
 
 TIP_NAMES = ("thumb_tip", "index_tip", "middle_tip", "ring_tip", "little_tip")
 OBJECT_POS = np.array([0.60, 0.0, 0.80])  # cylinder centre on a table whose top is at z = 0.70

@@ -201,7 +201,7 @@ def frame_indices(n_waypoints: int, max_frames: int) -> np.ndarray:
     return np.unique(np.linspace(0, n_waypoints - 1, max_frames).round().astype(int))
 
 
-def render_html(result: Mapping[str, Any], path: Path, *, max_frames: int = 80,
+def render_html(result: Mapping[str, Any], path: Path, *, max_frames: int = 60,
                 n_theta: int = 12) -> Path:
     """Write a self-contained interactive 3D view of the run in ``result`` to ``path``.
 
