@@ -329,8 +329,9 @@ def render_html(result: Mapping[str, Any], path: Path, *, max_frames: int = 60,
         }],
         sliders=[{
             "active": 0, "x": 0.16, "y": 0.06, "len": 0.8, "xanchor": "left", "yanchor": "top",
-            "currentvalue": {"prefix": "waypoint ", "font": {"color": "#eceff4"}},
+            "currentvalue": {"prefix": "waypoint ", "font": {"color": "#eceff4", "size": 13}},
             "pad": {"t": 10}, "steps": steps,
+            "font": {"size": 10 if len(steps) <= 30 else 7, "color": "#d8dee9"},
         }],
     )
 
