@@ -63,7 +63,7 @@ def _planners() -> list[bl.PlannerRuns]:
             runs=[
                 {"time": 1.5, "solved": True, "status": 6, "path cost": 2.0, "milestones": 10},
                 {"time": 2.5, "solved": True, "status": 6, "path cost": 2.5, "milestones": 20,
-                 "J mean": 0.9},
+                 "J mean": 0.9, "J min": -math.inf},
             ],
         ),
     ]
@@ -76,6 +76,10 @@ def _db(tmp_path: Path, logs: list[Path]) -> sqlite3.Connection:
 
 def test_log_roundtrips_through_ompl_readBenchmarkLog(tmp_path: Path) -> None:
     log = bl.write_log(tmp_path / "w0.log", _experiment(), _planners(), COLUMNS)
+    lines = log.read_text().splitlines()
+    at = lines.index(f"{len(COLUMNS)} properties for each run")
+    assert lines[at + 1 : at + 1 + len(COLUMNS)] == sorted(COLUMNS)  # OMPL sorts them
+    assert lines[at + 1 + len(COLUMNS)] == "2 runs"
     conn = _db(tmp_path, [log])
     assert conn.execute("SELECT COUNT(*) FROM experiments").fetchone()[0] == 1
     assert conn.execute("SELECT COUNT(*) FROM plannerConfigs").fetchone()[0] == 2
@@ -104,6 +108,7 @@ def test_log_roundtrips_through_ompl_readBenchmarkLog(tmp_path: Path) -> None:
     assert second["path_cost"] is None and second["J_mean"] is None  # inf and None -> NULL
     assert third["J_mean"] is None and third["collision_checks"] is None
     assert fourth["J_mean"] == 0.9 and fourth["milestones"] == 20
+    assert fourth["J_min"] is None  # -inf -> NULL too (OMPL's parser would keep the text "-inf")
     assert isinstance(first["milestones"], int) and isinstance(first["time"], float)
 
     settings = dict(conn.execute("SELECT name, settings FROM plannerConfigs"))
