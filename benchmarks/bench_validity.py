@@ -1,0 +1,91 @@
+"""Validity-check benchmark: microseconds per check and states/s through OMPL's checkMotion.
+
+Run: ``/work/venv/bin/python benchmarks/bench_validity.py [--n 20000] [--pairs 2000]``.
+Prints figures; asserts nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from ompl_infograsp.collision import CollisionChecker
+from ompl_infograsp.robot import load_robot
+from ompl_infograsp.scene import default_scene
+from ompl_infograsp.space import arm_state, make_space_information
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--robot", default="ur5_fivefinger")
+    ap.add_argument("--n", type=int, default=20000, help="random configurations to check")
+    ap.add_argument("--pairs", type=int, default=2000, help="random valid motions for checkMotion")
+    ap.add_argument("--seed", type=int, default=1)
+    args = ap.parse_args()
+    rng = np.random.default_rng(args.seed)
+    robot = load_robot(args.robot)
+    checker = CollisionChecker(robot, default_scene())
+    print(robot)
+    print(checker)
+    lo, hi = np.clip(robot.arm_lower, -np.pi, np.pi), np.clip(robot.arm_upper, -np.pi, np.pi)
+    qs = rng.uniform(lo, hi, size=(args.n, len(lo)))
+
+    t = time.perf_counter()
+    ok = np.array([checker.is_valid_arm(q) for q in qs])
+    dt = time.perf_counter() - t
+    print(f"is_valid_arm, random q:   {dt / args.n * 1e6:6.2f} us/check ({ok.mean():.1%} valid)")
+    valid = qs[ok]
+    t = time.perf_counter()
+    for q in valid:
+        checker.is_valid_arm(q)
+    dt = time.perf_counter() - t
+    print(f"is_valid_arm, valid q:    {dt / len(valid) * 1e6:6.2f} us/check")
+    m, d, gm, gd = checker.model, checker.data, checker.geom_model_arm, checker.geom_data_arm
+    fq = [robot.full_q(q) for q in valid[:5000]]
+    t = time.perf_counter()
+    for q in fq:
+        pin.computeCollisions(m, d, gm, gd, q, True)
+    dt = time.perf_counter() - t
+    print(f"computeCollisions only:   {dt / len(fq) * 1e6:6.2f} us/check ({checker.n_pairs_arm} pairs)")
+    fq = [robot.full_q(q) for q in qs[:5000]]
+    t = time.perf_counter()
+    for q in fq:
+        checker.is_valid(q)
+    dt = time.perf_counter() - t
+    print(f"is_valid (21 DOF, all {checker.n_pairs} pairs), random q: {dt / len(fq) * 1e6:6.2f} us/check")
+
+    si = make_space_information(robot, checker)
+    a, b = si.allocState(), si.allocState()
+    calls = [0]
+    inner = checker.is_valid_arm
+
+    def counting(q):
+        calls[0] += 1
+        return inner(q)
+
+    checker.is_valid_arm = counting  # counts the states checkMotion asks for
+    si2 = make_space_information(robot, checker)
+    checker.is_valid_arm = inner
+    idx = rng.integers(0, len(valid), size=(args.pairs, 2))
+    n_ok = 0
+    t = time.perf_counter()
+    for i, j in idx:
+        a2, b2 = arm_state(si2, valid[i]), arm_state(si2, valid[j])
+        n_ok += si2.checkMotion(a2, b2)
+    dt = time.perf_counter() - t
+    print(f"checkMotion: {args.pairs} random valid pairs, {n_ok} free, {calls[0]} states checked, "
+          f"{calls[0] / dt:,.0f} states/s (counting wrapper + state allocation included)")
+    states = [(arm_state(si, valid[i]), arm_state(si, valid[j])) for i, j in idx]
+    t = time.perf_counter()
+    for sa, sb in states:
+        si.checkMotion(sa, sb)
+    dt = time.perf_counter() - t
+    print(f"checkMotion without the wrapper: {calls[0] / dt:,.0f} states/s")
+    del a, b
+
+
+if __name__ == "__main__":
+    main()

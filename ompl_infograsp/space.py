@@ -1,0 +1,65 @@
+"""OMPL SpaceInformation over the 6 arm joints with the collision checker installed."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from ompl import base as ob
+
+from .collision import CollisionChecker
+from .errors import ConfigError
+from .robot import RobotModel
+
+
+def make_space_information(robot: RobotModel, checker: CollisionChecker,
+                           lower: np.ndarray | None = None, upper: np.ndarray | None = None,
+                           resolution: float = 0.01) -> ob.SpaceInformation:
+    """A set-up ``SpaceInformation`` on ``RealVectorStateSpace(6)`` (the arm joints).
+
+    Bounds default to the arm's model limits clipped to [-pi, pi]. The validity checker is
+    ``checker.is_valid_arm`` (hand open). ``resolution`` is OMPL's state validity checking
+    resolution: a fraction of the space's maximum extent (for 6 joints in [-pi, pi] the extent is
+    about 15.4 rad, so 0.01 checks a motion every ~0.15 rad in joint space).
+    """
+    n = len(robot.arm_joint_names)
+    lo = np.clip(robot.arm_lower, -math.pi, math.pi) if lower is None else np.asarray(lower, float)
+    hi = np.clip(robot.arm_upper, -math.pi, math.pi) if upper is None else np.asarray(upper, float)
+    if lo.shape != (n,) or hi.shape != (n,):
+        raise ConfigError("bounds", f"lower and upper must have {n} values")
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < hi)):
+        raise ConfigError("bounds", f"need finite lower < upper, got {lo} / {hi}")
+    if not (0.0 < resolution < 1.0):
+        raise ConfigError("resolution", f"must be in (0, 1), got {resolution}")
+    space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for i in range(n):
+        bounds.setLow(i, float(lo[i]))
+        bounds.setHigh(i, float(hi[i]))
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+    valid_arm = checker.is_valid_arm
+    if n == 6:
+        def is_valid(s) -> bool:
+            return valid_arm((s[0], s[1], s[2], s[3], s[4], s[5]))
+    else:
+        def is_valid(s) -> bool:
+            return valid_arm([s[i] for i in range(n)])
+    si.setStateValidityChecker(is_valid)
+    si.setStateValidityCheckingResolution(resolution)
+    si.setup()
+    si._infograsp_validity = is_valid  # keep the callable alive with si
+    return si
+
+
+def arm_state(si: ob.SpaceInformation, q_arm: np.ndarray):
+    """A newly allocated OMPL state holding ``q_arm``."""
+    s = si.allocState()
+    for i, v in enumerate(np.asarray(q_arm, dtype=float)):
+        s[i] = float(v)
+    return s
+
+
+def state_to_array(state, n: int = 6) -> np.ndarray:
+    """The first ``n`` values of an OMPL RealVector state as an array."""
+    return np.array([state[i] for i in range(n)], dtype=float)
