@@ -164,8 +164,12 @@ def _call_isolated(fn: Callable[..., Any], args: Mapping[str, Any]) -> dict[str,
     """
     with tempfile.TemporaryDirectory(prefix="infograsp-job-") as d:
         in_path, out_path = str(Path(d) / "in.pkl"), str(Path(d) / "out.pkl")
+        try:  # by value where plain pickle would need an importable name (e.g. __main__)
+            import cloudpickle as pickler
+        except ImportError:
+            pickler = pickle
         with open(in_path, "wb") as f:
-            pickle.dump((fn, dict(args)), f)
+            pickler.dump((fn, dict(args)), f)
         env = dict(os.environ)
         paths = [p if p else os.getcwd() for p in sys.path]
         env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
