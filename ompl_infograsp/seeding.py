@@ -1,0 +1,38 @@
+"""Seeding: OMPL's RNG once per process, numpy through explicit Generators (never global state)."""
+
+from __future__ import annotations
+
+import numpy as np
+from ompl import util as ou
+
+_ompl_seed: int | None = None
+
+
+def seed_ompl(seed: int) -> int:
+    """Seed OMPL's process-global RNG, once per process.
+
+    ``ompl.util.RNG.setSeed`` only takes effect before OMPL creates its first RNG, so a second,
+    different seed in the same process cannot be honoured: that raises instead of silently
+    planning with another seed. Returns the seed in force.
+    """
+    global _ompl_seed
+    seed = int(seed)
+    if _ompl_seed is None:
+        ou.RNG.setSeed(seed)
+        _ompl_seed = seed
+    elif _ompl_seed != seed:
+        raise RuntimeError(
+            f"OMPL's RNG was already seeded with {_ompl_seed} in this process; "
+            f"run seed {seed} in a fresh process"
+        )
+    return _ompl_seed
+
+
+def generator(seed: int, *stream: int) -> np.random.Generator:
+    """A numpy Generator for ``seed`` and a named sub-stream (e.g. belief sampling, trials)."""
+    return np.random.default_rng(np.random.SeedSequence([int(seed), *map(int, stream)]))
+
+
+def quiet_ompl() -> None:
+    """OMPL's console output down to warnings (planners are chatty at INFO)."""
+    ou.setLogLevel(ou.LogLevel.LOG_WARN)
