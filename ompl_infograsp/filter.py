@@ -7,7 +7,7 @@ Eq. 3 rewards paths whose expected observations ``h_t`` (Sec. II.A) differ betwe
 executed, the belief is updated with what the tactile sensors actually reported, and the planner
 re-plans toward the new ``p^1``.
 
-Observation model (same ``h`` as Sec. II.A, via :class:`~ompl_infograsp.observation.ObservationModel`):
+Observation model (Sec. II.A's ``h``, :class:`~ompl_infograsp.observation.ObservationModel`):
 
 * per reading, the probability that a sensor at signed distance ``d`` from the object would
   report a contact is
@@ -155,7 +155,8 @@ class FilterOptions:
                                  lo=0.0, hi=1.0))
         floor = _real("filter.likelihood_floor", self.likelihood_floor, lo=0.0)
         if floor >= 1.0:
-            raise ConfigError("filter.likelihood_floor", f"must be < 1, got {self.likelihood_floor!r}")
+            raise ConfigError("filter.likelihood_floor",
+                              f"must be < 1, got {self.likelihood_floor!r}")
         object.__setattr__(self, "likelihood_floor", floor)
         object.__setattr__(self, "contact_std",
                            _real("filter.contact_std", self.contact_std, lo=0.0, lo_open=True))
@@ -163,7 +164,8 @@ class FilterOptions:
                            _real("filter.miss_scale", self.miss_scale, lo=0.0, hi=1.0))
         if self.path_aggregation not in _AGGREGATIONS:
             raise ConfigError("filter.path_aggregation",
-                              f"must be one of {list(_AGGREGATIONS)}, got {self.path_aggregation!r}")
+                              f"must be one of {list(_AGGREGATIONS)}, "
+                              f"got {self.path_aggregation!r}")
         if self.p1 not in _P1_CHOICES:
             raise ConfigError("filter.p1", f"must be one of {list(_P1_CHOICES)}, got {self.p1!r}")
         object.__setattr__(self, "rotation_weight",
@@ -409,7 +411,7 @@ def update(belief: PoseBelief, likelihoods: ArrayLike, rng: np.random.Generator,
        particle explains the observation) the prior weights are kept (reported by
        :func:`update_with_report` and logged).
     2. Resample (systematic / low-variance, one uniform draw from ``rng``) when
-       ``ESS < resample_threshold * K``; weights become uniform.
+       ``ESS < resample_threshold * K`` (always for a threshold of 1); weights become uniform.
     3. Roughen the resampled particles: Gaussian jitter ``roughening_std`` in x, y, z and
        ``roughening_yaw_std`` in yaw about world z.
     4. Put ``p^1`` at index 0 (the others follow in their order). ``p^1`` is the planner's grasp
@@ -418,8 +420,8 @@ def update(belief: PoseBelief, likelihoods: ArrayLike, rng: np.random.Generator,
 
        * ``"medoid"`` (default): among the supported particles (posterior weight >=
          ``p1_support`` x the largest), the one closest to the weighted mean pose (position,
-         plus ``rotation_weight`` x the difference to the circular-mean yaw). The weighted mean is the
-         minimum-expected-error estimate, the best single grasp target for a unimodal
+         plus ``rotation_weight`` x the difference to the circular-mean yaw). The weighted
+         mean is the minimum-expected-error estimate, the best single grasp target for a unimodal
          posterior, but after a *no-contact* observation the posterior is often cut in two and
          its mean can lie exactly where the executed path just proved the object is not. The
          medoid is always a supported particle (one the observation left plausible) and

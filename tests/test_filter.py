@@ -333,3 +333,35 @@ def test_likelihood_shape_checked() -> None:
         update(prior, np.ones(4), np.random.default_rng(0))
     with pytest.raises(ValueError):
         update(prior, np.array([1.0, -1.0, 1.0]), np.random.default_rng(0))
+
+
+def test_closed_loop_approach_until_contact_finds_the_true_pose() -> None:
+    """Simulated execution: a sensor approaches along -x -> +x until it touches the TRUE
+    cylinder; filtering the whole executed segment puts p^1 within a few mm of the truth."""
+    rng = np.random.default_rng(7)
+    xs = np.concatenate(([0.0], rng.normal(0.0, 0.03, 199)))   # p^1 = 0 (wrong), sd 3 cm
+    prior = _belief_along_x(xs)
+    x_true = 0.021
+    true_t = np.array([[x_true, 0.0, 0.0]])
+    waypoints = []
+    for xw in np.arange(-0.3, 0.3, 0.002):
+        c = np.array([[xw, 0.0, 0.0]])
+        waypoints.append(c)
+        d_true = sensor_object_distances(c[None], [RHO], np.eye(3)[None], true_t, CYL)
+        if d_true[0, 0, 0] <= 0.0:
+            break
+    path = np.stack(waypoints)                                   # (W, 1, 3)
+    lik = observation_likelihood(_dist(path, prior), np.array([True]), MODEL)
+    post = update(prior, lik, np.random.default_rng(8), FilterOptions())
+    err_before = pose_error(prior, (np.eye(3), true_t[0]))[0]
+    err_after = pose_error(post, (np.eye(3), true_t[0]))[0]
+    assert err_before > 0.02
+    assert err_after < 0.004
+    assert math.sqrt(post.covariance[0, 0]) < 0.005
+
+
+def test_single_particle_belief() -> None:
+    prior = PoseBelief.from_pose(pin.SE3(np.eye(3), np.array([0.1, 0.0, 0.0])))
+    post = update(prior, np.array([0.3]), np.random.default_rng(0))
+    np.testing.assert_allclose(post.translations, prior.translations)
+    np.testing.assert_allclose(post.weights, [1.0])
