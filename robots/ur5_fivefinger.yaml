@@ -31,9 +31,10 @@ hand_open:
   little_joint1: 0.0
   little_joint2: 0.0
   little_joint3: 0.0
-# Arm start [rad] (shoulder_pan, shoulder_lift, elbow, wrist_1, wrist_2, wrist_3): hand about
-# 0.35 m above the table top (z = 0), fingers pointing down, in front of the robot.
-start_arm: [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
+# Arm start [rad] (shoulder_pan, shoulder_lift, elbow, wrist_1, wrist_2, wrist_3): fingertips
+# 0.33 m above the table top (z = 0) and 0.13 m above the default object top, fingers pointing
+# down, in front of the robot; every arm joint may move +-0.1 rad from it without collision.
+start_arm: [0.0, -1.9, 1.6, -1.27, -1.5708, 0.0]
 palm_frame: palm_center
 sensors:
   - {name: thumb_tip, frame: thumb_tip, radius: 0.0095}
