@@ -1,0 +1,193 @@
+"""Pre-grasp IK, standoff, finger closing and the unreachable-object error (grasp.py)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ompl_infograsp.collision import CollisionChecker
+from ompl_infograsp.distances import sensor_object_distances
+from ompl_infograsp.errors import ConfigError
+from ompl_infograsp.grasp import (
+    GraspOptions,
+    close_fingers,
+    find_pregrasp,
+    nominal_approach_yaw,
+    pregrasp_pose,
+    solve_ik,
+)
+from ompl_infograsp.robot import load_robot
+from ompl_infograsp.scene import Scene, default_scene
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot()
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return default_scene()
+
+
+@pytest.fixture(scope="module")
+def checker(robot, scene):
+    return CollisionChecker(robot, scene)
+
+
+@pytest.fixture(scope="module")
+def candidates(robot, scene, checker):
+    return find_pregrasp(robot, scene, checker, GraspOptions(), np.random.default_rng(1),
+                         robot.q_start[robot.arm_idx_q])
+
+
+def _rot_err(a: pin.SE3, b: pin.SE3) -> float:
+    return float(np.linalg.norm(pin.log3(a.rotation.T @ b.rotation)))
+
+
+def _coal_tf(m: pin.SE3) -> coal.Transform3s:
+    return coal.Transform3s(np.ascontiguousarray(m.rotation), np.ascontiguousarray(m.translation))
+
+
+def _coal_hand_distances(robot, q, scene) -> dict[str, float]:
+    """Independent check: coal distance of every hand collision geometry to the cylinder."""
+    data = robot.model.createData()
+    gd = pin.GeometryData(robot.collision_model)
+    pin.updateGeometryPlacements(robot.model, data, robot.collision_model, gd, q)
+    obj = coal.Cylinder(scene.object_shape.radius, scene.object_shape.height)
+    out = {}
+    for i, g in enumerate(robot.collision_model.geometryObjects):
+        if robot.geometry_link[i] not in robot.hand_links:
+            continue
+        req = coal.DistanceRequest()
+        req.enable_signed_distance = True
+        res = coal.DistanceResult()
+        out[g.name] = coal.distance(g.geometry, _coal_tf(gd.oMg[i]), obj, _coal_tf(scene.object_pose),
+                                    req, res)
+    return out
+
+
+# ------------------------------------------------------------------------------------ options
+@pytest.mark.parametrize("kw,key", [({"standoff": -0.01}, "grasp.standoff"),
+                                    ({"candidates": 0}, "grasp.candidates"),
+                                    ({"candidates": 2.5}, "grasp.candidates"),
+                                    ({"approach_yaw": "north"}, "grasp.approach_yaw"),
+                                    ({"ik_pos_tol": 0.0}, "grasp.ik_pos_tol")])
+def test_options_validated(kw, key):
+    with pytest.raises(ConfigError) as e:
+        GraspOptions(**kw)
+    assert e.value.key == key
+
+
+# ------------------------------------------------------------------------------------ pose
+@pytest.mark.parametrize("flip", [False, True])
+def test_pregrasp_pose_geometry(scene, flip):
+    cyl, pose = scene.object_shape, scene.object_pose
+    yaw = 0.3
+    T = pregrasp_pose(pose, cyl, yaw, 0.02, flip)
+    R, p = T.rotation, T.translation
+    assert np.allclose(R.T @ R, np.eye(3), atol=1e-12) and np.linalg.det(R) > 0
+    z = R[:, 2]
+    assert np.allclose(z, [math.cos(yaw), math.sin(yaw), 0.0], atol=1e-12)   # horizontal approach
+    assert abs(R[2, 0]) < 1e-12                                               # fingers horizontal
+    assert np.allclose(R[:, 1], [0, 0, 1.0 if flip else -1.0], atol=1e-12)    # axis along palm y
+    assert p[2] == pytest.approx(pose.translation[2])                          # mid-height
+    radial = pose.translation - p
+    assert np.linalg.norm(radial[:2]) == pytest.approx(cyl.radius + 0.02, abs=1e-12)
+    assert np.allclose(radial / np.linalg.norm(radial), z, atol=1e-12)        # normal at the axis
+
+
+# ------------------------------------------------------------------------------------ IK
+def test_solve_ik_reaches_pose_and_is_deterministic(robot, scene):
+    yaw = nominal_approach_yaw(robot, scene.object_pose.translation)
+    target = pregrasp_pose(scene.object_pose, scene.object_shape, yaw, 0.02)
+    q0 = robot.q_start[robot.arm_idx_q]
+    state = np.random.get_state()
+    t = time.perf_counter()
+    qa, pe, re, ok = solve_ik(robot, target, q0, rng=np.random.default_rng(3))
+    dt = time.perf_counter() - t
+    assert ok and dt < 2.0
+    assert np.array_equal(np.random.get_state()[1], state[1])        # global RNG untouched
+    M = robot.frame_placement(robot.full_q(qa), robot.palm_frame)
+    assert np.linalg.norm(M.translation - target.translation) < 1e-3 and pe < 1e-3
+    assert _rot_err(M, target) < math.radians(1.0) and re < math.radians(1.0)
+    assert np.all(qa >= robot.arm_lower) and np.all(qa <= robot.arm_upper)
+    assert np.all(np.abs(qa) <= math.pi + 1e-9)
+    qb, *_ = solve_ik(robot, target, q0, rng=np.random.default_rng(3))
+    assert np.array_equal(qa, qb)
+
+
+def test_goal_ik_collision_free_default_scene(robot, scene, checker, candidates):
+    assert candidates
+    scores = [c.score for c in candidates]
+    assert scores == sorted(scores)
+    for c in candidates:
+        q = robot.full_q(c.q_arm)
+        M = robot.frame_placement(q, robot.palm_frame)
+        assert np.linalg.norm(M.translation - c.target.translation) < 1e-3
+        assert _rot_err(M, c.target) < math.radians(1.0)
+        assert c.collision_free and checker.is_valid(q)
+        assert checker.colliding_pairs(q) == []
+        assert c.joint_distance == pytest.approx(np.linalg.norm(c.q_arm - robot.q_start[robot.arm_idx_q]))
+
+
+def test_pregrasp_standoff_and_no_contact(robot, scene, candidates):
+    """The palm's contact face is ``standoff`` from the lateral surface (coal, palm box) and no
+    part of the open hand touches the object."""
+    for standoff, cands in ((0.02, candidates), (0.035, None)):
+        if cands is None:
+            cands = find_pregrasp(robot, scene, CollisionChecker(robot, scene),
+                                  GraspOptions(standoff=standoff), np.random.default_rng(2))
+        c = cands[0]
+        d = _coal_hand_distances(robot, robot.full_q(c.q_arm), scene)
+        assert d["palm_0"] == pytest.approx(standoff, abs=1e-3)
+        assert min(d.values()) > 0.0
+        palm = robot.frame_placement(robot.full_q(c.q_arm), robot.palm_frame)
+        rel = scene.object_pose.translation - palm.translation
+        assert np.linalg.norm(rel[:2]) == pytest.approx(scene.object_shape.radius + standoff, abs=1e-3)
+        assert abs(palm.rotation[2, 2]) < 1e-3                                   # normal horizontal
+
+
+# ------------------------------------------------------------------------------------ closing
+def test_close_fingers_contacts_without_penetration(robot, scene, checker, candidates):
+    c = candidates[0]
+    t = time.perf_counter()
+    fc = close_fingers(robot, scene.object_pose, scene.object_shape, c.q_arm, GraspOptions())
+    dt = time.perf_counter() - t
+    assert dt < 10.0
+    assert fc.q.shape == (21,)
+    assert np.array_equal(fc.q[robot.arm_idx_q], c.q_arm)
+    assert np.all(fc.q >= robot.lower) and np.all(fc.q <= robot.upper)
+    assert not np.allclose(fc.q[robot.hand_idx_q], robot.q_hand_open)
+    # package distances: tip sensor spheres vs the cylinder
+    tips = [k for k, s in enumerate(robot.sensors) if s.name.endswith("_tip")]
+    centres = robot.sensor_positions(fc.q)[tips]
+    d = sensor_object_distances(centres[None], robot.sensor_radii[tips],
+                                scene.object_pose.rotation[None], scene.object_pose.translation[None],
+                                scene.object_shape)[0, :, 0]
+    assert np.sum(np.abs(d) < 2e-3) >= 3, d
+    assert d.min() > -1e-3
+    assert fc.n_tip_contacts >= 3 and fc.max_penetration <= 1e-3
+    # independently with coal on the hand's collision capsules
+    dc = _coal_hand_distances(robot, fc.q, scene)
+    assert min(dc.values()) > -1e-3, dc
+    distal = [dc[n] for n in dc if n.endswith("phalanx3_0")]
+    assert sum(abs(x) < 2e-3 for x in distal) >= 3, dc
+    # the closed hand collides with nothing but (touching) the object: not the table, not itself
+    pairs = [p for p in checker.colliding_pairs(fc.q) if "object" not in p]
+    assert pairs == []
+
+
+def test_unreachable_object_raises(robot, scene):
+    far = Scene(scene.table_shape, scene.table_pose, scene.object_shape,
+                pin.SE3(np.eye(3), np.array([3.0, 0.0, 0.1])))
+    with pytest.raises(ConfigError) as e:
+        find_pregrasp(robot, far, CollisionChecker(robot, far), GraspOptions(candidates=4),
+                      np.random.default_rng(0))
+    assert e.value.key == "scene.object"
+    assert "no collision-free pre-grasp" in str(e.value)
