@@ -79,7 +79,8 @@ class PlannerSpec:
 
     ``type``: ``geometric::<name>`` with name in :data:`PLANNER_TYPES`. ``time`` [s]: budget.
     ``max_milestones``: PRM/PRM* stop growing the roadmap at this many milestones (the repeatable
-    budget). ``simplify``: OMPL path simplification after planning (off by default: shortcutting
+    budget). ``collision_step`` [rad]: the largest joint step between collision checks along a
+    motion (OMPL's validity checking resolution). ``simplify``: OMPL path simplification after planning (off by default: shortcutting
     would erase the exploratory sweep). ``params``: flat planner parameters.
     """
 
@@ -88,6 +89,7 @@ class PlannerSpec:
     max_milestones: int | None = None
     simplify: bool = False
     params: Mapping[str, Any] = field(default_factory=dict)
+    collision_step: float = 0.03
 
     def __post_init__(self) -> None:
         name = self.name
@@ -100,6 +102,9 @@ class PlannerSpec:
         m = self.max_milestones
         if m is not None and (isinstance(m, bool) or not isinstance(m, int) or m < 1):
             raise ConfigError("planner.max_milestones", f"must be a positive integer, got {m!r}")
+        c = self.collision_step
+        if isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c) or not 0 < c <= 0.5:
+            raise ConfigError("planner.collision_step", f"must be a joint step in (0, 0.5] rad, got {c!r}")
         if not isinstance(self.simplify, bool):
             raise ConfigError("planner.simplify", f"must be true or false, got {self.simplify!r}")
         valid_params = planner_parameters(name)

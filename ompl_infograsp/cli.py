@@ -1,0 +1,108 @@
+"""The ``ompl-infograsp`` command (also ``python -m ompl_infograsp``).
+
+Exit codes: 0 planned; 1 no path within the budget (``result.json`` says so); 2 bad input (one
+line naming the key, no traceback, nothing written that claims success).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from .errors import InfograspError
+
+EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, like every other bad input
+        sys.stderr.write(f"ompl-infograsp: error: {message}\n")
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
+def _plan(args: argparse.Namespace) -> int:
+    from . import pipeline
+    from .config import load_config
+    from .results import write_outputs
+    from .seeding import quiet_ompl, seed_ompl
+
+    cfg = load_config(args.config, seed=args.seed, planner=args.planner, objective=args.objective, time=args.time, out=args.out)
+    quiet_ompl()
+    seed_ompl(cfg.seed)
+    setup = pipeline.build_setup(cfg)
+    outcome = pipeline.run(cfg, setup)
+    res = write_outputs(outcome, Path(cfg.output.dir), pipeline.model_files(setup.robot))
+    m = res["metrics"]
+    print(
+        f"{res['status']}: {cfg.objective} with {outcome.plan.planner}, cost {res['objective']['cost']}, "
+        f"{outcome.plan.milestones} milestones, {outcome.plan.planning_time:.2f} s; "
+        f"particle coverage {m['particle_coverage']}; wrote {cfg.output.dir}/result.json"
+    )
+    return EXIT_OK if res["status"] != "failed" else EXIT_NO_PATH
+
+
+def _trials(args: argparse.Namespace) -> int:
+    from .trials import main_trials
+
+    return main_trials(args)
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from .bench import main_bench
+
+    return main_bench(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="ompl-infograsp", description="Exploratory reach-to-grasp planning under object-pose uncertainty.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    plan = sub.add_parser("plan", help="plan one reach-to-grasp from a YAML config")
+    plan.add_argument("config", help="YAML run config (see README, Configuration)")
+    plan.add_argument("--out", help="output folder (default: the config's output.dir)")
+    plan.add_argument("--seed", type=int, help="override the config's seed")
+    plan.add_argument("--planner", help="override planner.type, e.g. PRMstar or geometric::RRTstar")
+    plan.add_argument("--objective", help="override objective.name: information | nominal | path_length")
+    plan.add_argument("--time", type=float, help="override planner.time [s]")
+    plan.set_defaults(func=_plan)
+
+    tr = sub.add_parser("trials", help="closed-loop grasp trials: information vs nominal vs path_length")
+    tr.add_argument("config")
+    tr.add_argument("--trials", type=int, default=20, help="number of paired trials")
+    tr.add_argument("--out", required=True, help="output folder (resumes if it holds earlier trials)")
+    tr.add_argument("--objectives", default="information,nominal,path_length")
+    tr.add_argument("--replans", type=int, default=None, help="max re-plans per trial")
+    tr.add_argument("--workers", type=int, default=1)
+    tr.set_defaults(func=_trials)
+
+    be = sub.add_parser("bench", help="benchmark objectives x planners x scenarios in OMPL's log format")
+    be.add_argument("config", help="bench YAML (configs/bench*.yaml)")
+    be.add_argument("--out", required=True)
+    be.add_argument("--workers", type=int, default=1)
+    be.add_argument("--backend", default=None, help="sequential | processes | dask")
+    be.add_argument("--address", default=None, help="Dask scheduler address for --backend dask")
+    be.set_defaults(func=_bench)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    func: Callable[[argparse.Namespace], int] = args.func
+    try:
+        return func(args)
+    except InfograspError as exc:
+        sys.stderr.write(f"ompl-infograsp: error: {exc}\n")
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        sys.stderr.write("ompl-infograsp: interrupted\n")
+        return 130
+
+
+def entry() -> None:
+    raise SystemExit(main())
+
+
+if __name__ == "__main__":
+    entry()

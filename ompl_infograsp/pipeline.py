@@ -1,0 +1,194 @@
+"""One planning run, from a validated config to a result: the paper's pipeline end to end.
+
+robot + scene -> belief p^1..p^k -> pre-grasp goal by IK -> OMPL problem with the chosen objective
+-> PRM/PRM* (or another planner) -> the fingers closed by IK -> the path evaluated with the
+information objective's terms (J along the path, particle coverage), whatever objective planned.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from ompl import base as ob
+
+from .belief import PoseBelief
+from .collision import CollisionChecker
+from .config import RunConfig
+from .distances import sensor_object_distances
+from .errors import ConfigError
+from .grasp import close_fingers, find_pregrasp
+from .hand_kinematics import RigidHand
+from .objective import InformationGainObjective, make_objective
+from .planner import PlanResult, solve
+from .problem import PlanningProblem
+from .robot import RobotModel, load_robot
+from .scene import Scene
+from .seeding import generator
+from .space import make_space_information
+
+#: numpy sub-streams of the run seed
+STREAM_BELIEF, STREAM_GRASP = 1, 2
+
+
+@dataclass(frozen=True)
+class PathEvaluation:
+    """The path's terms under the information objective, whichever objective planned it."""
+
+    dense: np.ndarray  # (W, 6) arm waypoints at the objective's edge_step
+    J_edges: np.ndarray  # J per planner edge
+    edge_costs: np.ndarray  # w(x, x') per edge under the information objective
+    d_bound: np.ndarray
+    coverage: float  # fraction of particles p^2..p^k some sensor came within d_max of
+    touched: np.ndarray  # (K,) bool: particle i came within d_max of a sensor
+    joint_length: float  # joint-space length of the path [rad]
+    palm_length: float  # workspace length of the palm's path [m]
+
+
+@dataclass
+class Setup:
+    """The objects a run builds once (a re-plan reuses them)."""
+
+    robot: RobotModel
+    scene: Scene
+    checker: CollisionChecker
+    si: ob.SpaceInformation
+    hand: RigidHand
+
+
+def collision_resolution(robot: RobotModel, step: float) -> float:
+    """OMPL's validity-checking resolution (a fraction of the space's extent) for a joint step."""
+    lo = np.maximum(robot.arm_lower, -np.pi)
+    hi = np.minimum(robot.arm_upper, np.pi)
+    return float(step / np.linalg.norm(hi - lo))
+
+
+def model_files(robot: RobotModel) -> dict[str, str]:
+    """The robot description and the model files it names (for result.json)."""
+    from .paths import resolve
+
+    spec = robot.spec
+    files = {"description": str(robot.spec_path)}
+    for part in ("arm", "hand"):
+        for key in ("urdf", "srdf", "collision"):
+            if key in spec.get(part, {}):
+                files[f"{part}_{key}"] = str(resolve(spec[part][key], robot.spec_path.parent))
+    if "srdf" in spec:
+        files["srdf"] = str(resolve(spec["srdf"], robot.spec_path.parent))
+    return files
+
+
+def build_setup(cfg: RunConfig) -> Setup:
+    robot = load_robot(cfg.robot.description)
+    scene = cfg.scene.build()
+    checker = CollisionChecker(robot, scene)
+    si = make_space_information(robot, checker, resolution=collision_resolution(robot, cfg.planner.collision_step))
+    return Setup(robot, scene, checker, si, RigidHand(robot))
+
+
+def start_configuration(cfg: RunConfig, setup: Setup) -> np.ndarray:
+    robot = setup.robot
+    q = np.array(cfg.robot.start) if cfg.robot.start is not None else robot.q_start[robot.arm_idx_q]
+    if not setup.checker.is_valid_arm(q):
+        raise ConfigError("robot.start", "the start configuration is in collision or outside the joint limits")
+    return q
+
+
+def sample_belief(cfg: RunConfig, scene: Scene) -> PoseBelief:
+    return PoseBelief.sample(scene.object_pose, cfg.belief, generator(cfg.seed, STREAM_BELIEF))
+
+
+def make_problem(cfg: RunConfig, setup: Setup, belief: PoseBelief, q_root: np.ndarray, q_goal: np.ndarray) -> PlanningProblem:
+    robot = setup.robot
+    return PlanningProblem(robot, setup.scene, belief, cfg.observation, q_root, q_goal, robot.q_hand_open)
+
+
+def problem_definition(si: ob.SpaceInformation, q_root: np.ndarray, q_goal: np.ndarray, objective: ob.OptimizationObjective) -> ob.ProblemDefinition:
+    space = si.getStateSpace()
+    s, g = space.allocState(), space.allocState()
+    for i, (a, b) in enumerate(zip(q_root, q_goal)):
+        s[i], g[i] = float(a), float(b)
+    pdef = ob.ProblemDefinition(si)
+    pdef.setStartAndGoalStates(s, g)
+    pdef.setOptimizationObjective(objective)
+    return pdef
+
+
+def evaluate_path(evaluator: InformationGainObjective, path: np.ndarray) -> PathEvaluation:
+    """J per edge, the information-objective edge costs and the particle coverage of ``path``."""
+    problem = evaluator.problem
+    terms = [evaluator.edge_terms(a, b) for a, b in zip(path[:-1], path[1:])]
+    dense = [path[:1]]
+    for a, b in zip(path[:-1], path[1:]):
+        dense.append(evaluator.waypoints(a, b)[1:])
+    dense_q = np.concatenate(dense) if len(path) else np.zeros((0, evaluator.n))
+    pos, rot = evaluator.hand.palm_batch(dense_q)
+    centres = evaluator.hand.sensor_centres(pos, rot)
+    belief = problem.belief
+    d = sensor_object_distances(centres, evaluator.hand.sensor_radii, belief.rotations, belief.translations, problem.scene.object_shape)
+    touched = (d <= problem.observation.d_max).any(axis=(0, 1)) if len(dense_q) else np.zeros(belief.k, bool)
+    coverage = float(touched[1:].mean()) if belief.k > 1 else 0.0
+    return PathEvaluation(
+        dense=dense_q,
+        J_edges=np.array([t.J for t in terms]),
+        edge_costs=np.array([t.cost for t in terms]),
+        d_bound=np.array([t.d_bound for t in terms]),
+        coverage=coverage,
+        touched=touched,
+        joint_length=float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if len(path) > 1 else 0.0,
+        palm_length=float(np.linalg.norm(np.diff(pos, axis=0), axis=1).sum()) if len(pos) > 1 else 0.0,
+    )
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """Everything a run produced (``results.py`` turns it into result.json)."""
+
+    config: RunConfig
+    setup: Setup
+    belief: PoseBelief
+    q_root: np.ndarray
+    q_goal: np.ndarray
+    grasp_candidates: list
+    plan: PlanResult
+    evaluation: PathEvaluation | None
+    closure: Any | None
+    objective_terms: dict[str, float]
+    timing: dict[str, float]
+
+
+def run(cfg: RunConfig, setup: Setup | None = None) -> RunOutcome:
+    """Plan one reach-to-grasp for ``cfg`` (OMPL's RNG must already be seeded)."""
+    timing: dict[str, float] = {}
+    t0 = time.perf_counter()
+    setup = setup or build_setup(cfg)
+    timing["setup"] = time.perf_counter() - t0
+    q_root = start_configuration(cfg, setup)
+    belief = sample_belief(cfg, setup.scene)
+    t1 = time.perf_counter()
+    candidates = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, STREAM_GRASP), q_root)
+    q_goal = np.asarray(candidates[0].q_arm, dtype=float)
+    timing["goal_ik"] = time.perf_counter() - t1
+    problem = make_problem(cfg, setup, belief, q_root, q_goal)
+    objective = make_objective(cfg.objective, setup.si, problem, cfg.weights)
+    pdef = problem_definition(setup.si, q_root, q_goal, objective)
+    plan = solve(setup.si, pdef, cfg.planner, cfg.objective)
+    timing["planning"] = plan.planning_time
+    evaluation, closure, terms = None, None, {}
+    if plan.status != "failed":
+        evaluator = objective if isinstance(objective, InformationGainObjective) and objective.information else InformationGainObjective(setup.si, problem, cfg.weights)
+        evaluation = evaluate_path(evaluator, plan.path)
+        terms = {
+            "information_cost": float(evaluation.edge_costs.sum()),
+            "d_bound_sum": float(evaluation.d_bound.sum()),
+            "J_mean": float(evaluation.J_edges.mean()) if len(evaluation.J_edges) else 1.0,
+            "J_min": float(evaluation.J_edges.min()) if len(evaluation.J_edges) else 1.0,
+        }
+        t2 = time.perf_counter()
+        if plan.status == "exact":
+            closure = close_fingers(setup.robot, setup.scene.object_pose, setup.scene.object_shape, plan.path[-1], cfg.grasp)
+        timing["finger_closing"] = time.perf_counter() - t2
+    timing["total"] = time.perf_counter() - t0
+    return RunOutcome(cfg, setup, belief, q_root, q_goal, candidates, plan, evaluation, closure, terms, timing)
