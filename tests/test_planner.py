@@ -1,0 +1,104 @@
+"""OMPL's PRM / PRM* with the Python information objective: no hang, valid paths, anytime, repeatable."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ompl_infograsp.errors import ConfigError
+from ompl_infograsp.planner import PLANNER_TYPES, PlannerSpec, planner_parameters
+
+ROOT = Path(__file__).resolve().parents[1]
+X_CONFIG = ROOT / "configs" / "x_uncertainty.yaml"
+SOLVE = Path(__file__).with_name("solve_once.py")
+
+
+def solve_in_subprocess(*args: str, timeout: float = 60.0) -> dict:
+    """One query in a fresh process; a hang is a test failure (TimeoutExpired), not a stuck suite."""
+    proc = subprocess.run(
+        [sys.executable, str(SOLVE), str(X_CONFIG), *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(proc.stdout.strip().splitlines()[0])
+
+
+def check_path(r: dict) -> None:
+    path = np.array(r["path"])
+    assert r["status"] in ("exact", "approximate"), r["status"]
+    assert np.allclose(path[0], r["root"]), "path must start at the root"
+    if r["status"] == "exact":
+        assert np.allclose(path[-1], r["goal"]), "an exact path ends at the goal"
+    assert r["fine_valid"], "path collides when re-checked at 0.005 rad"
+
+
+@pytest.mark.parametrize("planner", ["PRM", "PRMstar"])
+def test_watchdog_no_hang_30_solves(planner: str) -> None:
+    budgets = np.geomspace(0.01, 1.0, 30)
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        results = list(
+            pool.map(
+                lambda t: solve_in_subprocess("--planner", planner, "--time", f"{t:.4f}", "--no-milestones", "--seed", "7"),
+                budgets,
+            )
+        )
+    for r in results:
+        check_path(r)
+    # budgets of 0.3 s and more connect root and goal on this scene
+    assert sum(r["status"] == "exact" for r in results[-8:]) == 8
+
+
+def test_prmstar_cost_does_not_increase_with_budget() -> None:
+    costs = [solve_in_subprocess("--planner", "PRMstar", "--milestones", str(m), "--seed", "3")["cost"] for m in (150, 300, 600)]
+    assert all(c is not None for c in costs)
+    assert costs[0] >= costs[1] - 1e-9 >= costs[2] - 2e-9, costs
+
+
+def test_same_seed_same_waypoints_in_fresh_processes() -> None:
+    a = solve_in_subprocess("--planner", "PRMstar", "--milestones", "200", "--seed", "11")
+    b = solve_in_subprocess("--planner", "PRMstar", "--milestones", "200", "--seed", "11")
+    assert a["status"] == "exact"
+    assert a["path"] == b["path"]
+    c = solve_in_subprocess("--planner", "PRMstar", "--milestones", "200", "--seed", "12")
+    assert c["path"] != a["path"]
+
+
+def test_path_cost_equals_sum_of_objective_edge_costs() -> None:
+    r = solve_in_subprocess("--planner", "PRMstar", "--milestones", "200", "--seed", "5")
+    assert r["cost"] == pytest.approx(r["edge_cost_sum"], rel=1e-9)
+
+
+@pytest.mark.parametrize("planner", ["RRTstar", "InformedRRTstar", "BITstar", "FMT"])
+def test_other_optimizing_planners_by_name(planner: str) -> None:
+    r = solve_in_subprocess("--planner", planner, "--time", "1.5", "--no-milestones", "--seed", "2")
+    assert r["milestones"] > 0
+    if r["status"] != "failed":
+        check_path(r)
+
+
+def test_spec_rejects_unknown_planner_and_parameter() -> None:
+    with pytest.raises(ConfigError, match="planner.type") as e:
+        PlannerSpec(type="geometric::LazyPRM")
+    assert "geometric::PRMstar" in str(e.value)
+    with pytest.raises(ConfigError, match="planner.range") as e:
+        PlannerSpec(type="geometric::PRMstar", params={"range": 0.3})
+    assert "max_nearest_neighbors" in str(e.value)
+    with pytest.raises(ConfigError, match="planner.time"):
+        PlannerSpec(time=0)
+    with pytest.raises(ConfigError, match="planner.max_milestones"):
+        PlannerSpec(max_milestones=0)
+
+
+def test_parameters_map_to_setters() -> None:
+    assert planner_parameters("RRTstar")["range"] == "setRange"
+    assert planner_parameters("PRM")["max_nearest_neighbors"] == "setMaxNearestNeighbors"
+    assert planner_parameters("BITstar")["samples_per_batch"] == "setSamplesPerBatch"
+    assert set(PLANNER_TYPES) >= {"PRM", "PRMstar", "RRTstar", "InformedRRTstar", "BITstar", "FMT"}
