@@ -156,7 +156,8 @@ class FingerClosure:
     touches the object (tip sensor within ``contact_tolerance``), ``link_contact[i]`` if any of
     its links does; ``tip_distances[i]`` is the fingertip sensor's signed distance [m] (closed
     form, distances.py); ``contact_link[i]`` names the link finger i stopped on (or "").
-    ``max_penetration`` [m] >= 0 is the deepest penetration of any hand link (coal).
+    ``max_penetration`` [m] >= 0 is the deepest penetration of any hand link (coal);
+    ``searches[i]`` counts finger i's 1-D searches (2+ when its distal joints kept flexing).
     """
 
     q: np.ndarray                       # (21,) full configuration
@@ -166,6 +167,7 @@ class FingerClosure:
     contact_link: tuple[str, ...]
     tip_distances: np.ndarray           # (F,)
     max_penetration: float
+    searches: tuple[int, ...] = ()      # 1-D closing searches per finger (> 1: distal re-flexing)
 
     @property
     def n_tip_contacts(self) -> int:
@@ -492,7 +494,7 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
         pos = geo.data.oMf[sensor_fids[k]].translation
         return float(sensor_object_distances(pos[None, None], radii[k:k + 1], rot, tr, cylinder)[0, 0, 0])
 
-    fingers, contact, link_contact, contact_link, tips = [], [], [], [], []
+    fingers, contact, link_contact, contact_link, tips, searches = [], [], [], [], [], []
     for f, qidx, geoms, tip in groups:
         qidx_a = np.array(qidx)
         # geometry -> position of its joint in the finger chain
@@ -501,15 +503,19 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
         others = {g: [o for o in pair_map.get(g, []) if o in hand_set and o not in geoms] for g in geoms}
         distal = max(chain_pos.values()) if chain_pos else len(qidx) - 1
 
-        def evaluate(qq: np.ndarray) -> tuple[float, int, bool, str]:
-            """(min distance, chain position of the closest link, closest is the object?, what)."""
+        def evaluate(qq: np.ndarray, first: int = 0, allow: float = 0.0) -> tuple[float, int, bool, str]:
+            """(min distance, chain position of the closest link, closest is the object?, what)
+            over the links moved by the joints at chain positions >= ``first``; link-object
+            distances are offset by the penetration allowance ``allow`` (tip sensor: none)."""
             q_full = q.copy()
             q_full[qidx_a] = qq
             geo.update(q_full)
             pin.updateFramePlacements(geo.model, geo.data)
             best, pos, on_obj, what = math.inf, -1, True, ""
             for g in geoms:
-                d = geo.object_distance(g)
+                if chain_pos[g] < first:          # locked link: it does not move any more
+                    continue
+                d = geo.object_distance(g) + allow
                 if d < best:
                     best, pos, on_obj, what = d, chain_pos[g], True, robot.geometry_link[g]
                 for o in others[g]:
@@ -524,6 +530,8 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
         start = 0
         touched_link = ""
         any_contact = False
+        n_search = 0
+        allow = 0.0
         while start < len(qidx):
             active = qidx_a[start:]
             q_from = q[qidx_a].copy()
@@ -532,17 +540,19 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
             if np.allclose(target, q_from):
                 break
 
+            n_search += 1
+
             def at(s: float) -> np.ndarray:
                 return q_from + s * (target - q_from)
 
             s_lo, hit = 0.0, None
-            d0 = evaluate(at(0.0))[0]
+            d0 = evaluate(at(0.0), start, allow)[0]
             if d0 <= 0:
                 hit = 0.0
             else:
                 for i in range(1, opt.close_steps + 1):
                     s = i / opt.close_steps
-                    d = evaluate(at(s))[0]
+                    d = evaluate(at(s), start, allow)[0]
                     if d <= 0:
                         hit = s
                         break
@@ -553,22 +563,33 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
             s_hi = hit
             if s_hi > 0:
                 for _ in range(60):
-                    d_lo = evaluate(at(s_lo))[0]
+                    d_lo = evaluate(at(s_lo), start, allow)[0]
                     if d_lo < opt.contact_tolerance:
                         break
                     mid = 0.5 * (s_lo + s_hi)
-                    d = evaluate(at(mid))[0]
+                    d = evaluate(at(mid), start, allow)[0]
                     if d <= 0:
                         s_hi = mid
                     else:
                         s_lo = mid
             q[qidx_a] = at(s_lo)
-            _, pos, on_obj, what = evaluate(at(s_lo))
+            _, pos, on_obj, what = evaluate(at(s_lo), start, allow)
             any_contact = any_contact or on_obj
             touched_link = what if on_obj else f"blocked by {what}"
             if pos >= distal:
+                # The distal link touches with its side but the tip sensor does not: keep
+                # flexing the distal joint alone, letting links sink up to 90 % of
+                # max_penetration, until the tip touches (third 1-D search, once).
+                q_full = q.copy()
+                geo.update(q_full)
+                pin.updateFramePlacements(geo.model, geo.data)
+                if (on_obj and allow == 0.0 and opt.max_penetration > 0
+                        and tip_distance(tip) >= opt.contact_tolerance):
+                    allow = 0.9 * opt.max_penetration
+                    start = distal
+                    continue
                 break
-            start = pos + 1
+            start = max(start, pos) + 1          # strictly increasing: terminates
         q_full = q.copy()
         geo.update(q_full)
         pin.updateFramePlacements(geo.model, geo.data)
@@ -578,10 +599,12 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
         contact.append(bool(dt < opt.contact_tolerance + 1e-9))
         link_contact.append(bool(any_contact))
         contact_link.append(touched_link)
+        searches.append(n_search)
 
     geo.update(q)
     pen = 0.0
     for g in geo.hand_geoms:
         pen = max(pen, -geo.object_distance(g))
     return FingerClosure(q.copy(), tuple(fingers), tuple(contact), tuple(link_contact),
-                         tuple(contact_link), np.array(tips), float(max(0.0, pen)))
+                         tuple(contact_link), np.array(tips), float(max(0.0, pen)),
+                         tuple(searches))

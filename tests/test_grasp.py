@@ -191,3 +191,21 @@ def test_unreachable_object_raises(robot, scene):
                       np.random.default_rng(0))
     assert e.value.key == "scene.object"
     assert "no collision-free pre-grasp" in str(e.value)
+
+
+def test_close_fingers_wraps_distal_joints(robot, candidates):
+    """A thin cylinder near the finger roots: the proximal links touch first, so the distal
+    joints must keep flexing (second/third 1-D search) until the tips touch, within 1 mm."""
+    c = candidates[0]
+    palm = robot.frame_placement(robot.full_q(c.q_arm), robot.palm_frame)
+    pose = pin.SE3(palm.rotation @ pin.rpy.rpyToMatrix(math.pi / 2, 0.0, 0.0),
+                   palm.translation + palm.rotation @ np.array([0.065, 0.0, 0.035]))
+    from ompl_infograsp.scene import Cylinder
+    cyl = Cylinder(0.02, 0.2)
+    fc = close_fingers(robot, pose, cyl, c.q_arm, GraspOptions())
+    assert max(fc.searches) >= 2
+    assert np.sum(np.abs(fc.tip_distances) < 2e-3) >= 3, fc.tip_distances
+    sc = Scene(default_scene().table_shape, default_scene().table_pose, cyl, pose)
+    dc = _coal_hand_distances(robot, fc.q, sc)
+    assert min(dc.values()) > -1e-3, dc
+    assert fc.max_penetration <= 1e-3
