@@ -18,7 +18,7 @@ from .belief import PoseBelief
 from .collision import CollisionChecker
 from .config import RunConfig
 from .distances import sensor_object_distances
-from .errors import ConfigError
+from .errors import ConfigError, ModelError
 from .grasp import close_fingers, find_pregrasp
 from .hand_kinematics import RigidHand
 from .objective import InformationGainObjective, make_objective
@@ -81,7 +81,10 @@ def model_files(robot: RobotModel) -> dict[str, str]:
 
 
 def build_setup(cfg: RunConfig) -> Setup:
-    robot = load_robot(cfg.robot.description)
+    try:
+        robot = load_robot(cfg.robot.description)
+    except ModelError as exc:
+        raise ConfigError("robot.description", str(exc)) from None
     scene = cfg.scene.build()
     checker = CollisionChecker(robot, scene)
     si = make_space_information(robot, checker, resolution=collision_resolution(robot, cfg.planner.collision_step))

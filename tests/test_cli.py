@@ -1,0 +1,128 @@
+"""The ``ompl-infograsp plan`` command end to end, and its handling of bad input (exit 2)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+X = ROOT / "configs" / "x_uncertainty.yaml"
+
+
+def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "ompl_infograsp", *args], capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory) -> tuple[Path, dict]:
+    out = tmp_path_factory.mktemp("run") / "x"
+    raw = yaml.safe_load(X.read_text())
+    raw["planner"]["max_milestones"] = 250
+    cfg = out.parent / "x.yaml"
+    cfg.write_text(yaml.safe_dump(raw))
+    p = cli("plan", str(cfg), "--out", str(out), "--seed", "3")
+    assert p.returncode == 0, p.stderr[-3000:]
+    return out, json.loads((out / "result.json").read_text())
+
+
+def test_result_json_is_self_describing(planned):
+    out, r = planned
+    assert r["status"] == "exact"
+    assert r["config"]["seed"] == 3 and r["config"]["planner"]["max_milestones"] == 250
+    nq = r["robot"]["nq"]
+    assert nq == 21 and len(r["joint_names"]) == 21
+    q = np.array(r["path"]["q"])
+    assert q.shape[1] == 21 and len(q) >= 2
+    assert np.allclose(q[0, :6], r["path"]["root_arm"]) and np.allclose(q[-1, :6], r["path"]["goal_arm"])
+    assert len(r["grasp"]["q"]) == 21
+    assert len(r["particles"]) == 32 and all(len(p) == 7 for p in r["particles"])
+    assert np.allclose(r["particles"][0][:3], r["config"]["scene"]["object"]["position"])
+    assert r["object"]["radius"] == 0.04 and r["observation"]["d_max"] == 0.05
+    names = [s["name"] for s in r["sensors"]]
+    assert {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "little_tip"} <= set(names)
+    sp = np.array(r["sensor_positions"])
+    assert sp.shape == (len(q) + 1, len(names), 3)  # reach waypoints, then the closed grasp
+    assert len(r["palm_positions"]) == len(q) + 1
+    j = np.array(r["J_along_path"])
+    assert len(j) == len(r["path"]["milestones_arm"]) - 1 and np.all((j > 0) & (j <= 1))
+    assert 0.0 <= r["metrics"]["particle_coverage"] <= 1.0
+    assert r["objective"]["name"] == "information" and r["objective"]["cost"] > 0
+    for f in ("result.json", "trajectory.csv", "figure.png", "view.html"):
+        assert (out / f).stat().st_size > 0, f
+    rows = (out / "trajectory.csv").read_text().splitlines()
+    assert len(rows) == len(q) + 2 and rows[0].startswith("index,")
+
+
+def test_rerun_replaces_folder_and_leaves_no_temporaries(planned):
+    out, _ = planned
+    leftovers = [p.name for p in out.parent.iterdir() if p.name.startswith(".")]
+    assert leftovers == []
+
+
+BAD = [
+    ("belief.k", {"belief": {"k": 0}}),
+    ("belief.std", {"belief": {"std": [-0.01, 0.0, 0.0]}}),
+    ("belief.std", {"belief": {"std": [0.01, 0.0]}}),
+    ("belief.std[0]", {"belief": {"std": [".nan", 0.0, 0.0]}}),
+    ("observation.d_max", {"observation": {"d_max": 0.0}}),
+    ("observation.lambda", {"observation": {"lambda": -1.0}}),
+    ("observation.eta", {"observation": {"eta": "big"}}),
+    ("planner.type", {"planner": {"type": "geometric::Nope"}}),
+    ("planner.time", {"planner": {"time": -1}}),
+    ("planner.range", {"planner": {"type": "geometric::PRM", "range": 0.2}}),
+    ("objective.name", {"objective": {"name": "magic"}}),
+    ("objective.beta", {"objective": {"beta": -2}}),
+    ("robot.description", {"robot": {"description": "no_such_robot"}}),
+    ("scene.object.radius", {"scene": {"object": {"radius": 0}}}),
+    ("scene.object", {"scene": {"object": {"position": [3.0, 0.0, 0.1]}}}),
+    ("robot.start", {"robot": {"start": [0.0, 0.6, 0.0, 0.0, 0.0, 0.0]}}),
+    ("belief.colour", {"belief": {"colour": "blue"}}),
+    ("seed", {"seed": "one"}),
+    ("scene.object.shape", {"scene": {"object": {"shape": "torus"}}}),
+]
+
+
+def _merge(base: dict, patch: dict) -> dict:
+    out = dict(base)
+    for k, v in patch.items():
+        out[k] = _merge(base.get(k, {}) or {}, v) if isinstance(v, dict) and isinstance(base.get(k), dict) else v
+    return out
+
+
+@pytest.mark.parametrize("key,patch", BAD, ids=[f"{k}-{i}" for i, (k, _) in enumerate(BAD)])
+def test_bad_config_exits_2_naming_the_key(tmp_path, key, patch):
+    raw = _merge(yaml.safe_load(X.read_text()), patch)
+    if key == "belief.std[0]":
+        raw["belief"]["std"][0] = float("nan")
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(yaml.safe_dump(raw))
+    out = tmp_path / "out"
+    p = cli("plan", str(cfg), "--out", str(out))
+    assert p.returncode == 2, (p.returncode, p.stderr[-2000:])
+    lines = [l for l in p.stderr.splitlines() if "leaked" not in l and not l.startswith(" - ") and "nanobind" not in l and "refleaks" not in l]
+    assert len(lines) == 1 and key in lines[0], p.stderr
+    assert "Traceback" not in p.stderr
+    assert not out.exists(), "nothing may be written for bad input"
+
+
+def test_missing_config_file_and_bad_yaml(tmp_path):
+    p = cli("plan", str(tmp_path / "nope.yaml"))
+    assert p.returncode == 2 and "config" in p.stderr and "Traceback" not in p.stderr
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("belief: [unclosed\n")
+    p = cli("plan", str(bad))
+    assert p.returncode == 2 and "not valid YAML" in p.stderr
+
+
+def test_readme_test_command_is_what_ci_runs():
+    readme = (ROOT / "README.md").read_text()
+    ci = (ROOT / ".ci" / "run").read_text()
+    cmd = "python3 -m venv .venv && .venv/bin/pip install -q -e '.[test]' && .venv/bin/python -m pytest"
+    assert cmd in readme and cmd in ci
+    assert "ompl-infograsp plan configs/default.yaml" in readme
