@@ -467,10 +467,13 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
        touches: done. Otherwise lock the joints up to and including that link's joint and
        repeat 1-2 with the joints distal to it only (the "second 1-D search"), so the finger
        wraps until its tip touches or its joints reach their limits.
+    4. If the distal link touches with its side but the tip sensor is still farther than
+       ``contact_tolerance``, flex the distal joint alone once more, with link distances offset by
+       ``0.9 * max_penetration``, until the tip touches (links then sink < 1 mm).
 
     Returns a :class:`FingerClosure`; ``max_penetration`` is checked with coal over every hand
-    capsule (and the palm) and is ~0 by construction (always < ``options.max_penetration``
-    unless the pre-grasp itself already penetrates).
+    capsule (and the palm): 0 after steps 1-3, < 0.9 ``max_penetration`` after step 4 (unless
+    the pre-grasp itself already penetrates).
     """
     opt = options or GraspOptions()
     geo = _FingerGeometry(robot, scene_object_pose, cylinder)
