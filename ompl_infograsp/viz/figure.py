@@ -11,6 +11,8 @@ result dict (:func:`read_view_data`), quaternions and cylinder meshes, and the a
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import math
 import os
 import tempfile
@@ -224,9 +226,11 @@ def atomic_write(path: Path, write: Callable[[Path], None]) -> Path:
 # --------------------------------------------------------------------------------------------
 
 
-def _view_bounds(data: ViewData, margin: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
-    """Lower/upper corners of the region worth showing: traces, particles and their extent."""
-    pts = [data.sensor_positions.reshape(-1, 3), data.particles[:, :3]]
+def view_bounds(data: ViewData, margin: float = 0.05, extra: Sequence[np.ndarray] = (),
+                table_drop: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Lower/upper corners of the region worth showing: traces, particles and their extent, plus
+    ``extra`` points (e.g. the robot's meshes); the table top (less ``table_drop``) stays in view."""
+    pts = [data.sensor_positions.reshape(-1, 3), data.particles[:, :3], *[np.reshape(e, (-1, 3)) for e in extra]]
     if data.palm_positions is not None:
         pts.append(data.palm_positions)
     allp = np.concatenate(pts)
@@ -235,7 +239,7 @@ def _view_bounds(data: ViewData, margin: float = 0.05) -> tuple[np.ndarray, np.n
     hi = np.maximum(allp.max(0), data.particles[:, :3].max(0) + ext) + margin
     if data.table_size is not None and data.table_position is not None:
         top = data.table_position[2] + data.table_size[2] / 2.0
-        lo[2] = min(lo[2], top)
+        lo[2] = min(lo[2], top - table_drop)
     return lo, hi
 
 
@@ -352,7 +356,7 @@ def render_figure(result: Mapping[str, Any], path: Path, *, dpi: int = 110,
     if max_particles is not None and len(others) > max_particles:
         keep = np.linspace(0, len(others) - 1, max_particles).round().astype(int)
         others = others[keep]
-    lo, hi = _view_bounds(data)
+    lo, hi = view_bounds(data)
     clo, chi = _equal_limits(lo, hi)
     traces = _traces(data)
     p1 = particles[0]

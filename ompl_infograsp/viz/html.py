@@ -25,6 +25,7 @@ from .figure import (
     ViewData,
     _traces,
     atomic_write,
+    view_bounds,
     quat_to_matrix,
     read_view_data,
 )
@@ -180,18 +181,7 @@ def _mesh3d(verts: np.ndarray, tris: np.ndarray, **kw: Any) -> Any:
 def _view_bounds(data: ViewData, groups: Mapping[str, tuple[np.ndarray, np.ndarray]],
                  margin: float = 0.08) -> tuple[np.ndarray, np.ndarray]:
     """Corners of the region shown: traces, particles and the robot over the whole path."""
-    pts = [data.sensor_positions.reshape(-1, 3), data.particles[:, :3]]
-    if data.palm_positions is not None:
-        pts.append(data.palm_positions)
-    pts += [verts.reshape(-1, 3) for verts, _ in groups.values()]
-    allp = np.concatenate(pts)
-    ext = max(data.radius, data.height / 2.0)
-    lo = np.minimum(allp.min(0), data.particles[:, :3].min(0) - ext) - margin
-    hi = np.maximum(allp.max(0), data.particles[:, :3].max(0) + ext) + margin
-    if data.table_size is not None and data.table_position is not None:
-        top = data.table_position[2] + data.table_size[2] / 2.0
-        lo[2] = min(lo[2], top - 0.05)
-    return lo, hi
+    return view_bounds(data, margin, [verts for verts, _ in groups.values()], table_drop=0.05)
 
 
 def frame_indices(n_waypoints: int, max_frames: int) -> np.ndarray:
