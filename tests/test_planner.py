@@ -32,8 +32,12 @@ def solve_in_subprocess(*args: str, timeout: float = 60.0) -> dict:
 
 
 def check_path(r: dict) -> None:
+    """A returned path is valid; "failed" (nothing connected to the root yet) returns none."""
+    assert r["status"] in ("exact", "approximate", "failed"), r["status"]
+    if r["status"] == "failed":
+        assert r["path"] == [] and r["cost"] is None
+        return
     path = np.array(r["path"])
-    assert r["status"] in ("exact", "approximate"), r["status"]
     assert np.allclose(path[0], r["root"]), "path must start at the root"
     if r["status"] == "exact":
         assert np.allclose(path[-1], r["goal"]), "an exact path ends at the goal"
