@@ -335,38 +335,6 @@ def bench_jobs(bench: BenchConfig) -> list[dict[str, Any]]:
 # One run (in its own process)
 
 
-@contextlib.contextmanager
-def _capture_objective(pipeline_module: Any) -> Iterator[list[Any]]:
-    """Record the objective ``pipeline.run`` makes (to read its counters afterwards)."""
-    made: list[Any] = []
-    original = pipeline_module.make_objective
-
-    def recording(*args: Any, **kwargs: Any) -> Any:
-        obj = original(*args, **kwargs)
-        made.append(obj)
-        return obj
-
-    pipeline_module.make_objective = recording
-    try:
-        yield made
-    finally:
-        pipeline_module.make_objective = original
-
-
-def _count_validity_checks(si: Any) -> list[int]:
-    """Wrap ``si``'s validity checker (``make_space_information``'s callable) in a counter."""
-    inner = si._infograsp_validity
-    counter = [0]
-
-    def counting(s: Any) -> bool:
-        counter[0] += 1
-        return inner(s)
-
-    si.setStateValidityChecker(counting)
-    si._infograsp_counting_validity = counting  # keep the callable alive with si
-    return counter
-
-
 def bench_job(scenario: str, planner: str, objective: str, run: int, seed: int, raw: Mapping[str, Any]) -> dict[str, Any]:
     """Plan one run of the bench in this process (OMPL seeded here, once) and return its metrics.
 
@@ -380,11 +348,10 @@ def bench_job(scenario: str, planner: str, objective: str, run: int, seed: int, 
     quiet_ompl()
     seed_ompl(cfg.seed)
     setup = pipeline.build_setup(cfg)
-    checks = _count_validity_checks(setup.si)
-    with _capture_objective(pipeline) as made:
-        outcome = pipeline.run(cfg, setup)
+    outcome = pipeline.run(cfg, setup)
     plan, ev, terms = outcome.plan, outcome.evaluation, outcome.objective_terms
-    calls = getattr(made[0], "motion_cost_calls", None) if made else None
+    checks = setup.si._infograsp_validity.calls
+    calls = getattr(outcome.objective, "motion_cost_calls", None)
     has_path = plan.status != "failed"
     return {
         "time": float(plan.planning_time),
@@ -402,7 +369,7 @@ def bench_job(scenario: str, planner: str, objective: str, run: int, seed: int, 
         "solution segments": max(len(plan.path) - 1, 0) if has_path else None,
         "graph states": int(plan.milestones),
         "graph motions": int(plan.edges),
-        "collision checks": int(checks[0]),
+        "collision checks": int(checks),
         "motion cost calls": int(calls) if calls is not None else None,
         "seed": int(seed),
         "error": None,

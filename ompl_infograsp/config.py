@@ -175,6 +175,7 @@ class RunConfig:
                 "max_milestones": self.planner.max_milestones,
                 "simplify": self.planner.simplify,
                 "collision_step": self.planner.collision_step,
+                "max_edge": self.planner.max_edge,
                 **self.planner.params,
             },
             "grasp": _dataclass_dict(self.grasp),
@@ -250,7 +251,7 @@ def parse_config(raw: Any) -> RunConfig:
     ptype = p_raw.pop("type", "geometric::PRMstar")
     if not isinstance(ptype, str):
         raise ConfigError("planner.type", f"must be a string like geometric::PRMstar, got {ptype!r}")
-    spec_kwargs = {k: p_raw.pop(k) for k in ("time", "max_milestones", "simplify", "collision_step") if k in p_raw}
+    spec_kwargs = {k: p_raw.pop(k) for k in ("time", "max_milestones", "simplify", "collision_step", "max_edge") if k in p_raw}
     if "max_milestones" not in spec_kwargs:
         spec_kwargs["max_milestones"] = 1000
     planner = PlannerSpec(type=ptype, params=p_raw, **spec_kwargs)
@@ -288,7 +289,7 @@ def apply_overrides(
         p["type"] = ptype
         name = ptype.split("::", 1)[1]
         if name in PLANNER_TYPES:
-            valid = set(planner_parameters(name)) | {"type", "time", "max_milestones", "simplify", "collision_step"}
+            valid = set(planner_parameters(name)) | {"type", "time", "max_milestones", "simplify", "collision_step", "max_edge"}
             p = {k: v for k, v in p.items() if k in valid}
         raw["planner"] = p
     if objective is not None:

@@ -87,7 +87,9 @@ def build_setup(cfg: RunConfig) -> Setup:
         raise ConfigError("robot.description", str(exc)) from None
     scene = cfg.scene.build()
     checker = CollisionChecker(robot, scene)
-    si = make_space_information(robot, checker, resolution=collision_resolution(robot, cfg.planner.collision_step))
+    si = make_space_information(
+        robot, checker, resolution=collision_resolution(robot, cfg.planner.collision_step), max_edge=cfg.planner.max_edge
+    )
     return Setup(robot, scene, checker, si, RigidHand(robot))
 
 
@@ -158,6 +160,7 @@ class RunOutcome:
     plan: PlanResult
     evaluation: PathEvaluation | None
     closure: Any | None
+    objective: ob.OptimizationObjective
     objective_terms: dict[str, float]
     timing: dict[str, float]
 
@@ -194,4 +197,4 @@ def run(cfg: RunConfig, setup: Setup | None = None) -> RunOutcome:
             closure = close_fingers(setup.robot, setup.scene.object_pose, setup.scene.object_shape, plan.path[-1], cfg.grasp)
         timing["finger_closing"] = time.perf_counter() - t2
     timing["total"] = time.perf_counter() - t0
-    return RunOutcome(cfg, setup, belief, q_root, q_goal, candidates, plan, evaluation, closure, terms, timing)
+    return RunOutcome(cfg, setup, belief, q_root, q_goal, candidates, plan, evaluation, closure, objective, terms, timing)

@@ -80,7 +80,9 @@ class PlannerSpec:
     ``type``: ``geometric::<name>`` with name in :data:`PLANNER_TYPES`. ``time`` [s]: budget.
     ``max_milestones``: PRM/PRM* stop growing the roadmap at this many milestones (the repeatable
     budget). ``collision_step`` [rad]: the largest joint step between collision checks along a
-    motion (OMPL's validity checking resolution). ``simplify``: OMPL path simplification after planning (off by default: shortcutting
+    motion (OMPL's validity checking resolution). ``max_edge`` [rad]: the longest motion (joint
+    distance) the roadmap may connect -- the paper's "neighbouring nodes within a given
+    threshold"; ``None``: no limit. ``simplify``: OMPL path simplification after planning (off by default: shortcutting
     would erase the exploratory sweep). ``params``: flat planner parameters.
     """
 
@@ -90,6 +92,7 @@ class PlannerSpec:
     simplify: bool = False
     params: Mapping[str, Any] = field(default_factory=dict)
     collision_step: float = 0.03
+    max_edge: float | None = None
 
     def __post_init__(self) -> None:
         name = self.name
@@ -105,6 +108,9 @@ class PlannerSpec:
         c = self.collision_step
         if isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c) or not 0 < c <= 0.5:
             raise ConfigError("planner.collision_step", f"must be a joint step in (0, 0.5] rad, got {c!r}")
+        e = self.max_edge
+        if e is not None and (isinstance(e, bool) or not isinstance(e, (int, float)) or not math.isfinite(e) or e <= 0):
+            raise ConfigError("planner.max_edge", f"must be a positive joint distance [rad] or null, got {e!r}")
         if not isinstance(self.simplify, bool):
             raise ConfigError("planner.simplify", f"must be true or false, got {self.simplify!r}")
         valid_params = planner_parameters(name)
