@@ -4,6 +4,8 @@ name: x_uncertainty
 seed: 1
 robot:
   description: ur5_fivefinger
+  # hand 25 cm behind and 12 cm above the pre-grasp, same orientation (IK continuation)
+  start: [-1.0623, -2.1747, 2.4973, -0.3225, 1.2939, 0.0]
 scene:
   table: {size: [1.0, 1.2, 0.05], position: [0.7, 0.0, -0.025]}
   object: {shape: cylinder, radius: 0.04, height: 0.2, position: [0.5, 0.1, 0.1], rpy: [0.0, 0.0, 0.0]}
@@ -12,7 +14,9 @@ belief:
   std: [0.04, 0.0025, 0.0]
   axes_yaw: 0.0
   yaw_std: 0.0
-observation: {eta: 1.0, lambda: 50.0, d_max: 0.05, noise_std: 0.1}
+# d_max < the pre-grasp stand-off: at the goal no sensor is in range of p^1, so J rewards the
+# approach itself, not merely arriving.
+observation: {eta: 1.0, lambda: 100.0, d_max: 0.015, noise_std: 0.1}
 objective:
   name: information
   alpha: 1.0
@@ -21,8 +25,10 @@ objective:
   delta: 1.0
 planner:
   type: geometric::PRMstar
-  time: 120.0
-  max_milestones: 1000
+  time: 60.0
+  max_milestones: 2000
+  max_edge: 0.4            # the paper's neighbour threshold [rad]
+  bounds_margin: 0.4       # sample the root-goal joint box widened by this [rad]
   simplify: false
-grasp: {standoff: 0.02, candidates: 8}
+grasp: {standoff: 0.05, approach_yaw: 0.7854, candidates: 2}   # side grasp from 45 deg
 output: {dir: out/x_uncertainty, figure: true, html: true}

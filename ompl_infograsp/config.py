@@ -176,6 +176,7 @@ class RunConfig:
                 "simplify": self.planner.simplify,
                 "collision_step": self.planner.collision_step,
                 "max_edge": self.planner.max_edge,
+                "bounds_margin": self.planner.bounds_margin,
                 **self.planner.params,
             },
             "grasp": _dataclass_dict(self.grasp),
@@ -251,7 +252,7 @@ def parse_config(raw: Any) -> RunConfig:
     ptype = p_raw.pop("type", "geometric::PRMstar")
     if not isinstance(ptype, str):
         raise ConfigError("planner.type", f"must be a string like geometric::PRMstar, got {ptype!r}")
-    spec_kwargs = {k: p_raw.pop(k) for k in ("time", "max_milestones", "simplify", "collision_step", "max_edge") if k in p_raw}
+    spec_kwargs = {k: p_raw.pop(k) for k in ("time", "max_milestones", "simplify", "collision_step", "max_edge", "bounds_margin") if k in p_raw}
     if "max_milestones" not in spec_kwargs:
         spec_kwargs["max_milestones"] = 1000
     planner = PlannerSpec(type=ptype, params=p_raw, **spec_kwargs)
@@ -289,7 +290,7 @@ def apply_overrides(
         p["type"] = ptype
         name = ptype.split("::", 1)[1]
         if name in PLANNER_TYPES:
-            valid = set(planner_parameters(name)) | {"type", "time", "max_milestones", "simplify", "collision_step", "max_edge"}
+            valid = set(planner_parameters(name)) | {"type", "time", "max_milestones", "simplify", "collision_step", "max_edge", "bounds_margin"}
             p = {k: v for k, v in p.items() if k in valid}
         raw["planner"] = p
     if objective is not None:

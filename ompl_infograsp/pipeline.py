@@ -58,11 +58,20 @@ class Setup:
     hand: RigidHand
 
 
-def collision_resolution(robot: RobotModel, step: float) -> float:
-    """OMPL's validity-checking resolution (a fraction of the space's extent) for a joint step."""
+def joint_box(robot: RobotModel, q_root: np.ndarray | None = None, q_goal: np.ndarray | None = None, margin: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Sampling bounds: the arm's limits within [-pi, pi], or the root-goal box widened by ``margin``."""
     lo = np.maximum(robot.arm_lower, -np.pi)
     hi = np.minimum(robot.arm_upper, np.pi)
-    return float(step / np.linalg.norm(hi - lo))
+    if margin is not None and q_root is not None and q_goal is not None:
+        lo = np.maximum(lo, np.minimum(q_root, q_goal) - margin)
+        hi = np.minimum(hi, np.maximum(q_root, q_goal) + margin)
+    return lo, hi
+
+
+def space_information(cfg: RunConfig, robot: RobotModel, checker: CollisionChecker, lo: np.ndarray, hi: np.ndarray) -> ob.SpaceInformation:
+    """OMPL's SpaceInformation on the box [lo, hi], checking motions every ``collision_step`` rad."""
+    resolution = float(cfg.planner.collision_step / np.linalg.norm(hi - lo))
+    return make_space_information(robot, checker, lo, hi, resolution=min(resolution, 0.5), max_edge=cfg.planner.max_edge)
 
 
 def model_files(robot: RobotModel) -> dict[str, str]:
@@ -87,9 +96,7 @@ def build_setup(cfg: RunConfig) -> Setup:
         raise ConfigError("robot.description", str(exc)) from None
     scene = cfg.scene.build()
     checker = CollisionChecker(robot, scene)
-    si = make_space_information(
-        robot, checker, resolution=collision_resolution(robot, cfg.planner.collision_step), max_edge=cfg.planner.max_edge
-    )
+    si = space_information(cfg, robot, checker, *joint_box(robot))
     return Setup(robot, scene, checker, si, RigidHand(robot))
 
 
@@ -177,6 +184,8 @@ def run(cfg: RunConfig, setup: Setup | None = None) -> RunOutcome:
     candidates = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, STREAM_GRASP), q_root)
     q_goal = np.asarray(candidates[0].q_arm, dtype=float)
     timing["goal_ik"] = time.perf_counter() - t1
+    if cfg.planner.bounds_margin is not None:
+        setup.si = space_information(cfg, setup.robot, setup.checker, *joint_box(setup.robot, q_root, q_goal, cfg.planner.bounds_margin))
     problem = make_problem(cfg, setup, belief, q_root, q_goal)
     objective = make_objective(cfg.objective, setup.si, problem, cfg.weights)
     pdef = problem_definition(setup.si, q_root, q_goal, objective)

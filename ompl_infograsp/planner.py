@@ -57,6 +57,8 @@ ROADMAP_PLANNERS = ("PRM", "PRMstar")
 _NOT_PARAMETERS = {"setup", "setDefaultConnectionStrategy", "setProjectionEvaluator", "setName"}
 #: Milestones grown per growth slice (expansion slices are half of it), as PRM's 2:1 ratio.
 GROW_CHUNK = 64
+#: Termination checks (about one per sampling attempt) after which a growth slice ends.
+SLICE_CHECKS = 4000
 
 
 def _snake(name: str) -> str:
@@ -82,7 +84,8 @@ class PlannerSpec:
     budget). ``collision_step`` [rad]: the largest joint step between collision checks along a
     motion (OMPL's validity checking resolution). ``max_edge`` [rad]: the longest motion (joint
     distance) the roadmap may connect -- the paper's "neighbouring nodes within a given
-    threshold"; ``None``: no limit. ``simplify``: OMPL path simplification after planning (off by default: shortcutting
+    threshold"; ``None``: no limit. ``bounds_margin`` [rad]: sample the roadmap only in the box
+    spanned by root and goal, widened by this margin (``None``: the whole joint range). ``simplify``: OMPL path simplification after planning (off by default: shortcutting
     would erase the exploratory sweep). ``params``: flat planner parameters.
     """
 
@@ -93,6 +96,7 @@ class PlannerSpec:
     params: Mapping[str, Any] = field(default_factory=dict)
     collision_step: float = 0.03
     max_edge: float | None = None
+    bounds_margin: float | None = None
 
     def __post_init__(self) -> None:
         name = self.name
@@ -111,6 +115,9 @@ class PlannerSpec:
         e = self.max_edge
         if e is not None and (isinstance(e, bool) or not isinstance(e, (int, float)) or not math.isfinite(e) or e <= 0):
             raise ConfigError("planner.max_edge", f"must be a positive joint distance [rad] or null, got {e!r}")
+        m2 = self.bounds_margin
+        if m2 is not None and (isinstance(m2, bool) or not isinstance(m2, (int, float)) or not math.isfinite(m2) or m2 <= 0):
+            raise ConfigError("planner.bounds_margin", f"must be a positive joint margin [rad] or null, got {m2!r}")
         if not isinstance(self.simplify, bool):
             raise ConfigError("planner.simplify", f"must be true or false, got {self.simplify!r}")
         valid_params = planner_parameters(name)
@@ -188,9 +195,20 @@ class RoadmapSession:
         while planner.milestoneCount() < cap and time.perf_counter() < deadline:
             chunk = GROW_CHUNK if self._grow else GROW_CHUNK // 2
             target = min(cap, planner.milestoneCount() + chunk)
-            ptc = ob.PlannerTerminationCondition(
-                lambda: planner.milestoneCount() >= target or time.perf_counter() >= deadline
-            )
+            # A slice also ends after a fixed number of termination checks (one per attempt), so
+            # an expansion that cannot add milestones (every bounce motion rejected) cannot stall,
+            # and the sequence of slices stays independent of the clock.
+            checks = [0]
+
+            def done() -> bool:
+                checks[0] += 1
+                return (
+                    planner.milestoneCount() >= target
+                    or checks[0] > SLICE_CHECKS
+                    or time.perf_counter() >= deadline
+                )
+
+            ptc = ob.PlannerTerminationCondition(done)
             if self._grow:
                 planner.growRoadmapPtc(ptc)
             else:
