@@ -18,9 +18,13 @@ mm) sit behind that face, so the palm face is what the cylinder's lateral surfac
 the standoff is measured from ``palm_center`` itself: the palm centre is at ``radius + standoff``
 from the cylinder axis. (The palm *tactile sensor* is a 20 mm sphere centred on that face; it is
 not collision geometry, and at the default 20 mm standoff its surface just reaches the object.)
-The thumb is mounted at the palm's +y (link frame) edge near the wrist and abducted along the
-palm's width: with the cylinder axis along the palm's y, ``flip=False`` puts the palm-frame y
-*down* the cylinder axis, so the thumb points up, away from the table.
+The thumb is opposed: its CMC joint is low on the palm's index side (hand_base +y, palm-frame -y)
+and, open, the straight thumb lies abducted along the palm's width, i.e. along the cylinder axis
+and out of the way of the reach (``flip=False`` puts the palm-frame y *down* the axis, so the open
+thumb points up, away from the table). Closing swings it (CMC first, see :func:`close_fingers`)
+across the palm's inner side at the wrist end, and MCP/IP flexion curls it onto the lateral
+surface on the side opposite the finger tips (about 175 deg apart about the axis on the default
+scene), which is what :func:`ompl_infograsp.grasp_quality.judge_grasp` asks for.
 """
 
 from __future__ import annotations
@@ -447,6 +451,23 @@ def _finger_groups(robot: RobotModel) -> list[tuple[str, list[int], list[int], i
     return out
 
 
+def _has_opposition_joint(robot: RobotModel, qidx: list[int]) -> bool:
+    """True if the finger's first joint turns about an axis not parallel to its second joint's
+    (an opposition joint, the thumb's CMC) rather than flexing in the finger's plane."""
+    if len(qidx) < 2:
+        return False
+    model = robot.model
+    data = model.createData()
+    q = robot.full_q(np.zeros(len(robot.arm_idx_q)))
+    pin.computeJointJacobians(model, data, q)
+    axes = []
+    for iq in qidx[:2]:
+        j = next(k for k in range(1, model.njoints) if int(model.joints[k].idx_q) == iq)
+        w = pin.getJointJacobian(model, data, j, pin.WORLD)[3:, int(model.joints[j].idx_v)]
+        axes.append(w / np.linalg.norm(w))
+    return float(np.linalg.norm(np.cross(axes[0], axes[1]))) > 0.1
+
+
 def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylinder,
                   q_arm: np.ndarray, options: GraspOptions | None = None,
                   q_hand_closed: np.ndarray | None = None) -> FingerClosure:
@@ -457,7 +478,10 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
 
     1. Active joints = all of the finger's joints. Move them along the synergy
        ``q = q_from + s (q_closed - q_from)``, ``s in [0, 1]`` (``q_closed``: the upper joint
-       limits, i.e. fully flexed, unless ``q_hand_closed`` is given).
+       limits, i.e. fully flexed, unless ``q_hand_closed`` is given). A finger whose first joint
+       is an *opposition* joint (its axis not parallel to the second joint's: the thumb's CMC)
+       first moves that joint alone, swinging the extended thumb across the palm until it
+       touches (or reaches its limit), then continues with its flexion joints as in 3.
     2. Let ``d(s)`` = min of the coal signed distances of the finger's capsules to the object, of
        the closed-form distance of its tip sensor sphere to the object, and of the coal distances
        to the other hand geometry it may collide with. A coarse scan (``close_steps`` steps)
@@ -505,6 +529,7 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
                      for g in geoms}
         others = {g: [o for o in pair_map.get(g, []) if o in hand_set and o not in geoms] for g in geoms}
         distal = max(chain_pos.values()) if chain_pos else len(qidx) - 1
+        oppose_first = _has_opposition_joint(robot, qidx)
 
         def evaluate(qq: np.ndarray, first: int = 0, allow: float = 0.0) -> tuple[float, int, bool, str]:
             """(min distance, chain position of the closest link, closest is the object?, what)
@@ -536,11 +561,15 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
         n_search = 0
         allow = 0.0
         while start < len(qidx):
-            active = qidx_a[start:]
+            stop = start + 1 if oppose_first else len(qidx)
+            active = qidx_a[start:stop]
             q_from = q[qidx_a].copy()
             target = q_from.copy()
-            target[start:] = q_closed[active]
+            target[start:stop] = q_closed[active]
             if np.allclose(target, q_from):
+                if oppose_first:                  # opposition joint already closed: flex
+                    oppose_first, start = False, start + 1
+                    continue
                 break
 
             n_search += 1
@@ -562,7 +591,11 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
                     s_lo = s
             if hit is None:                       # reached the closed posture without contact
                 q[qidx_a] = at(1.0)
+                if oppose_first:                  # opposed without contact: now flex
+                    oppose_first, start = False, start + 1
+                    continue
                 break
+            oppose_first = False
             s_hi = hit
             if s_hi > 0:
                 for _ in range(60):

@@ -14,7 +14,8 @@ mount:
   xyz: [0.0, 0.0, 0.0]
   rpy: [0.0, 0.0, 0.0]                     # fingers along tool0 +z, palm normal along tool0 +x
 srdf: ur5_fivefinger.srdf                  # disabled self-collision pairs of the combined robot
-# Open hand: fingers straight (their fixed fan spreads them), thumb abducted. By joint name.
+# Open hand: fingers straight (their fixed fan spreads them); thumb straight, abducted sideways in
+# the palm plane (CMC thumb_joint1 = 0: not yet opposed, out of the way during the reach). By joint name.
 hand_open:
   thumb_joint1: 0.0
   thumb_joint2: 0.0

@@ -203,9 +203,49 @@ def test_close_fingers_wraps_distal_joints(robot, candidates):
     from ompl_infograsp.scene import Cylinder
     cyl = Cylinder(0.02, 0.2)
     fc = close_fingers(robot, pose, cyl, c.q_arm, GraspOptions())
-    assert max(fc.searches) >= 2
+    # the fingers' own re-flexing (the thumb always makes >= 2 searches: CMC swing, then flexion)
+    assert max(n for f, n in zip(fc.fingers, fc.searches) if f != "thumb") >= 2
     assert np.sum(np.abs(fc.tip_distances) < 2e-3) >= 3, fc.tip_distances
     sc = Scene(default_scene().table_shape, default_scene().table_pose, cyl, pose)
     dc = _coal_hand_distances(robot, fc.q, sc)
     assert min(dc.values()) > -1e-3, dc
     assert fc.max_penetration <= 1e-3
+
+
+def test_default_grasp_thumb_opposes_fingers(robot, scene, candidates):
+    """Default scene: pre-grasp -> close_fingers -> the grasp criterion succeeds, the opposed thumb
+    pressing on the lateral surface opposite the finger tips (>= 120 deg about the axis)."""
+    from ompl_infograsp.grasp_quality import judge_grasp
+
+    c = candidates[0]
+    # the open thumb is out of the way at the pre-grasp (abducted along the cylinder, not in front)
+    d_open = _coal_hand_distances(robot, robot.full_q(c.q_arm), scene)
+    assert min(v for k, v in d_open.items() if k.startswith("thumb")) > 0.01, d_open
+    fc = close_fingers(robot, scene.object_pose, scene.object_shape, c.q_arm, GraspOptions())
+    names = [s.name for s in robot.sensors]
+    pos = robot.sensor_positions(fc.q)
+    v = judge_grasp(pos, names, robot.sensor_radii, scene.object_pose.rotation,
+                    scene.object_pose.translation, scene.object_shape)
+    assert v.success, v.reason
+    assert "thumb_tip" in v.lateral_contacts and not v.cap_contacts
+    assert v.opposition_angle >= math.radians(120.0), math.degrees(v.opposition_angle)
+    # the thumb tip itself touches (within 2 mm), as do >= 3 finger tips, on the lateral surface
+    tips = [k for k, s in enumerate(robot.sensors) if s.name.endswith("_tip")]
+    d = sensor_object_distances(pos[tips][None], robot.sensor_radii[tips],
+                                scene.object_pose.rotation[None], scene.object_pose.translation[None],
+                                scene.object_shape)[0, :, 0]
+    assert abs(d[names.index("thumb_tip")]) < 2e-3, d
+    assert np.sum(np.abs(d) < 2e-3) >= 3 + 1, d                       # thumb + >= 3 fingers
+    assert fc.contact[list(fc.fingers).index("thumb")]
+    # opposite each of the index and middle contacts, not only their mean
+    local = (pos - scene.object_pose.translation) @ scene.object_pose.rotation
+    az = {n: math.atan2(local[i, 1], local[i, 0]) for i, n in enumerate(names)}
+    for f in ("index_tip", "middle_tip"):
+        gap = abs((az["thumb_tip"] - az[f] + math.pi) % (2 * math.pi) - math.pi)
+        assert gap >= math.radians(120.0), (f, math.degrees(gap))
+    # no penetration beyond 1 mm (coal on every hand capsule), no self-collision
+    dc = _coal_hand_distances(robot, fc.q, scene)
+    assert min(dc.values()) > -1e-3, dc
+    assert fc.max_penetration <= 1e-3
+    assert v.max_penetration <= 1e-3
+    assert CollisionChecker(robot, scene).colliding_pairs(fc.q, hand_only=True) == []

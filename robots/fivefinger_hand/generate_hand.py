@@ -8,8 +8,11 @@ Conventions (the hand frame ``hand_base`` is mounted on UR5 ``tool0`` with ident
   * palm: a box 3 x 9 x 9 cm (x, y, z) from z = 0 to z = 0.09, inner surface at x = +0.015;
   * fingers: 3 flexion joints each about the local +y axis (positive angle curls the finger
     towards +x, i.e. towards the palm side); the four fingers start at the top of the palm with a
-    fixed fan ("spread") about the palm normal; the thumb starts low on the index side of the palm,
-    rotated so that flexing it closes it against the palm and the index/middle fingers;
+    fixed fan ("spread") about the palm normal;
+  * thumb: opposed (see THUMB_* below): its CMC joint is low on the index side of the palm; at 0
+    the thumb lies abducted sideways in the palm plane, flexing the CMC swings it across the
+    palm's inner side (+x) towards the wrist end, MCP/IP flexion then curls it towards the
+    fingers, so it closes opposite the finger tips around an object held across the palm;
   * every phalanx is a capsule along its local z from its joint (z = 0) to the next joint (z = L);
     the fingertip frame ``<finger>_tip`` is at z = L of the distal phalanx: the centre of the
     fingertip's end hemisphere, so a tactile sphere of the capsule radius there is the fingertip;
@@ -22,6 +25,7 @@ pinocchio's URDF parser does not read one); the URDF's visual tags are cylinders
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -32,27 +36,68 @@ HERE = Path(__file__).resolve().parent
 PALM = (0.03, 0.09, 0.09)          # box size x (thickness), y (width), z (length) [m]
 FLEX_LIMIT = (0.0, 1.6)            # flexion limits [rad]
 
-# name: (base xyz in hand_base, base rotation (3x3), lengths (3,), radius)
+FLEX_AXIS = (0.0, 1.0, 0.0)         # flexion axis of the four fingers (local y)
+
+
 def _fan(angle: float) -> np.ndarray:
     return pin.rpy.rpyToMatrix(angle, 0.0, 0.0)  # rotation about the palm normal (x)
 
 
+# ---------------------------------------------------------------------------------------- thumb
+# An opposed thumb (three joints, like a human / Shadow-hand thumb reduced to CMC, MCP, IP):
+#   * CMC (thumb_joint1) low on the palm's index side. At 0 the straight thumb lies in the palm
+#     plane, abducted sideways (hand_base +y, past the index edge, tilted THUMB_ABDUCTION towards
+#     the fingers): out of the way of an object in front of the palm. Flexing it swings the whole
+#     thumb out of the palm plane across the palm's inner side (hand_base +x = palm_center +z,
+#     tilted THUMB_SWING_TILT towards the wrist), about an axis close to the palm's length (the
+#     opposition motion); THUMB_CMC_CONE tilts that axis so the swing is a shallow cone.
+#   * MCP, IP (thumb_joint2/3): flexion about local x turned THUMB_FLEX_ANGLE about the bone; once
+#     opposed they curl the thumb towards the palm's inner side and the fingers.
+# In a side grasp of a cylinder held across the palm (axis along the palm's width) the fingers
+# wrap it from the finger side and the opposed thumb from the wrist side: the thumb tip presses on
+# the lateral surface opposite the finger tips. grasp.close_fingers detects the opposition joint
+# (axis not parallel to the MCP's) and swings it first, then flexes MCP/IP.
+# Dimensions chosen by a search (CMC position, directions, limits) on the default scene's
+# pre-grasp: thumb contact ~176 deg about the axis from the mean finger contact, > 5 mm clear of
+# the UR5 wrist_2/wrist_3 primitives over the whole thumb joint range.
+THUMB_BASE = (0.005, 0.025, 0.037)   # CMC joint: low on the palm, index side, mid-thickness
+THUMB_ABDUCTION = 0.08               # [rad] open thumb: +y tilted by this towards +z (fingers)
+THUMB_SWING_TILT = 0.92              # [rad] CMC swing direction: +x tilted by this towards -z
+THUMB_CMC_CONE = 0.09                # [rad] CMC axis tilted out of the plane normal to the bone
+THUMB_FLEX_ANGLE = 0.74              # [rad] MCP/IP axis: local x turned by this towards local y
+THUMB_LENGTHS = (0.040, 0.028, 0.024)
+THUMB_RADIUS = 0.0095
+THUMB_LIMITS = ((0.0, 1.0), (0.0, 1.4), (0.0, 1.0))
+
+
 def _thumb_rotation() -> np.ndarray:
-    d = np.array([0.25, 0.75, 0.6])              # straight (abducted) thumb direction
-    z = d / np.linalg.norm(d)
-    toward = np.array([0.8, -0.6, 0.0])          # closing direction: palm front, across the palm
-    x = toward - z * (toward @ z)
+    """Frame of thumb_phalanx1 at q = 0: z along the straight open thumb (in the palm plane),
+    x = +x of hand_base (the palm's inner side, where the CMC swings the thumb), y = z x x."""
+    t, a = THUMB_ABDUCTION, THUMB_SWING_TILT
+    z = np.array([0.0, math.cos(t), math.sin(t)])
+    x = np.array([math.cos(a), 0.0, -math.sin(a)])
+    x -= z * (x @ z)
     x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    return np.column_stack([x, y, z])
+    return np.column_stack([x, np.cross(z, x), z])
 
 
-FINGERS: dict[str, tuple[tuple[float, float, float], np.ndarray, tuple[float, float, float], float]] = {
-    "thumb": ((0.005, 0.035, 0.02), _thumb_rotation(), (0.045, 0.032, 0.027), 0.0095),
-    "index": ((0.0, 0.0285, PALM[2]), _fan(-0.08), (0.045, 0.030, 0.025), 0.009),
-    "middle": ((0.0, 0.0095, PALM[2]), _fan(0.0), (0.050, 0.032, 0.026), 0.009),
-    "ring": ((0.0, -0.0095, PALM[2]), _fan(0.08), (0.047, 0.030, 0.025), 0.009),
-    "little": ((0.0, -0.0285, PALM[2]), _fan(0.16), (0.038, 0.025, 0.022), 0.0085),
+def _thumb_axes() -> tuple[tuple[float, float, float], ...]:
+    """CMC axis (local): y tilted by THUMB_CMC_CONE towards the bone; in hand_base it lies in the
+    palm plane. MCP and IP axes: x turned by THUMB_FLEX_ANGLE about the bone."""
+    g, b = THUMB_CMC_CONE, THUMB_FLEX_ANGLE
+    cmc = (0.0, math.cos(g), math.sin(g))
+    flex = (math.cos(b), math.sin(b), 0.0)
+    return (cmc, flex, flex)
+
+
+# name: (base xyz in hand_base, base rotation (3x3), lengths (3,), radius, joint axes (local),
+#        joint limits)
+FINGERS: dict[str, tuple] = {
+    "thumb": (THUMB_BASE, None, THUMB_LENGTHS, THUMB_RADIUS, None, THUMB_LIMITS),
+    "index": ((0.0, 0.0285, PALM[2]), _fan(-0.08), (0.045, 0.030, 0.025), 0.009, (FLEX_AXIS,) * 3, (FLEX_LIMIT,) * 3),
+    "middle": ((0.0, 0.0095, PALM[2]), _fan(0.0), (0.050, 0.032, 0.026), 0.009, (FLEX_AXIS,) * 3, (FLEX_LIMIT,) * 3),
+    "ring": ((0.0, -0.0095, PALM[2]), _fan(0.08), (0.047, 0.030, 0.025), 0.009, (FLEX_AXIS,) * 3, (FLEX_LIMIT,) * 3),
+    "little": ((0.0, -0.0285, PALM[2]), _fan(0.16), (0.038, 0.025, 0.022), 0.0085, (FLEX_AXIS,) * 3, (FLEX_LIMIT,) * 3),
 }
 PALM_CENTER = ((PALM[0] / 2, 0.0, PALM[2] / 2), np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]]))
 
@@ -82,16 +127,18 @@ def generate() -> tuple[str, dict]:
     out += ['  <link name="palm_center"/>\n',
             f'  <joint name="palm_center_fixed" type="fixed"><parent link="palm"/><child link="palm_center"/>'
             f'<origin xyz="{_f(xyz)}" rpy="{_f(pin.rpy.matrixToRpy(rot))}"/></joint>\n']
-    for name, (base, rot, lengths, radius) in FINGERS.items():
+    fingers = dict(FINGERS)
+    fingers["thumb"] = (THUMB_BASE, _thumb_rotation(), THUMB_LENGTHS, THUMB_RADIUS, _thumb_axes(), THUMB_LIMITS)
+    for name, (base, rot, lengths, radius, axes, limits) in fingers.items():
         parent, origin_xyz, origin_rpy = "palm", base, pin.rpy.matrixToRpy(rot)
-        for k, length in enumerate(lengths, start=1):
+        for k, (length, axis, (lo, hi)) in enumerate(zip(lengths, axes, limits), start=1):
             link = f"{name}_phalanx{k}"
             out += [f'  <link name="{link}">\n', _inertial(0.02),
                     f'    <visual><origin xyz="0 0 {length / 2:.6g}" rpy="0 0 0"/><geometry>'
                     f'<cylinder radius="{radius}" length="{length}"/></geometry></visual>\n', '  </link>\n',
                     f'  <joint name="{name}_joint{k}" type="revolute"><parent link="{parent}"/><child link="{link}"/>'
-                    f'<origin xyz="{_f(origin_xyz)}" rpy="{_f(origin_rpy)}"/><axis xyz="0 1 0"/>'
-                    f'<limit lower="{FLEX_LIMIT[0]}" upper="{FLEX_LIMIT[1]}" effort="5" velocity="3"/></joint>\n']
+                    f'<origin xyz="{_f(origin_xyz)}" rpy="{_f(origin_rpy)}"/><axis xyz="{_f(axis)}"/>'
+                    f'<limit lower="{lo}" upper="{hi}" effort="5" velocity="3"/></joint>\n']
             coll.append({"link": link, "shape": "capsule", "radius": radius, "length": length,
                          "xyz": [0.0, 0.0, length / 2], "rpy": [0.0, 0.0, 0.0]})
             parent, origin_xyz, origin_rpy = link, (0.0, 0.0, length), (0.0, 0.0, 0.0)
@@ -104,8 +151,13 @@ def generate() -> tuple[str, dict]:
     return "".join(out), overlay
 
 
-if __name__ == "__main__":
+def write(folder: Path) -> None:
+    """Write ``hand.urdf`` and ``hand_collision.yaml`` into ``folder``."""
     urdf, overlay = generate()
-    (HERE / "hand.urdf").write_text(urdf)
-    (HERE / "hand_collision.yaml").write_text(yaml.safe_dump(overlay, sort_keys=False, default_flow_style=None))
+    (folder / "hand.urdf").write_text(urdf)
+    (folder / "hand_collision.yaml").write_text(yaml.safe_dump(overlay, sort_keys=False, default_flow_style=None))
+
+
+if __name__ == "__main__":
+    write(HERE)
     print("wrote", HERE / "hand.urdf", "and", HERE / "hand_collision.yaml")

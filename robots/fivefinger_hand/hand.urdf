@@ -13,21 +13,21 @@
   <joint name="palm_center_fixed" type="fixed"><parent link="palm"/><child link="palm_center"/><origin xyz="0.015 0 0.045" rpy="3.14159265359 -1.57079632679 0"/></joint>
   <link name="thumb_phalanx1">
     <inertial><mass value="0.02"/><origin xyz="0 0 0" rpy="0 0 0"/><inertia ixx="2.0000000000000003e-06" ixy="0" ixz="0" iyy="2.0000000000000003e-06" iyz="0" izz="2.0000000000000003e-06"/></inertial>
-    <visual><origin xyz="0 0 0.0225" rpy="0 0 0"/><geometry><cylinder radius="0.0095" length="0.045"/></geometry></visual>
+    <visual><origin xyz="0 0 0.02" rpy="0 0 0"/><geometry><cylinder radius="0.0095" length="0.04"/></geometry></visual>
   </link>
-  <joint name="thumb_joint1" type="revolute"><parent link="palm"/><child link="thumb_phalanx1"/><origin xyz="0.005 0.035 0.02" rpy="-0.911984147854 -0.158015163336 -0.442980559116"/><axis xyz="0 1 0"/><limit lower="0.0" upper="1.6" effort="5" velocity="3"/></joint>
+  <joint name="thumb_joint1" type="revolute"><parent link="palm"/><child link="thumb_phalanx1"/><origin xyz="0.005 0.025 0.037" rpy="-1.43948913938 0.914279952962 0.104234266683"/><axis xyz="0 0.995952733012 0.089878549198"/><limit lower="0.0" upper="1.0" effort="5" velocity="3"/></joint>
   <link name="thumb_phalanx2">
     <inertial><mass value="0.02"/><origin xyz="0 0 0" rpy="0 0 0"/><inertia ixx="2.0000000000000003e-06" ixy="0" ixz="0" iyy="2.0000000000000003e-06" iyz="0" izz="2.0000000000000003e-06"/></inertial>
-    <visual><origin xyz="0 0 0.016" rpy="0 0 0"/><geometry><cylinder radius="0.0095" length="0.032"/></geometry></visual>
+    <visual><origin xyz="0 0 0.014" rpy="0 0 0"/><geometry><cylinder radius="0.0095" length="0.028"/></geometry></visual>
   </link>
-  <joint name="thumb_joint2" type="revolute"><parent link="thumb_phalanx1"/><child link="thumb_phalanx2"/><origin xyz="0 0 0.045" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="0.0" upper="1.6" effort="5" velocity="3"/></joint>
+  <joint name="thumb_joint2" type="revolute"><parent link="thumb_phalanx1"/><child link="thumb_phalanx2"/><origin xyz="0 0 0.04" rpy="0 0 0"/><axis xyz="0.73846855873 0.674287911628 0"/><limit lower="0.0" upper="1.4" effort="5" velocity="3"/></joint>
   <link name="thumb_phalanx3">
     <inertial><mass value="0.02"/><origin xyz="0 0 0" rpy="0 0 0"/><inertia ixx="2.0000000000000003e-06" ixy="0" ixz="0" iyy="2.0000000000000003e-06" iyz="0" izz="2.0000000000000003e-06"/></inertial>
-    <visual><origin xyz="0 0 0.0135" rpy="0 0 0"/><geometry><cylinder radius="0.0095" length="0.027"/></geometry></visual>
+    <visual><origin xyz="0 0 0.012" rpy="0 0 0"/><geometry><cylinder radius="0.0095" length="0.024"/></geometry></visual>
   </link>
-  <joint name="thumb_joint3" type="revolute"><parent link="thumb_phalanx2"/><child link="thumb_phalanx3"/><origin xyz="0 0 0.032" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="0.0" upper="1.6" effort="5" velocity="3"/></joint>
+  <joint name="thumb_joint3" type="revolute"><parent link="thumb_phalanx2"/><child link="thumb_phalanx3"/><origin xyz="0 0 0.028" rpy="0 0 0"/><axis xyz="0.73846855873 0.674287911628 0"/><limit lower="0.0" upper="1.0" effort="5" velocity="3"/></joint>
   <link name="thumb_tip"/>
-  <joint name="thumb_tip_fixed" type="fixed"><parent link="thumb_phalanx3"/><child link="thumb_tip"/><origin xyz="0 0 0.027" rpy="0 0 0"/></joint>
+  <joint name="thumb_tip_fixed" type="fixed"><parent link="thumb_phalanx3"/><child link="thumb_tip"/><origin xyz="0 0 0.024" rpy="0 0 0"/></joint>
   <link name="index_phalanx1">
     <inertial><mass value="0.02"/><origin xyz="0 0 0" rpy="0 0 0"/><inertia ixx="2.0000000000000003e-06" ixy="0" ixz="0" iyy="2.0000000000000003e-06" iyz="0" izz="2.0000000000000003e-06"/></inertial>
     <visual><origin xyz="0 0 0.0225" rpy="0 0 0"/><geometry><cylinder radius="0.009" length="0.045"/></geometry></visual>

@@ -9,20 +9,20 @@ geometries:
 - link: thumb_phalanx1
   shape: capsule
   radius: 0.0095
-  length: 0.045
-  xyz: [0.0, 0.0, 0.0225]
+  length: 0.04
+  xyz: [0.0, 0.0, 0.02]
   rpy: [0.0, 0.0, 0.0]
 - link: thumb_phalanx2
   shape: capsule
   radius: 0.0095
-  length: 0.032
-  xyz: [0.0, 0.0, 0.016]
+  length: 0.028
+  xyz: [0.0, 0.0, 0.014]
   rpy: [0.0, 0.0, 0.0]
 - link: thumb_phalanx3
   shape: capsule
   radius: 0.0095
-  length: 0.027
-  xyz: [0.0, 0.0, 0.0135]
+  length: 0.024
+  xyz: [0.0, 0.0, 0.012]
   rpy: [0.0, 0.0, 0.0]
 - link: index_phalanx1
   shape: capsule
