@@ -23,7 +23,7 @@ def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
 def planned(tmp_path_factory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("run") / "x"
     raw = yaml.safe_load(X.read_text())
-    raw["planner"]["max_milestones"] = 250
+    raw["planner"]["max_milestones"] = 1000
     cfg = out.parent / "x.yaml"
     cfg.write_text(yaml.safe_dump(raw))
     p = cli("plan", str(cfg), "--out", str(out), "--seed", "3")
@@ -34,7 +34,7 @@ def planned(tmp_path_factory) -> tuple[Path, dict]:
 def test_result_json_is_self_describing(planned):
     out, r = planned
     assert r["status"] == "exact"
-    assert r["config"]["seed"] == 3 and r["config"]["planner"]["max_milestones"] == 250
+    assert r["config"]["seed"] == 3 and r["config"]["planner"]["max_milestones"] == 1000
     nq = r["robot"]["nq"]
     assert nq == 21 and len(r["joint_names"]) == 21
     q = np.array(r["path"]["q"])
