@@ -43,7 +43,7 @@ def test_result_json_is_self_describing(planned):
     assert len(r["grasp"]["q"]) == 21
     assert len(r["particles"]) == 32 and all(len(p) == 7 for p in r["particles"])
     assert np.allclose(r["particles"][0][:3], r["config"]["scene"]["object"]["position"])
-    assert r["object"]["radius"] == 0.04 and r["observation"]["d_max"] == 0.05
+    assert r["object"]["radius"] == 0.04 and r["observation"]["d_max"] == 0.015
     names = [s["name"] for s in r["sensors"]]
     assert {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "little_tip"} <= set(names)
     sp = np.array(r["sensor_positions"])
