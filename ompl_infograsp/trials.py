@@ -457,7 +457,7 @@ def _plot(summary: dict[str, Any], objectives: tuple[str, ...], path: Path) -> N
                             (0.2, "success_within_replans", f"within R={summary['max_replans']}")):
         vals = [summary["objectives"][o][key] for o in objectives]
         ci = [summary["objectives"][o][key + "_wilson95"] for o in objectives]
-        err = np.array([[v - c[0] for v, c in zip(vals, ci)], [c[1] - v for v, c in zip(vals, ci)]])
+        err = np.clip(np.array([[v - c[0] for v, c in zip(vals, ci)], [c[1] - v for v, c in zip(vals, ci)]]), 0.0, None)
         a1.bar(x + off, vals, 0.4, yerr=err, capsize=4, label=label)
     a1.set_xticks(x, objectives)
     a1.set_ylim(0, 1)
