@@ -126,3 +126,21 @@ def test_readme_test_command_is_what_ci_runs():
     cmd = "python3 -m venv .venv && .venv/bin/pip install -q -e '.[test]' && .venv/bin/python -m pytest"
     assert cmd in readme and cmd in ci
     assert "ompl-infograsp plan configs/default.yaml" in readme
+
+
+def test_real_run_view_renders_in_headless_chromium(planned, tmp_path):
+    """The view.html of a planned run (not a synthetic one) shows the 3D scene."""
+    from test_viz import _bluish, _chromium, _load_rgb, _near, screenshot
+
+    from ompl_infograsp.viz.figure import TABLE_COLOR, TRACE_COLOR
+    from ompl_infograsp.viz.html import SCENE_BACKGROUND
+
+    if _chromium() is None:
+        pytest.skip("no chromium binary on PATH (Debian: apt-get install -y chromium)")
+    out, _ = planned
+    img = _load_rgb(screenshot(out / "view.html", tmp_path / "view.png", fragment="#frame=last"))
+    plot = img[60:580, 150:1000]
+    assert 0.3 < (~_near(plot, SCENE_BACKGROUND, 4)).mean() < 0.98, "the 3D scene is (nearly) empty"
+    assert _near(plot, TABLE_COLOR, 30).sum() > 2000, "table not drawn"
+    assert _bluish(plot).sum() > 300, "particle cylinders not drawn"
+    assert _near(plot, TRACE_COLOR, 20).sum() > 100, "fingertip traces not drawn"
