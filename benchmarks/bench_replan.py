@@ -39,7 +39,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--config", default=str(ROOT / "configs/x_uncertainty.yaml"))
+    ap.add_argument("--config", default=str(ROOT / "benchmarks/trials_x_uncertainty/config.yaml"))
     ap.add_argument("--milestones", type=int, default=300)
     ap.add_argument("--repeats", type=int, default=5)
     a = ap.parse_args()

@@ -25,7 +25,7 @@ from ompl_infograsp.sweep import SweepOptions, run_sweep
 from ompl_infograsp.trials import (TrialOptions, main_trials, read_trials, run_trial_job,
                                    trial_seed, wilson_interval)
 
-CONFIG = "configs/x_uncertainty.yaml"
+CONFIG = "benchmarks/trials_x_uncertainty/config.yaml"  # frozen copy of the trial config
 OBJECTIVES = ("information", "nominal", "path_length")
 MILESTONES = 150
 
