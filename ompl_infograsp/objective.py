@@ -189,16 +189,17 @@ class InformationGainObjective(ob.OptimizationObjective):
     # -- per-edge terms ---------------------------------------------------------------------
     def waypoints(self, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
         """Arm waypoints along the straight joint-space edge, at most ``edge_step`` apart."""
-        steps = max(1, int(math.ceil(float(np.max(np.abs(q_b - q_a))) / self.weights.edge_step)))
-        return q_a + np.linspace(0.0, 1.0, steps + 1)[:, None] * (q_b - q_a)
+        delta = q_b - q_a
+        steps = max(1, math.ceil(float(np.abs(delta).max()) / self.weights.edge_step))
+        return q_a + np.multiply.outer(np.arange(steps + 1) / steps, delta)
 
     def information_factor(self, palm_pos: np.ndarray, palm_rot: np.ndarray) -> float:
         """J (Eq. 3) along waypoints given by their palm placements; 1 if nothing can be touched."""
         if not self.information or len(self._translations) < 2:
             return 1.0
         if self.broad_phase:
-            gap = np.linalg.norm(palm_pos[:, None, :] - self._translations[None, :, :], axis=-1)
-            if gap.min() > self._near:
+            diff = palm_pos[:, None, :] - self._translations[None, :, :]
+            if np.einsum("wki,wki->wk", diff, diff).min() > self._near**2:
                 self.broad_phase_skips += 1
                 return 1.0
         centres = self.hand.sensor_centres(palm_pos, palm_rot)
