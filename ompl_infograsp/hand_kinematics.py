@@ -33,6 +33,14 @@ class RigidHand:
             [(palm_inv * self.data.oMf[s.frame_id]).translation for s in robot.sensors]
         )  # (S, 3)
         self.sensor_radii = np.array([s.radius for s in robot.sensors])
+        # FK along edges runs on the arm alone: the hand joints locked at q_hand (6 instead of
+        # 21 joints per pass).
+        locked = [robot.model.getJointId(n) for n in robot.hand_joint_names]
+        self.arm_model = pin.buildReducedModel(robot.model, locked, self.q_template)
+        self.arm_data = self.arm_model.createData()
+        self.arm_palm_id = self.arm_model.getFrameId(robot.palm_frame)
+        arm_ids = [self.arm_model.getJointId(n) for n in robot.arm_joint_names]
+        self.arm_order = np.array([self.arm_model.joints[j].idx_q for j in arm_ids])
         #: Radius of a ball about the palm frame origin that holds every sensor sphere.
         self.reach_radius = float(
             np.max(np.linalg.norm(self.sensor_offsets, axis=1) + self.sensor_radii)
@@ -55,11 +63,12 @@ class RigidHand:
         w = len(q_arms)
         pos = np.empty((w, 3))
         rot = np.empty((w, 3, 3))
-        q = self.q_template.copy()
+        model, data, palm = self.arm_model, self.arm_data, self.arm_palm_id
+        q = np.empty(model.nq)
         for i in range(w):
-            q[self.arm_idx] = q_arms[i]
-            pin.forwardKinematics(self.model, self.data, q)
-            m = pin.updateFramePlacement(self.model, self.data, self.palm_id)
+            q[self.arm_order] = q_arms[i]
+            pin.forwardKinematics(model, data, q)
+            m = pin.updateFramePlacement(model, data, palm)
             pos[i] = m.translation
             rot[i] = m.rotation
         return pos, rot

@@ -46,8 +46,11 @@ def hand_travel(positions: np.ndarray, rotations: np.ndarray, rotation_weight: f
     """
     if len(positions) < 2:
         return 0.0
-    steps = se3_distance(positions[1:], rotations[1:], positions[:-1], rotations[:-1], rotation_weight)
-    return float(steps.sum())
+    dp = positions[1:] - positions[:-1]
+    lin = np.sqrt((dp * dp).sum(axis=1)).sum()
+    tr = (rotations[1:] * rotations[:-1]).sum(axis=(1, 2))  # trace(R_a^T R_b)
+    ang = np.arccos(np.clip((tr - 1.0) * 0.5, -1.0, 1.0)).sum()
+    return float(lin + rotation_weight * ang)
 
 
 def d_bound(travel: float, q_a: np.ndarray, q_b: np.ndarray, joint_weight: float) -> float:
