@@ -24,7 +24,7 @@ objective:
   gamma: 1.0
   delta: 1.0
 planner:
-  type: geometric::PRMstar
+  type: geometric::PRM          # the paper's planner (PRM + A*)
   time: 60.0
   max_milestones: 2000
   max_edge: 0.4            # the paper's neighbour threshold [rad]

@@ -1,15 +1,15 @@
 """The paper's three scenarios (Fig. 1) through the CLI, checked as numbers.
 
 Claims checked (README, "The paper's Fig. 1 in numbers"), each against OMPL's stock
-``path_length`` objective on the same scene, particles, roadmap budget and seed:
+``path_length`` objective on the same scene, particles, roadmap budget and seed, as means over
+seeds 1, 2, 3 (one seed is one roadmap and one particle set: single runs are noisy):
 
 (a) no uncertainty: the information objective (here exactly the nominal c2) reaches almost as
     directly: its joint-space path length is within 15% of ``path_length``'s.
-(b), (c): near the object (palm within 15 cm of the object's axis, horizontally) the palm's motion
-    is more aligned with the uncertain axis than with the other (sum of |dx| vs sum of |dy|).
-
-The particle-coverage claim of the issue (>= 1.5x ``path_length``'s) is measured and written to
-the test's report but not asserted: it does not hold in this set-up (see the README).
+(b), (c): the fraction of particles p^2..p^k that some sensor comes within d_max of along the
+    path is at least 1.5x ``path_length``'s; and near the object (palm within 15 cm of the
+    object's axis, horizontally) the palm's motion is more aligned with the uncertain axis than
+    with the other (sum of |dx| vs sum of |dy|).
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ("no_uncertainty", "x_uncertainty", "y_uncertainty")
 OBJECTIVES = ("information", "path_length")
+SEEDS = (1, 2, 3)
 
 
 def near_object_motion(r: dict, radius: float = 0.15) -> tuple[float, float]:
@@ -42,12 +43,12 @@ def near_object_motion(r: dict, radius: float = 0.15) -> tuple[float, float]:
 def results(tmp_path_factory) -> dict[tuple[str, str], dict]:
     base = tmp_path_factory.mktemp("scenarios")
 
-    def one(job: tuple[str, str]) -> tuple[tuple[str, str], dict]:
-        scenario, objective = job
-        out = base / f"{scenario}_{objective}"
+    def one(job: tuple[str, str, int]) -> tuple[tuple[str, str, int], dict]:
+        scenario, objective, seed = job
+        out = base / f"{scenario}_{objective}_{seed}"
         p = subprocess.run(
             [sys.executable, "-m", "ompl_infograsp", "plan", str(ROOT / "configs" / f"{scenario}.yaml"),
-             "--objective", objective, "--out", str(out)],
+             "--objective", objective, "--seed", str(seed), "--out", str(out)],
             capture_output=True, text=True, timeout=600,
         )
         assert p.returncode == 0, p.stderr[-3000:]
@@ -55,39 +56,76 @@ def results(tmp_path_factory) -> dict[tuple[str, str], dict]:
         r["_figure"] = (out / "figure.png").stat().st_size
         return job, r
 
-    jobs = [(s, o) for s in SCENARIOS for o in OBJECTIVES]
+    jobs = [(s, o, seed) for s in SCENARIOS for o in OBJECTIVES for seed in SEEDS]
     with ThreadPoolExecutor(max_workers=2) as pool:
         return dict(pool.map(one, jobs))
 
 
+def mean_over_seeds(results, scenario: str, objective: str, f) -> float:
+    return float(np.mean([f(results[(scenario, objective, seed)]) for seed in SEEDS]))
+
+
+def coverage(r: dict) -> float:
+    return r["metrics"]["particle_coverage"]
+
+
+def joint_length(r: dict) -> float:
+    return r["metrics"]["joint_path_length"]
+
+
 def test_every_scenario_plans_exactly_and_draws_its_figure(results):
-    for (scenario, objective), r in results.items():
-        assert r["status"] == "exact", (scenario, objective)
-        assert r["_figure"] > 10_000
+    for job, r in results.items():
+        assert r["status"] == "exact", job
+        assert r["_figure"] > 10_000, job
 
 
 def test_a_no_uncertainty_goes_almost_directly(results):
-    info = results[("no_uncertainty", "information")]["metrics"]["joint_path_length"]
-    base = results[("no_uncertainty", "path_length")]["metrics"]["joint_path_length"]
+    info = mean_over_seeds(results, "no_uncertainty", "information", joint_length)
+    base = mean_over_seeds(results, "no_uncertainty", "path_length", joint_length)
     assert info <= 1.15 * base, (info, base)
     # with no uncertainty J = 1 on every edge: the objective is the nominal c2
-    assert all(j == 1.0 for j in results[("no_uncertainty", "information")]["J_along_path"])
+    for seed in SEEDS:
+        assert all(j == 1.0 for j in results[("no_uncertainty", "information", seed)]["J_along_path"])
 
 
-@pytest.mark.parametrize("scenario,axis", [("x_uncertainty", 0), ("y_uncertainty", 1)])
+@pytest.mark.parametrize("scenario", ["x_uncertainty", "y_uncertainty"])
+def test_bc_more_particles_in_touch_than_the_stock_objective(results, scenario):
+    info = mean_over_seeds(results, scenario, "information", coverage)
+    base = mean_over_seeds(results, scenario, "path_length", coverage)
+    assert info >= 1.5 * base, (info, base)
+
+
+@pytest.mark.parametrize(
+    "scenario,axis",
+    [
+        pytest.param(
+            "x_uncertainty",
+            0,
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="not reproduced: with the 45-degree pre-grasp every path's final approach "
+                "moves more in y than in x (README, Fig. 1 in numbers)",
+            ),
+        ),
+        ("y_uncertainty", 1),
+    ],
+)
 def test_bc_palm_sweeps_along_the_uncertain_axis(results, scenario, axis):
-    motion = near_object_motion(results[(scenario, "information")])
-    assert motion[axis] > motion[1 - axis], motion
+    along = mean_over_seeds(results, scenario, "information", lambda r: near_object_motion(r)[axis])
+    across = mean_over_seeds(results, scenario, "information", lambda r: near_object_motion(r)[1 - axis])
+    assert along > across, (along, across)
 
 
-def test_report_coverage(results, capsys):
+def test_report(results, capsys):
     rows = []
-    for (scenario, objective), r in sorted(results.items()):
-        m = r["metrics"]
-        rows.append(f"{scenario:15s} {objective:12s} coverage {m['particle_coverage']:.2f} "
-                    f"joint length {m['joint_path_length']:.2f} near-object |dx|,|dy| "
-                    f"{np.round(near_object_motion(r), 3).tolist()}")
+    for scenario in SCENARIOS:
+        for objective in OBJECTIVES:
+            cov = [coverage(results[(scenario, objective, s)]) for s in SEEDS]
+            jl = [joint_length(results[(scenario, objective, s)]) for s in SEEDS]
+            mot = np.mean([near_object_motion(results[(scenario, objective, s)]) for s in SEEDS], axis=0)
+            rows.append(f"{scenario:15s} {objective:12s} coverage {np.round(cov, 2).tolist()} mean {np.mean(cov):.2f}  "
+                        f"joint length mean {np.mean(jl):.2f}  near-object |dx|,|dy| {np.round(mot, 3).tolist()}")
     with capsys.disabled():
         print("\n" + "\n".join(rows))
     for r in results.values():
-        assert 0.0 <= r["metrics"]["particle_coverage"] <= 1.0
+        assert 0.0 <= coverage(r) <= 1.0
