@@ -197,16 +197,22 @@ class InformationGainObjective(ob.OptimizationObjective):
         """J (Eq. 3) along waypoints given by their palm placements; 1 if nothing can be touched."""
         if not self.information or len(self._translations) < 2:
             return 1.0
+        rotations, translations, n_far = self._rotations, self._translations, 0
         if self.broad_phase:
-            diff = palm_pos[:, None, :] - self._translations[None, :, :]
-            if np.einsum("wki,wki->wk", diff, diff).min() > self._near**2:
+            diff = palm_pos[:, None, :] - translations[None, :, :]
+            near = np.einsum("wki,wki->wk", diff, diff).min(axis=0) <= self._near**2
+            if not near.any():
                 self.broad_phase_skips += 1
                 return 1.0
+            # particles no sensor can reach along this edge have h = 0 throughout: leave them
+            # out of the distance work and let J count them (exact, see information_factor)
+            near[0] = True
+            n_far = int(len(near) - near.sum())
+            if n_far:
+                rotations, translations = rotations[near], translations[near]
         centres = self.hand.sensor_centres(palm_pos, palm_rot)
-        d = sensor_object_distances(
-            centres, self.hand.sensor_radii, self._rotations, self._translations, self._shape
-        )
-        return float(self.problem.observation.information_factor(d))
+        d = sensor_object_distances(centres, self.hand.sensor_radii, rotations, translations, self._shape)
+        return float(self.problem.observation.information_factor(d, n_far))
 
     def edge_terms(self, q_a: np.ndarray, q_b: np.ndarray) -> EdgeTerms:
         """All terms of the symmetric edge weight w(x, x') (see the module docstring)."""

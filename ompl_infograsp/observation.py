@@ -106,7 +106,7 @@ class ObservationModel:
         diff = h[:, :, 1:] - h[:, :, :1]
         return np.einsum("wsk,wsk->k", diff, diff) / (self.noise_std ** 2)
 
-    def information_factor(self, distances: ArrayLike) -> float:
+    def information_factor(self, distances: ArrayLike, n_far: int = 0) -> float:
         """``J`` of Eq. 3 from the (W, S, K) sensor-object distances along one edge.
 
         Eq. 3 prints ``J = 1/k * sum_{i=2..k} exp(-Phi_i)``, which is at most ``(k-1)/k`` and so
@@ -119,12 +119,20 @@ class ObservationModel:
         ``p^1``) and ``J`` falls towards 0 as expected observations differ. ``J`` is in (0, 1]:
         if every ``exp(-Phi_i)`` underflows to 0.0 the result is clamped to :data:`J_MIN`
         (the smallest positive double). The objective's ``j_floor`` is applied there, not here.
+
+        ``n_far`` further particles may be left out of ``distances`` when they are known to be
+        beyond ``d_max`` of every sensor at every waypoint: their h is 0 throughout, so each has
+        ``Phi = sum h(p^1)^2 / noise_std^2`` and the result is the same as with them included.
         """
         d = _as_wsk(distances)
-        k = d.shape[2]
+        k = d.shape[2] + n_far
         if k <= 1:
             return 1.0
-        j = float(np.mean(np.exp(-self.phi(d))))
+        total = float(np.sum(np.exp(-self.phi(d))))
+        if n_far:
+            h1 = np.asarray(self.likelihood(d[:, :, 0]))
+            total += n_far * math.exp(-float(np.sum(h1 * h1)) / self.noise_std**2)
+        j = total / (k - 1)
         return max(min(j, 1.0), J_MIN)
 
     def information_factor_from_centers(self, centers: ArrayLike, radii: ArrayLike,

@@ -151,3 +151,22 @@ def test_bad_weights_name_the_key():
         ObjectiveWeights(j_floor=1.0)
     with pytest.raises(ConfigError, match="objective.delta"):
         ObjectiveWeights(delta=float("nan"))
+
+
+def test_broad_phase_and_particle_cull_do_not_change_costs(world):
+    robot, _, si = world
+    q0 = robot.q_start[robot.arm_idx_q]
+    rng = np.random.default_rng(5)
+    target = ik_palm(robot, pin.SE3(pin.utils.rotate("y", np.pi), np.array([0.5, 0.1, 0.24])), q0)
+    prob = problem(world, (0.04, 0.0025, 0.0), q0, target, k=48)
+    fast = InformationGainObjective(si, prob)
+    full = InformationGainObjective(si, prob, broad_phase=False)
+    js = []
+    for _ in range(60):  # edges around the hand-over-object configuration: many are near
+        a = target + rng.normal(scale=0.08, size=6)
+        b = a + rng.normal(scale=0.08, size=6)
+        t_fast, t_full = fast.edge_terms(a, b), full.edge_terms(a, b)
+        assert t_fast.J == pytest.approx(t_full.J, rel=1e-12, abs=1e-300)
+        assert t_fast.cost == pytest.approx(t_full.cost, rel=1e-12)
+        js.append(t_full.J)
+    assert min(js) < 0.9 and fast.broad_phase_skips < 60  # the near case was exercised

@@ -225,3 +225,18 @@ def test_bad_observation_options_name_the_key(kwargs, key):
 def test_distances_shape_checked():
     with pytest.raises(ValueError):
         M.information_factor(np.zeros((3, 2)))
+
+
+def test_far_particles_left_out_give_the_same_j():
+    import numpy as np
+
+    from ompl_infograsp.observation import ObservationModel
+
+    m = ObservationModel(eta=1.0, lam=80.0, d_max=0.03, noise_std=0.2)
+    rng = np.random.default_rng(3)
+    d = rng.uniform(-0.005, 0.05, size=(7, 4, 12))
+    far = rng.uniform(0.031, 0.2, size=(7, 4, 5))  # beyond d_max everywhere: h = 0
+    full = np.concatenate([d, far], axis=2)
+    assert m.information_factor(d, n_far=5) == m.information_factor(full) or abs(
+        m.information_factor(d, n_far=5) - m.information_factor(full)
+    ) < 1e-14
