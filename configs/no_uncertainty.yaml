@@ -30,5 +30,5 @@ planner:
   max_edge: 0.4            # the paper's neighbour threshold [rad]
   bounds_margin: 0.4       # sample the root-goal joint box widened by this [rad]
   simplify: false
-grasp: {standoff: 0.05, approach_yaw: 0.7854, candidates: 2}   # side grasp from 45 deg
+grasp: {standoff: 0.05, grasp_standoff: 0.02, approach_yaw: 0.7854, candidates: 2}   # side grasp from 45 deg
 output: {dir: out/no_uncertainty, figure: true, html: true}

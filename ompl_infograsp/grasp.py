@@ -97,7 +97,15 @@ class GraspOptions:
             touching, and the closing bisection stops this close to contact (> 0).
         max_penetration: largest penetration [m] any hand link may have after closing (>= 0).
         close_steps: coarse steps of the closing scan before bisection (>= 4).
+        grasp_standoff: gap [m] at which the fingers close (0 <= grasp_standoff <= standoff):
+            after the planned reach ends at the pre-grasp, the palm moves straight in along its
+            normal to this gap (:func:`reach_in`). None: close at the pre-grasp itself.
     """
+
+    @property
+    def reach_in_distance(self) -> float:
+        """How far [m] the palm moves in from the pre-grasp before the fingers close."""
+        return 0.0 if self.grasp_standoff is None else self.standoff - self.grasp_standoff
 
     standoff: float = 0.02
     approach_yaw: float | None = None
@@ -113,12 +121,18 @@ class GraspOptions:
     contact_tolerance: float = 5e-4
     max_penetration: float = 1e-3
     close_steps: int = 40
+    grasp_standoff: float | None = None
 
     def __post_init__(self) -> None:
         s = _num("grasp.standoff", self.standoff)
         if s < 0:
             raise ConfigError("grasp.standoff", f"must be >= 0, got {self.standoff}")
         object.__setattr__(self, "standoff", s)
+        if self.grasp_standoff is not None:
+            g = _num("grasp.grasp_standoff", self.grasp_standoff)
+            if not 0 <= g <= s:
+                raise ConfigError("grasp.grasp_standoff", f"must be in [0, standoff = {s}], got {g}")
+            object.__setattr__(self, "grasp_standoff", g)
         if self.approach_yaw is not None:
             object.__setattr__(self, "approach_yaw", _num("grasp.approach_yaw", self.approach_yaw))
         object.__setattr__(self, "candidates", _int("grasp.candidates", self.candidates, 1))
@@ -315,6 +329,26 @@ def solve_ik(robot: RobotModel, target: pin.SE3, q_seed_arm: np.ndarray,
 
 
 # ---------------------------------------------------------------------------------------- pre-grasp
+def reach_in(robot: RobotModel, q_arm: np.ndarray, distance: float,
+             options: GraspOptions | None = None, step: float = 0.005) -> np.ndarray:
+    """Arm waypoints (N, 6) moving the palm ``distance`` [m] straight along its normal (towards
+    the object) from ``q_arm`` (not included), by IK continuation: each waypoint's IK starts from
+    the previous one and is unwrapped next to it, so the motion is continuous. Empty if
+    ``distance`` is 0. The guarded final approach before the fingers close."""
+    if distance <= 0:
+        return np.zeros((0, len(robot.arm_idx_q)))
+    start = robot.frame_placement(robot.full_q(q_arm), robot.palm_frame)
+    normal = start.rotation[:, 2]
+    n = max(1, int(math.ceil(distance / step)))
+    out, q = [], np.asarray(q_arm, dtype=float)
+    for s in np.linspace(0.0, distance, n + 1)[1:]:
+        target = pin.SE3(start.rotation, start.translation + s * normal)
+        qi, _, _, _ = solve_ik(robot, target, q, options, n_seeds=1)
+        q = q + (qi - q + np.pi) % (2 * np.pi) - np.pi
+        out.append(q)
+    return np.array(out)
+
+
 def _limit_penalty(q_arm: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: float) -> float:
     """sum over joints of (max(0, margin - distance to the nearer limit) / margin)^2."""
     if margin <= 0:

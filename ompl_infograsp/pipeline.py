@@ -19,7 +19,7 @@ from .collision import CollisionChecker
 from .config import RunConfig
 from .distances import sensor_object_distances
 from .errors import ConfigError, ModelError
-from .grasp import close_fingers, find_pregrasp
+from .grasp import close_fingers, find_pregrasp, reach_in
 from .hand_kinematics import RigidHand
 from .objective import InformationGainObjective, make_objective
 from .planner import PlanResult, solve
@@ -87,6 +87,13 @@ def model_files(robot: RobotModel) -> dict[str, str]:
     if "srdf" in spec:
         files["srdf"] = str(resolve(spec["srdf"], robot.spec_path.parent))
     return files
+
+
+def restrict_to_query(cfg: RunConfig, setup: Setup, q_root: np.ndarray, q_goal: np.ndarray) -> None:
+    """With ``planner.bounds_margin``, replace ``setup.si`` by one sampling the root-goal box."""
+    if cfg.planner.bounds_margin is not None:
+        box = joint_box(setup.robot, q_root, q_goal, cfg.planner.bounds_margin)
+        setup.si = space_information(cfg, setup.robot, setup.checker, *box)
 
 
 def build_setup(cfg: RunConfig) -> Setup:
@@ -184,8 +191,7 @@ def run(cfg: RunConfig, setup: Setup | None = None) -> RunOutcome:
     candidates = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, STREAM_GRASP), q_root)
     q_goal = np.asarray(candidates[0].q_arm, dtype=float)
     timing["goal_ik"] = time.perf_counter() - t1
-    if cfg.planner.bounds_margin is not None:
-        setup.si = space_information(cfg, setup.robot, setup.checker, *joint_box(setup.robot, q_root, q_goal, cfg.planner.bounds_margin))
+    restrict_to_query(cfg, setup, q_root, q_goal)
     problem = make_problem(cfg, setup, belief, q_root, q_goal)
     objective = make_objective(cfg.objective, setup.si, problem, cfg.weights)
     pdef = problem_definition(setup.si, q_root, q_goal, objective)
@@ -203,7 +209,9 @@ def run(cfg: RunConfig, setup: Setup | None = None) -> RunOutcome:
         }
         t2 = time.perf_counter()
         if plan.status == "exact":
-            closure = close_fingers(setup.robot, setup.scene.object_pose, setup.scene.object_shape, plan.path[-1], cfg.grasp)
+            approach = reach_in(setup.robot, plan.path[-1], cfg.grasp.reach_in_distance, cfg.grasp)
+            q_close = approach[-1] if len(approach) else plan.path[-1]
+            closure = close_fingers(setup.robot, setup.scene.object_pose, setup.scene.object_shape, q_close, cfg.grasp)
         timing["finger_closing"] = time.perf_counter() - t2
     timing["total"] = time.perf_counter() - t0
     return RunOutcome(cfg, setup, belief, q_root, q_goal, candidates, plan, evaluation, closure, objective, terms, timing)

@@ -62,7 +62,7 @@ from .distances import sensor_object_distances
 from .errors import ConfigError
 from .filter import (FilterOptions, contact_likelihood, no_contact_likelihood,
                      observation_likelihood, pose_error, update, yaw_of)
-from .grasp import close_fingers, find_pregrasp
+from .grasp import close_fingers, find_pregrasp, reach_in
 from .grasp_quality import GraspCriterion, judge_grasp
 from .objective import OBJECTIVE_NAMES, InformationGainObjective, make_objective
 from .planner import RoadmapSession
@@ -190,6 +190,8 @@ def _run_objective(name: str, cfg: RunConfig, setup: pipeline.Setup, roadmap: Ro
             outcome = "plan_failed"
             break
         dense = dense_path(res.path, options.exec_step)
+        # the guarded final approach from the pre-grasp to the closing stand-off
+        dense = np.vstack([dense, reach_in(robot, dense[-1], cfg.grasp.reach_in_distance, cfg.grasp)])
         pos, rot = hand.palm_batch(dense)
         centres = hand.sensor_centres(pos, rot)
         d_true = sensor_object_distances(centres, radii, r_true[None], t_true[None], shape)[:, :, 0]
@@ -297,6 +299,7 @@ def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]
     cands = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp,
                           generator(seed, pipeline.STREAM_GRASP), q_root)
     q_goal = np.asarray(cands[0].q_arm, float)
+    pipeline.restrict_to_query(cfg, setup, q_root, q_goal)
     problem = pipeline.make_problem(cfg, setup, belief, q_root, q_goal)
     pdef = pipeline.problem_definition(setup.si, q_root, q_goal,
                                        make_objective("path_length", setup.si, problem, cfg.weights))
