@@ -51,11 +51,14 @@ class ReplanOptions:
     connect_k: nearest roadmap vertices the new root / goal are joined to (collision-checked).
     check_step: [rad] largest joint step at which edges are collision-checked (fine resolution).
     max_lazy_rounds: searches allowed while invalid edges are being removed.
+    max_edge: [rad] the roadmap's neighbour threshold (``planner.max_edge``): root and goal are
+        joined only to vertices (and to each other) within it, as the roadmap's own edges are.
     """
 
     connect_k: int = 12
     check_step: float = 0.01
     max_lazy_rounds: int = 200
+    max_edge: float | None = None
 
     def __post_init__(self) -> None:
         if self.connect_k < 1:
@@ -211,14 +214,15 @@ class Roadmap:
                 return float(np.linalg.norm(qb - qa))
             return objective.edge_cost(qa, qb)
 
+        reach = math.inf if options.max_edge is None else options.max_edge
         for iv, q in ((iroot, root), (igoal, goal)):
             d = np.linalg.norm(self.vertices - q, axis=1)
             for j in np.argsort(d)[: options.connect_k]:
-                if motion_valid(checker, q, self.vertices[j], options.check_step):
+                if d[j] <= reach and motion_valid(checker, q, self.vertices[j], options.check_step):
                     c = edge_cost(q, self.vertices[j]) if iv == iroot else edge_cost(self.vertices[j], q)
                     adj[iv][int(j)] = c
                     adj[int(j)][iv] = c
-        if motion_valid(checker, root, goal, options.check_step):
+        if np.linalg.norm(goal - root) <= reach and motion_valid(checker, root, goal, options.check_step):
             c = edge_cost(root, goal)
             adj[iroot][igoal] = c
             adj[igoal][iroot] = c

@@ -292,6 +292,8 @@ def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]
     seed_ompl(seed)
     from . import grasp as _grasp, grasp_quality as _gq
     cfg = replace(cfg, seed=int(seed))
+    # the cached-roadmap query keeps the roadmap's neighbour threshold
+    options = replace(options, replan=replace(options.replan, max_edge=cfg.planner.max_edge))
     setup = pipeline.build_setup(cfg)
     q_root = pipeline.start_configuration(cfg, setup)
     belief = pipeline.sample_belief(cfg, setup.scene)
