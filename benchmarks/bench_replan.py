@@ -31,7 +31,7 @@ from ompl_infograsp.filter import observation_likelihood, update
 from ompl_infograsp.grasp import find_pregrasp
 from ompl_infograsp.objective import make_objective
 from ompl_infograsp.planner import RoadmapSession, solve
-from ompl_infograsp.replan import Roadmap, dense_path
+from ompl_infograsp.replan import Roadmap, dense_path, ReplanOptions
 from ompl_infograsp.seeding import generator, quiet_ompl, seed_ompl
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,14 +52,16 @@ def main() -> None:
     q0 = pipeline.start_configuration(cfg, setup)
     belief = pipeline.sample_belief(cfg, setup.scene)
     qg = np.asarray(find_pregrasp(robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, 2), q0)[0].q_arm)
+    pipeline.restrict_to_query(cfg, setup, q0, qg)  # the root-goal sampling box, as a run does
     problem = pipeline.make_problem(cfg, setup, belief, q0, qg)
+    replan_options = ReplanOptions(max_edge=cfg.planner.max_edge)
 
     # fresh plan, information objective (as pipeline.run)
     obj = make_objective("information", setup.si, problem, cfg.weights)
     t = time.perf_counter()
     fresh = solve(setup.si, pipeline.problem_definition(setup.si, q0, qg, obj), cfg.planner, "information")
     t_fresh = time.perf_counter() - t
-    print(f"fresh plan (PRM*, information objective, {fresh.milestones} milestones, {fresh.edges} edges): "
+    print(f"fresh plan ({fresh.planner}, information objective, {fresh.milestones} milestones, {fresh.edges} edges): "
           f"{t_fresh:.3f} s, status {fresh.status}, cost {fresh.cost:.4f}")
 
     # the trial's roadmap build: PRM* with the C++ path-length objective, then the FK cache
@@ -71,7 +73,7 @@ def main() -> None:
     rm = Roadmap.from_planner(session.planner, setup.si, setup.hand, cfg.weights, robot.arm_lower, robot.arm_upper)
     print(f"roadmap build for trials: grow {t_grow:.3f} s + cache {rm.cache_seconds:.3f} s "
           f"({len(rm.vertices)} vertices, {len(rm.edges)} edges)")
-    first = rm.query("information", problem, obj, setup.checker)
+    first = rm.query("information", problem, obj, setup.checker, replan_options)
     print(f"first query on the cache: {first.seconds:.3f} s, cost {first.cost:.4f} (OMPL A* on its own roadmap: {fresh.cost:.4f})")
 
     # a belief update: contact with an object offset 2 cm along x from p^1
@@ -96,7 +98,7 @@ def main() -> None:
         t_goal = time.perf_counter() - t
         prob2 = pipeline.make_problem(cfg, setup, new_belief, root, goal)
         obj2 = make_objective("information", setup.si, prob2, cfg.weights)
-        res = rm.query("information", prob2, obj2, checker)
+        res = rm.query("information", prob2, obj2, checker, replan_options)
         times.append((time.perf_counter() - t, t_goal, res.seconds))
     tot = np.median([x[0] for x in times])
     q_only = np.median([x[2] for x in times])
