@@ -153,22 +153,9 @@ def point_cylinder_signed_distance(local: NDArray[np.float64], radius: float,
     ``sqrt(max(dr,0)^2 + max(dz,0)^2)``; inside, ``max(dr, dz)`` (<= 0), written as one
     expression ``sqrt(max(dr,0)^2 + max(dz,0)^2) + min(max(dr, dz), 0)``.
     """
-    x = local[..., 0]
-    y = local[..., 1]
-    dr = np.sqrt(x * x + y * y)
-    dr -= radius
-    dz = np.abs(local[..., 2])
-    dz -= 0.5 * height
-    inside = np.maximum(dr, dz)
-    np.minimum(inside, 0.0, out=inside)
-    pr = np.maximum(dr, 0.0)
-    pz = np.maximum(dz, 0.0)
-    pr *= pr
-    pz *= pz
-    pr += pz
-    np.sqrt(pr, out=pr)
-    pr += inside
-    return pr
+    local = np.asarray(local, dtype=float)
+    return _cylinder_sd_inplace(local[..., 0].copy(), local[..., 1].copy(), local[..., 2].copy(),
+                                radius, height)
 
 
 def point_box_signed_distance(local: NDArray[np.float64],
