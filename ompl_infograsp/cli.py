@@ -7,6 +7,7 @@ line naming the key, no traceback, nothing written that claims success).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -101,7 +102,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def entry() -> None:
-    raise SystemExit(main())
+    """Console entry point. Exits without interpreter teardown once everything is flushed:
+    nanobind would otherwise print a (harmless, known) "leaked instances" report of OMPL's
+    bindings on every exit."""
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 if __name__ == "__main__":
