@@ -179,6 +179,14 @@ def _run_objective(name: str, cfg: RunConfig, setup: pipeline.Setup, roadmap: Ro
         q_goal = np.asarray(cands[0].q_arm, float)
         return True
 
+    def retreat_and_retarget(dense: np.ndarray, index: int, d_true: np.ndarray) -> bool:
+        """Back off along the executed path from ``index`` and aim at the new p^1's pre-grasp."""
+        nonlocal q_root
+        scene_k = setup.scene.with_object_pose(belief.most_likely)
+        r = _retreat_index(dense, index, n_back, CollisionChecker(robot, scene_k), true_checker, d_true)
+        q_root = dense[r].copy()
+        return new_target(replans)
+
     while True:
         problem = pipeline.make_problem(cfg, setup, belief, q_root, q_goal)
         objective = make_objective(name, setup.si, problem, cfg.weights)
@@ -218,10 +226,7 @@ def _run_objective(name: str, cfg: RunConfig, setup: pipeline.Setup, roadmap: Ro
                 outcome = "replan_limit"
                 break
             replans += 1
-            scene_k = setup.scene.with_object_pose(belief.most_likely)
-            r = _retreat_index(dense, c, n_back, CollisionChecker(robot, scene_k), true_checker, d_true)
-            q_root = dense[r].copy()
-            if not new_target(replans):
+            if not retreat_and_retarget(dense, c, d_true):
                 outcome = "no_pregrasp"
                 break
             continue
@@ -257,11 +262,7 @@ def _run_objective(name: str, cfg: RunConfig, setup: pipeline.Setup, roadmap: Ro
             outcome = "grasp_failed"
             break
         replans += 1
-        scene_k = setup.scene.with_object_pose(belief.most_likely)
-        last = len(dense) - 1
-        r = _retreat_index(dense, last, n_back, CollisionChecker(robot, scene_k), true_checker, d_true)
-        q_root = dense[r].copy()
-        if not new_target(replans):
+        if not retreat_and_retarget(dense, len(dense) - 1, d_true):
             outcome = "no_pregrasp"
             break
     return {
