@@ -179,16 +179,17 @@ class RunConfig:
                 "bounds_margin": self.planner.bounds_margin,
                 **self.planner.params,
             },
-            "grasp": _dataclass_dict(self.grasp),
+            "grasp": dataclass_dict(self.grasp),
             "output": {"dir": self.output.dir, "figure": self.output.figure, "html": self.output.html},
         }
 
 
-def _dataclass_dict(obj: Any) -> dict[str, Any]:
+def dataclass_dict(obj: Any) -> dict[str, Any]:
+    """A dataclass's fields as JSON-ready values (tuples and numpy arrays become lists)."""
     out = {}
     for f in fields(obj):
         v = getattr(obj, f.name)
-        out[f.name] = list(v) if isinstance(v, tuple) else v
+        out[f.name] = v.tolist() if isinstance(v, np.ndarray) else list(v) if isinstance(v, tuple) else v
     return out
 
 

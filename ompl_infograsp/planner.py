@@ -75,6 +75,12 @@ def planner_parameters(type_name: str) -> dict[str, str]:
     }
 
 
+def _check_positive(key: str, value: Any, what: str, upper: float = math.inf) -> None:
+    """``value`` must be a finite real number in (0, upper]; else a ConfigError naming ``key``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or not 0 < value <= upper:
+        raise ConfigError(key, f"must be {what}, got {value!r}")
+
+
 @dataclass(frozen=True)
 class PlannerSpec:
     """A MoveIt-like planner spec (config section ``planner``).
@@ -103,21 +109,15 @@ class PlannerSpec:
         if name not in PLANNER_TYPES:
             valid = ", ".join(f"geometric::{p}" for p in PLANNER_TYPES)
             raise ConfigError("planner.type", f"unknown planner {self.type!r}; valid: {valid}")
-        t = self.time
-        if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t) or t <= 0:
-            raise ConfigError("planner.time", f"must be a positive number of seconds, got {t!r}")
+        _check_positive("planner.time", self.time, "a positive number of seconds")
         m = self.max_milestones
         if m is not None and (isinstance(m, bool) or not isinstance(m, int) or m < 1):
             raise ConfigError("planner.max_milestones", f"must be a positive integer, got {m!r}")
-        c = self.collision_step
-        if isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c) or not 0 < c <= 0.5:
-            raise ConfigError("planner.collision_step", f"must be a joint step in (0, 0.5] rad, got {c!r}")
-        e = self.max_edge
-        if e is not None and (isinstance(e, bool) or not isinstance(e, (int, float)) or not math.isfinite(e) or e <= 0):
-            raise ConfigError("planner.max_edge", f"must be a positive joint distance [rad] or null, got {e!r}")
-        m2 = self.bounds_margin
-        if m2 is not None and (isinstance(m2, bool) or not isinstance(m2, (int, float)) or not math.isfinite(m2) or m2 <= 0):
-            raise ConfigError("planner.bounds_margin", f"must be a positive joint margin [rad] or null, got {m2!r}")
+        _check_positive("planner.collision_step", self.collision_step, "a joint step in (0, 0.5] rad", upper=0.5)
+        if self.max_edge is not None:
+            _check_positive("planner.max_edge", self.max_edge, "a positive joint distance [rad] or null")
+        if self.bounds_margin is not None:
+            _check_positive("planner.bounds_margin", self.bounds_margin, "a positive joint margin [rad] or null")
         if not isinstance(self.simplify, bool):
             raise ConfigError("planner.simplify", f"must be true or false, got {self.simplify!r}")
         valid_params = planner_parameters(name)

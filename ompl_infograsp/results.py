@@ -19,6 +19,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from .config import dataclass_dict
 from .pipeline import RunOutcome
 from .robot import RobotModel
 
@@ -76,14 +77,7 @@ def result_dict(o: RunOutcome, model_files: dict[str, str]) -> dict[str, Any]:
     sensor_pos = [robot.sensor_positions(q).tolist() for q in display_q]
     palm_pos = [robot.frame_placement(q, robot.palm_frame).translation.tolist() for q in display_q]
     scene = o.setup.scene
-    closure = None
-    if o.closure is not None:
-        c = o.closure
-        closure = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in vars(c).items()} if hasattr(c, "__dict__") else None
-        if closure is None:
-            from dataclasses import asdict
-
-            closure = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(c).items()}
+    closure = dataclass_dict(o.closure) if o.closure is not None else None
     return {
         "schema": SCHEMA,
         "status": plan.status,
