@@ -23,9 +23,10 @@ from .grasp import GraspOptions
 from .objective import OBJECTIVE_NAMES, ObjectiveWeights
 from .observation import ObservationModel
 from .planner import PLANNER_TYPES, PlannerSpec, planner_parameters
+from .sampling import SamplerOptions
 from .scene import Box, Cylinder, Scene, pose_from_xyz_rpy
 
-SECTIONS = ("name", "seed", "robot", "scene", "belief", "observation", "objective", "planner", "grasp", "output")
+SECTIONS = ("name", "seed", "robot", "scene", "belief", "observation", "objective", "planner", "sampler", "grasp", "output")
 
 
 # -- small typed readers ---------------------------------------------------------------------
@@ -136,6 +137,7 @@ class RunConfig:
     objective: str = "information"
     weights: ObjectiveWeights = field(default_factory=ObjectiveWeights)
     planner: PlannerSpec = field(default_factory=lambda: PlannerSpec(max_milestones=1000))
+    sampler: SamplerOptions = field(default_factory=SamplerOptions)
     grasp: GraspOptions = field(default_factory=GraspOptions)
     output: OutputSection = field(default_factory=OutputSection)
 
@@ -179,6 +181,7 @@ class RunConfig:
                 "bounds_margin": self.planner.bounds_margin,
                 **self.planner.params,
             },
+            "sampler": dataclass_dict(self.sampler),
             "grasp": dataclass_dict(self.grasp),
             "output": {"dir": self.output.dir, "figure": self.output.figure, "html": self.output.html},
         }
@@ -258,6 +261,8 @@ def parse_config(raw: Any) -> RunConfig:
         spec_kwargs["max_milestones"] = 1000
     planner = PlannerSpec(type=ptype, params=p_raw, **spec_kwargs)
 
+    sampler = _options(SamplerOptions, _mapping(raw.get("sampler"), "sampler", tuple(f.name for f in fields(SamplerOptions))), "sampler")
+
     grasp = _options(GraspOptions, _mapping(raw.get("grasp"), "grasp", tuple(f.name for f in fields(GraspOptions))), "grasp")
 
     out = _mapping(raw.get("output"), "output", ("dir", "figure", "html"))
@@ -266,7 +271,7 @@ def parse_config(raw: Any) -> RunConfig:
         figure=_boolean(out.get("figure", True), "output.figure"),
         html=_boolean(out.get("html", True), "output.html"),
     )
-    return RunConfig(name, seed, robot, scene, belief, observation, objective, weights, planner, grasp, output)
+    return RunConfig(name, seed, robot, scene, belief, observation, objective, weights, planner, sampler, grasp, output)
 
 
 def apply_overrides(

@@ -73,6 +73,16 @@ class RigidHand:
             rot[i] = m.rotation
         return pos, rot
 
+    def palm_jacobian(self, q_arm: np.ndarray) -> np.ndarray:
+        """(6, n_arm) Jacobian of the palm: [linear; angular] velocity in world-aligned axes at the
+        palm origin, per arm joint velocity (pinocchio ``LOCAL_WORLD_ALIGNED``)."""
+        model, data = self.arm_model, self.arm_data
+        q = np.empty(model.nq)
+        q[self.arm_order] = np.asarray(q_arm, dtype=float)
+        jac = pin.computeFrameJacobian(model, data, q, self.arm_palm_id, pin.LOCAL_WORLD_ALIGNED)
+        # revolute arm joints: idx_v == idx_q, so the q order maps the columns too
+        return np.asarray(jac)[:, self.arm_order]
+
     def sensor_centres(self, palm_pos: np.ndarray, palm_rot: np.ndarray) -> np.ndarray:
         """World sensor centres (W, S, 3) from palm placements (W, 3), (W, 3, 3)."""
         return np.einsum("wij,sj->wsi", palm_rot, self.sensor_offsets) + palm_pos[:, None, :]

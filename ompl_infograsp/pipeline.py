@@ -25,12 +25,13 @@ from .objective import InformationGainObjective, make_objective
 from .planner import PlanResult, solve
 from .problem import PlanningProblem
 from .robot import RobotModel, load_robot
+from .sampling import install_hypothesis_sampler
 from .scene import Scene
 from .seeding import generator
 from .space import make_space_information
 
 #: numpy sub-streams of the run seed
-STREAM_BELIEF, STREAM_GRASP = 1, 2
+STREAM_BELIEF, STREAM_GRASP, STREAM_SAMPLER = 1, 2, 3
 
 
 @dataclass(frozen=True)
@@ -124,6 +125,14 @@ def make_problem(cfg: RunConfig, setup: Setup, belief: PoseBelief, q_root: np.nd
     return PlanningProblem(robot, setup.scene, belief, cfg.observation, q_root, q_goal, robot.q_hand_open)
 
 
+def use_sampler(cfg: RunConfig, setup: Setup, problem: PlanningProblem) -> None:
+    """Install ``cfg.sampler`` on ``setup.si`` for this query (before any planner is set up)."""
+    if cfg.sampler.type != "uniform":
+        jac = setup.hand.palm_jacobian(problem.q_goal)
+        install_hypothesis_sampler(setup.si, cfg.sampler, problem.q_goal, jac, problem.belief.translations,
+                                   generator(cfg.seed, STREAM_SAMPLER))
+
+
 def problem_definition(si: ob.SpaceInformation, q_root: np.ndarray, q_goal: np.ndarray, objective: ob.OptimizationObjective) -> ob.ProblemDefinition:
     space = si.getStateSpace()
     s, g = space.allocState(), space.allocState()
@@ -193,6 +202,7 @@ def run(cfg: RunConfig, setup: Setup | None = None) -> RunOutcome:
     timing["goal_ik"] = time.perf_counter() - t1
     restrict_to_query(cfg, setup, q_root, q_goal)
     problem = make_problem(cfg, setup, belief, q_root, q_goal)
+    use_sampler(cfg, setup, problem)
     objective = make_objective(cfg.objective, setup.si, problem, cfg.weights)
     pdef = problem_definition(setup.si, q_root, q_goal, objective)
     plan = solve(setup.si, pdef, cfg.planner, cfg.objective)

@@ -304,6 +304,7 @@ def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]
     q_goal = np.asarray(cands[0].q_arm, float)
     pipeline.restrict_to_query(cfg, setup, q_root, q_goal)
     problem = pipeline.make_problem(cfg, setup, belief, q_root, q_goal)
+    pipeline.use_sampler(cfg, setup, problem)
     pdef = pipeline.problem_definition(setup.si, q_root, q_goal,
                                        make_objective("path_length", setup.si, problem, cfg.weights))
     t1 = time.perf_counter()

@@ -85,6 +85,10 @@ BAD = [
     ("belief.colour", {"belief": {"colour": "blue"}}),
     ("seed", {"seed": "one"}),
     ("scene.object.shape", {"scene": {"object": {"shape": "torus"}}}),
+    ("sampler.type", {"sampler": {"type": "gaussian"}}),
+    ("sampler.fraction", {"sampler": {"fraction": 1.5}}),
+    ("sampler.joint_std", {"sampler": {"joint_std": -0.1}}),
+    ("sampler.spread", {"sampler": {"spread": 2.0}}),
 ]
 
 

@@ -4,6 +4,7 @@ agree with the full 21-DOF model."""
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 from ompl_infograsp.hand_kinematics import RigidHand
 from ompl_infograsp.robot import load_robot
@@ -25,3 +26,18 @@ def test_rigid_hand_matches_full_model():
     assert np.allclose(p1, pos[0]) and np.allclose(r1, rot[0])
     # every sensor sphere lies within reach_radius of the palm frame
     assert np.all(np.linalg.norm(centres - pos[:, None, :], axis=-1) + hand.sensor_radii <= hand.reach_radius + 1e-12)
+
+
+def test_palm_jacobian_matches_finite_differences():
+    hand = RigidHand(load_robot())
+    for q in np.random.default_rng(1).uniform(-np.pi, np.pi, (5, 6)):
+        jac = hand.palm_jacobian(q)
+        p0, r0 = hand.palm(q)
+        fd = np.zeros((6, 6))
+        for j in range(6):
+            dq = q.copy()
+            dq[j] += 1e-7
+            p, r = hand.palm(dq)
+            fd[:3, j] = (p - p0) / 1e-7
+            fd[3:, j] = pin.log3(r @ r0.T) / 1e-7  # world-frame angular velocity
+        assert np.allclose(jac, fd, atol=1e-5), np.abs(jac - fd).max()
