@@ -12,5 +12,6 @@ belief: {k: 32, std: [0.04, 0.0025, 0.0]}
 observation: {eta: 1.0, lambda: 100.0, d_max: 0.015, noise_std: 0.1}
 objective: {name: information}
 planner: {type: geometric::PRM, time: 60.0, max_milestones: 2000, max_edge: 0.4, bounds_margin: 0.4}
+sampler: {type: belief, fraction: 0.5}
 grasp: {standoff: 0.05, grasp_standoff: 0.02, approach_yaw: 0.7854, candidates: 2}
 output: {dir: out/default}

@@ -20,7 +20,7 @@ observation: {eta: 1.0, lambda: 100.0, d_max: 0.015, noise_std: 0.1}
 objective:
   name: information
   alpha: 1.0
-  beta: 0.3
+  beta: 1.0
   gamma: 1.0
   delta: 1.0
 planner:
@@ -30,5 +30,8 @@ planner:
   max_edge: 0.4            # the paper's neighbour threshold [rad]
   bounds_margin: 0.4       # sample the root-goal joint box widened by this [rad]
   simplify: false
+# PRM's milestones: half uniform, half around the grasp hypotheses (the goal moved with the palm to
+# each particle, README "Roadmap sampling"): the sweeps J rewards must be in the roadmap to be chosen.
+sampler: {type: belief, fraction: 0.5}
 grasp: {standoff: 0.05, grasp_standoff: 0.02, approach_yaw: 0.7854, candidates: 2}   # side grasp from 45 deg
 output: {dir: out/no_uncertainty, figure: true, html: true}

@@ -67,7 +67,7 @@ class ObjectiveWeights:
     """
 
     alpha: float = 1.0
-    beta: float = 0.3
+    beta: float = 1.0
     gamma: float = 1.0
     delta: float = 1.0
     rotation_weight: float = 0.1

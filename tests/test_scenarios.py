@@ -1,8 +1,9 @@
 """The paper's three scenarios (Fig. 1) through the CLI, checked as numbers.
 
 Claims checked (README, "The paper's Fig. 1 in numbers"), each against OMPL's stock
-``path_length`` objective on the same scene, particles, roadmap budget and seed, as means over
-seeds 1, 2, 3 (one seed is one roadmap and one particle set: single runs are noisy):
+``path_length`` objective on the same scene, particles, roadmap sampler and seed, as means over
+seeds (one seed is one roadmap and one particle set; single runs are noisy, and the sweep
+direction varies from seed to seed, so (b)/(c) use 16 seeds):
 
 (a) no uncertainty: the information objective (here exactly the nominal c2) reaches almost as
     directly: its joint-space path length is within 15% of ``path_length``'s.
@@ -10,6 +11,10 @@ seeds 1, 2, 3 (one seed is one roadmap and one particle set: single runs are noi
     path is at least 1.5x ``path_length``'s; and near the object (palm within 15 cm of the
     object's axis, horizontally) the palm's motion is more aligned with the uncertain axis than
     with the other (sum of |dx| vs sum of |dy|).
+(b) vs (c), the objective's own doing: with the belief-blind ``goal`` sampler the roadmap is the
+    same under x and under y uncertainty (``path_length`` plans the very same path), and the
+    information objective's x share of the near-object motion, sum|dx| / (sum|dx| + sum|dy|),
+    is larger under x uncertainty than under y uncertainty.
 """
 
 from __future__ import annotations
@@ -22,11 +27,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ("no_uncertainty", "x_uncertainty", "y_uncertainty")
 OBJECTIVES = ("information", "path_length")
-SEEDS = (1, 2, 3)
+SEEDS_A = (1, 2, 3, 4)
+SEEDS_BC = tuple(range(1, 17))
+SEEDS = {"no_uncertainty": SEEDS_A, "x_uncertainty": SEEDS_BC, "y_uncertainty": SEEDS_BC}
+#: the belief-blind ablation: (scenario, objective, seed, "goal"); path_length on a few seeds only,
+#: to show the roadmap (hence its path) does not depend on the belief
+ABLATION = [(s, "information", seed) for s in ("x_uncertainty", "y_uncertainty") for seed in SEEDS_BC] + [
+    (s, "path_length", seed) for s in ("x_uncertainty", "y_uncertainty") for seed in SEEDS_A
+]
 
 
 def near_object_motion(r: dict, radius: float = 0.15) -> tuple[float, float]:
@@ -39,30 +52,55 @@ def near_object_motion(r: dict, radius: float = 0.15) -> tuple[float, float]:
     return float(step[both, 0].sum()), float(step[both, 1].sum())
 
 
-@pytest.fixture(scope="module")
-def results(tmp_path_factory) -> dict[tuple[str, str], dict]:
-    base = tmp_path_factory.mktemp("scenarios")
+def goal_sampler_config(base: Path, scenario: str) -> Path:
+    """The scenario's config with the belief-blind ``goal`` sampler."""
+    raw = yaml.safe_load((ROOT / "configs" / f"{scenario}.yaml").read_text())
+    raw["sampler"] = {**raw.get("sampler", {}), "type": "goal"}
+    raw["output"] = {**raw.get("output", {}), "figure": False, "html": False}
+    path = base / f"{scenario}_goal.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
 
-    def one(job: tuple[str, str, int]) -> tuple[tuple[str, str, int], dict]:
-        scenario, objective, seed = job
-        out = base / f"{scenario}_{objective}_{seed}"
+
+@pytest.fixture(scope="module")
+def all_results(tmp_path_factory) -> dict[tuple, dict]:
+    base = tmp_path_factory.mktemp("scenarios")
+    configs = {(s, "shipped"): ROOT / "configs" / f"{s}.yaml" for s in SCENARIOS}
+    configs.update({(s, "goal"): goal_sampler_config(base, s) for s in ("x_uncertainty", "y_uncertainty")})
+
+    def one(job: tuple[str, str, int, str]) -> tuple[tuple, dict]:
+        scenario, objective, seed, variant = job
+        out = base / f"{scenario}_{objective}_{seed}_{variant}"
         p = subprocess.run(
-            [sys.executable, "-m", "ompl_infograsp", "plan", str(ROOT / "configs" / f"{scenario}.yaml"),
+            [sys.executable, "-m", "ompl_infograsp", "plan", str(configs[(scenario, variant)]),
              "--objective", objective, "--seed", str(seed), "--out", str(out)],
             capture_output=True, text=True, timeout=600,
         )
         assert p.returncode == 0, p.stderr[-3000:]
         r = json.loads((out / "result.json").read_text())
-        r["_figure"] = (out / "figure.png").stat().st_size
+        r["_figure"] = (out / "figure.png").stat().st_size if variant == "shipped" else None
         return job, r
 
-    jobs = [(s, o, seed) for s in SCENARIOS for o in OBJECTIVES for seed in SEEDS]
+    jobs = [(s, o, seed, "shipped") for s in SCENARIOS for o in OBJECTIVES for seed in SEEDS[s]]
+    jobs += [(s, o, seed, "goal") for s, o, seed in ABLATION]
     with ThreadPoolExecutor(max_workers=2) as pool:
         return dict(pool.map(one, jobs))
 
 
+@pytest.fixture(scope="module")
+def results(all_results) -> dict[tuple[str, str, int], dict]:
+    """The shipped configs' runs, by (scenario, objective, seed)."""
+    return {job[:3]: r for job, r in all_results.items() if job[3] == "shipped"}
+
+
+@pytest.fixture(scope="module")
+def ablation(all_results) -> dict[tuple[str, str, int], dict]:
+    """The belief-blind ``goal`` sampler's runs, by (scenario, objective, seed)."""
+    return {job[:3]: r for job, r in all_results.items() if job[3] == "goal"}
+
+
 def mean_over_seeds(results, scenario: str, objective: str, f) -> float:
-    return float(np.mean([f(results[(scenario, objective, seed)]) for seed in SEEDS]))
+    return float(np.mean([f(results[(scenario, objective, seed)]) for seed in SEEDS[scenario]]))
 
 
 def coverage(r: dict) -> float:
@@ -84,7 +122,7 @@ def test_a_no_uncertainty_goes_almost_directly(results):
     base = mean_over_seeds(results, "no_uncertainty", "path_length", joint_length)
     assert info <= 1.15 * base, (info, base)
     # with no uncertainty J = 1 on every edge: the objective is the nominal c2
-    for seed in SEEDS:
+    for seed in SEEDS_A:
         assert all(j == 1.0 for j in results[("no_uncertainty", "information", seed)]["J_along_path"])
 
 
@@ -95,36 +133,44 @@ def test_bc_more_particles_in_touch_than_the_stock_objective(results, scenario):
     assert info >= 1.5 * base, (info, base)
 
 
-@pytest.mark.parametrize(
-    "scenario,axis",
-    [
-        pytest.param(
-            "x_uncertainty",
-            0,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="not reproduced: with the 45-degree pre-grasp every path's final approach "
-                "moves more in y than in x (README, Fig. 1 in numbers)",
-            ),
-        ),
-        ("y_uncertainty", 1),
-    ],
-)
+@pytest.mark.parametrize("scenario,axis", [("x_uncertainty", 0), ("y_uncertainty", 1)])
 def test_bc_palm_sweeps_along_the_uncertain_axis(results, scenario, axis):
     along = mean_over_seeds(results, scenario, "information", lambda r: near_object_motion(r)[axis])
     across = mean_over_seeds(results, scenario, "information", lambda r: near_object_motion(r)[1 - axis])
     assert along > across, (along, across)
 
 
-def test_report(results, capsys):
+def x_share(r: dict) -> float:
+    dx, dy = near_object_motion(r)
+    return dx / (dx + dy) if dx + dy > 0 else 0.5
+
+
+def test_bc_the_objective_itself_steers_the_sweep(ablation):
+    # the goal sampler's roadmap ignores the belief: path_length's path is the same in both
+    for seed in SEEDS_A:
+        qx = ablation[("x_uncertainty", "path_length", seed)]["path"]["q"]
+        qy = ablation[("y_uncertainty", "path_length", seed)]["path"]["q"]
+        assert qx == qy, seed
+    under_x = np.mean([x_share(ablation[("x_uncertainty", "information", s)]) for s in SEEDS_BC])
+    under_y = np.mean([x_share(ablation[("y_uncertainty", "information", s)]) for s in SEEDS_BC])
+    assert under_x > under_y, (under_x, under_y)
+
+
+def test_report(results, ablation, capsys):
     rows = []
     for scenario in SCENARIOS:
         for objective in OBJECTIVES:
-            cov = [coverage(results[(scenario, objective, s)]) for s in SEEDS]
-            jl = [joint_length(results[(scenario, objective, s)]) for s in SEEDS]
-            mot = np.mean([near_object_motion(results[(scenario, objective, s)]) for s in SEEDS], axis=0)
+            seeds = SEEDS[scenario]
+            cov = [coverage(results[(scenario, objective, s)]) for s in seeds]
+            jl = [joint_length(results[(scenario, objective, s)]) for s in seeds]
+            mot = np.mean([near_object_motion(results[(scenario, objective, s)]) for s in seeds], axis=0)
+            share = np.mean([x_share(results[(scenario, objective, s)]) for s in seeds])
             rows.append(f"{scenario:15s} {objective:12s} coverage {np.round(cov, 2).tolist()} mean {np.mean(cov):.2f}  "
-                        f"joint length mean {np.mean(jl):.2f}  near-object |dx|,|dy| {np.round(mot, 3).tolist()}")
+                        f"joint length mean {np.mean(jl):.2f}  near-object |dx|,|dy| {np.round(mot, 3).tolist()}  x share {share:.2f}")
+    for scenario in ("x_uncertainty", "y_uncertainty"):
+        for objective, seeds in (("information", SEEDS_BC), ("path_length", SEEDS_A)):
+            share = np.mean([x_share(ablation[(scenario, objective, s)]) for s in seeds])
+            rows.append(f"goal sampler {scenario:15s} {objective:12s} x share {share:.2f} (seeds {seeds[0]}-{seeds[-1]})")
     with capsys.disabled():
         print("\n" + "\n".join(rows))
     for r in results.values():
