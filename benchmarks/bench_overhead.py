@@ -24,9 +24,13 @@ from ompl_infograsp.config import apply_overrides, load_yaml  # noqa: E402
 from ompl_infograsp.sweep import SweepOptions, run_sweep  # noqa: E402
 
 
-def job_config(config: Path, k: int, milestones: int, objective: str, seed: int) -> dict[str, Any]:
-    """The scenario config with k particles, PRM*, ``milestones`` milestones and ``objective``."""
+def job_config(config: Path, k: int, milestones: int, objective: str, seed: int,
+               sampler: str | None = None) -> dict[str, Any]:
+    """The scenario config with k particles, PRM*, ``milestones`` milestones and ``objective``
+    (and ``sampler.type`` if given)."""
     raw = apply_overrides(load_yaml(config), seed=seed, planner="PRMstar", objective=objective, time=600.0)
+    if sampler is not None:
+        raw["sampler"] = {**(raw.get("sampler") or {}), "type": sampler}
     raw["belief"] = {**(raw.get("belief") or {}), "k": int(k)}
     raw["planner"] = {**raw["planner"], "max_milestones": int(milestones)}
     raw["output"] = {**(raw.get("output") or {}), "figure": False, "html": False}
@@ -40,11 +44,13 @@ def main() -> None:
     ap.add_argument("--milestones", type=int, default=300)
     ap.add_argument("--repeats", type=int, default=2, help="runs per objective (alternating)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--sampler", choices=("uniform", "belief", "goal"), default=None,
+                    help="override the config's sampler.type (default: as configured)")
     args = ap.parse_args()
     objectives = ("information", "path_length")
     jobs = [
         {"scenario": "overhead", "planner": "PRMstar", "objective": o, "run": r, "seed": args.seed,
-         "raw": job_config(Path(args.config), args.k, args.milestones, o, args.seed)}
+         "raw": job_config(Path(args.config), args.k, args.milestones, o, args.seed, args.sampler)}
         for r in range(args.repeats) for o in objectives
     ]
     records = run_sweep(bench_job, jobs, SweepOptions(backend="sequential", description="overhead"))

@@ -226,6 +226,36 @@ def sensor_object_distances(centers: ArrayLike, radii: ArrayLike, rotations: Arr
     return d
 
 
+class ParticleFrames:
+    """The particles' object frames prepared once for many queries.
+
+    :func:`sensor_object_distances` rebuilds the frame transform on every call; an objective
+    that asks for thousands of edges against the same particles keeps it here instead:
+    ``a[i][j, k] = R_k[j, i]`` and ``b[i][k] = (R_k^T t_k)_i``, so ``points @ a[i] - b[i]`` is
+    the object-frame coordinate i of every point for every particle, a contiguous (P, K) array.
+    """
+
+    def __init__(self, rotations: ArrayLike, translations: ArrayLike, shape: Any) -> None:
+        rot = np.asarray(rotations, dtype=float)
+        tr = np.asarray(translations, dtype=float)
+        self.k = int(rot.shape[0])
+        self.shape = shape
+        self.kind = shape_kind(shape)
+        self.a = [np.ascontiguousarray(rot[:, :, i].T) for i in range(3)]       # (3 j, K)
+        b = np.einsum("kji,kj->ik", rot, tr)
+        self.b = [np.ascontiguousarray(b[i]) for i in range(3)]                  # (K,)
+
+    def point_distances(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Signed distances (P, K) from points (P, 3) to the object at every particle pose."""
+        x, y, z = (points @ a - b for a, b in zip(self.a, self.b))
+        if self.kind == "cylinder":
+            return _cylinder_sd_inplace(x, y, z, float(self.shape.radius), float(self.shape.height))
+        xyz = np.stack([x, y, z], axis=-1)                                        # (P, K, 3)
+        if self.kind == "box":
+            return point_box_signed_distance(xyz, self.shape.size)
+        return point_sphere_signed_distance(xyz, float(self.shape.radius))
+
+
 def _coal_geometry(shape: Any) -> Any:
     import coal
 

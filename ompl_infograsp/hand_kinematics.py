@@ -58,14 +58,22 @@ class RigidHand:
         m = pin.updateFramePlacement(self.model, self.data, self.palm_id)
         return m.translation.copy(), m.rotation.copy()
 
-    def palm_batch(self, q_arms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Palm positions (W, 3) and rotations (W, 3, 3) for arm waypoints (W, n_arm)."""
+    def palm_batch(self, q_arms: np.ndarray, ends: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Palm positions (W, 3) and rotations (W, 3, 3) for arm waypoints (W, n_arm).
+
+        ``ends = (pos_first, rot_first, pos_last, rot_last)``: the placements of the first and
+        last waypoint, already known (an edge's end nodes); only the interior is computed.
+        """
         w = len(q_arms)
         pos = np.empty((w, 3))
         rot = np.empty((w, 3, 3))
         model, data, palm = self.arm_model, self.arm_data, self.arm_palm_id
         q = np.empty(model.nq)
-        for i in range(w):
+        first, last = 0, w
+        if ends is not None and w >= 2:
+            pos[0], rot[0], pos[-1], rot[-1] = ends
+            first, last = 1, w - 1
+        for i in range(first, last):
             q[self.arm_order] = q_arms[i]
             pin.forwardKinematics(model, data, q)
             m = pin.updateFramePlacement(model, data, palm)

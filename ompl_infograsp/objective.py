@@ -46,7 +46,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 from ompl import base as ob
 
-from .distances import bounding_radius, sensor_object_distances
+from .distances import ParticleFrames, bounding_radius
 from .errors import ConfigError
 from .hand_kinematics import RigidHand
 from .metrics import GoalDistance, d_bound, hand_travel, joint_limit_penalty, se3_distance
@@ -143,8 +143,15 @@ class InformationGainObjective(ob.OptimizationObjective):
         self._rotations = np.ascontiguousarray(belief.rotations)
         self._translations = np.ascontiguousarray(belief.translations)
         self._shape = problem.scene.object_shape
-        # Broad phase: a sensor can be within d_max of particle i only if the palm is within this.
-        self._near = self.hand.reach_radius + problem.observation.d_max + bounding_radius(self._shape)
+        self._frames = ParticleFrames(self._rotations, self._translations, self._shape)
+        # Broad phase: a sensor can be within d_max of a particle only if the palm is within
+        # `near` of its origin, hence within `near + rho` of the centre of all particle origins.
+        near = self.hand.reach_radius + problem.observation.d_max + bounding_radius(self._shape)
+        lo, hi = self._translations.min(axis=0), self._translations.max(axis=0)
+        self._centre = 0.5 * (lo + hi)
+        rho = float(np.sqrt(np.max(np.sum((self._translations - self._centre) ** 2, axis=1))))
+        self._reach2 = (near + rho) ** 2
+        self._radii_cols: dict[int, np.ndarray] = {}
         goal_pos, goal_rot = self.hand.palm(problem.q_goal)
         self.goal_distance = GoalDistance(
             goal_pos,
@@ -194,33 +201,43 @@ class InformationGainObjective(ob.OptimizationObjective):
         return q_a + np.multiply.outer(np.arange(steps + 1) / steps, delta)
 
     def information_factor(self, palm_pos: np.ndarray, palm_rot: np.ndarray) -> float:
-        """J (Eq. 3) along waypoints given by their palm placements; 1 if nothing can be touched."""
+        """J (Eq. 3) along waypoints given by their palm placements; 1 if nothing can be touched.
+
+        Broad phase (exact: it only skips edges where every h is 0, so J = 1): the palm never
+        comes within reach of the sphere around all particle origins. Otherwise every sensor's
+        distance to every particle at every waypoint (:class:`ParticleFrames`, one GEMM) and J
+        by :meth:`ObservationModel.information_factor_rows`.
+        """
         if not self.information or len(self._translations) < 2:
             return 1.0
-        rotations, translations, n_far = self._rotations, self._translations, 0
-        if self.broad_phase:
-            diff = palm_pos[:, None, :] - translations[None, :, :]
-            near = np.einsum("wki,wki->wk", diff, diff).min(axis=0) <= self._near**2
-            if not near.any():
-                self.broad_phase_skips += 1
-                return 1.0
-            # particles no sensor can reach along this edge have h = 0 throughout: leave them
-            # out of the distance work and let J count them (exact, see information_factor)
-            near[0] = True
-            n_far = int(len(near) - near.sum())
-            if n_far:
-                rotations, translations = rotations[near], translations[near]
+        if self.broad_phase and not self.palm_in_reach(palm_pos).any():
+            self.broad_phase_skips += 1
+            return 1.0
         centres = self.hand.sensor_centres(palm_pos, palm_rot)
-        d = sensor_object_distances(centres, self.hand.sensor_radii, rotations, translations, self._shape)
-        return float(self.problem.observation.information_factor(d, n_far))
+        d = self._frames.point_distances(centres.reshape(-1, 3))
+        d -= self._radii_column(len(palm_pos))
+        return self.problem.observation.information_factor_rows(d)
+
+    def palm_in_reach(self, palm_pos: np.ndarray) -> np.ndarray:
+        """Per palm position (W, 3): could a sensor be within d_max of some particle? (False
+        is certain: the palm is beyond reach of the sphere around all particle origins.)"""
+        diff = palm_pos - self._centre
+        return np.einsum("wi,wi->w", diff, diff) <= self._reach2
+
+    def _radii_column(self, waypoints: int) -> np.ndarray:
+        """The sensor radii stacked for ``waypoints`` waypoints, as a (W*S, 1) column (cached)."""
+        col = self._radii_cols.get(waypoints)
+        if col is None:
+            col = self._radii_cols[waypoints] = np.tile(self.hand.sensor_radii, waypoints)[:, None]
+        return col
 
     def edge_terms(self, q_a: np.ndarray, q_b: np.ndarray) -> EdgeTerms:
         """All terms of the symmetric edge weight w(x, x') (see the module docstring)."""
         w = self.weights
-        _, _, dq_a, dcfg_a = self.node(q_a)
-        _, _, dq_b, dcfg_b = self.node(q_b)
+        pos_a, rot_a, dq_a, dcfg_a = self.node(q_a)
+        pos_b, rot_b, dq_b, dcfg_b = self.node(q_b)
         qs = self.waypoints(q_a, q_b)
-        pos, rot = self.hand.palm_batch(qs)
+        pos, rot = self.hand.palm_batch(qs, ends=(pos_a, rot_a, pos_b, rot_b))
         db = d_bound(hand_travel(pos, rot, w.rotation_weight), q_a, q_b, w.joint_weight)
         j = self.information_factor(pos, rot)
         j_eff = w.j_floor + (1.0 - w.j_floor) * j if self.information else 1.0

@@ -135,6 +135,24 @@ class ObservationModel:
         j = total / (k - 1)
         return max(min(j, 1.0), J_MIN)
 
+    def information_factor_rows(self, d: NDArray[np.float64]) -> float:
+        """``J`` (Eq. 3) from distances (P, K): rows are the stacked (waypoint, sensor) pairs,
+        columns the particles, p^1 first. The same value as :meth:`information_factor` on the
+        (W, S, K) array, with fewer passes (the objective's hot path; tested against it)."""
+        k = d.shape[1]
+        if k <= 1:
+            return 1.0
+        near = d <= self.d_max
+        if not near.any():
+            return 1.0
+        h = np.exp(-self.lam * np.maximum(d, 0.0))
+        h *= self.eta
+        h *= near
+        diff = h[:, 1:] - h[:, :1]
+        phi = np.einsum("pk,pk->k", diff, diff) / (self.noise_std ** 2)
+        j = float(np.exp(-phi).sum()) / (k - 1)
+        return max(min(j, 1.0), J_MIN)
+
     def information_factor_from_centers(self, centers: ArrayLike, radii: ArrayLike,
                                         rotations: ArrayLike, translations: ArrayLike,
                                         shape: Any) -> float:

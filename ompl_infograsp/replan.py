@@ -155,11 +155,8 @@ class Roadmap:
         J = np.ones(e)
         if not objective.information or len(objective._translations) < 2 or e == 0:
             return J
-        tr = objective._translations
         # broad phase per waypoint, then per edge (the objective's own criterion)
-        c = tr.mean(axis=0)
-        spread = float(np.max(np.linalg.norm(tr - c, axis=1)))
-        near_wp = np.linalg.norm(self.e_pos - c, axis=1) <= objective._near + spread
+        near_wp = objective.palm_in_reach(self.e_pos)
         cand = np.flatnonzero(np.add.reduceat(near_wp.astype(np.int64), self.e_off[:-1]) > 0)
         for i in cand:
             s, t = self.e_off[i], self.e_off[i + 1]

@@ -9,6 +9,7 @@ import pinocchio as pin
 import pytest
 
 from ompl_infograsp.distances import (
+    ParticleFrames,
     bounding_radius,
     sensor_object_distances,
     sensor_object_distances_coal,
@@ -211,3 +212,18 @@ def test_batched_fast_path_equals_pointwise_formula():
         np.testing.assert_allclose(
             d[:, :, j], point_cylinder_signed_distance(loc, 0.03, 0.15) - radii, atol=1e-14)
     assert (d < 0).any() and (d > 0).any()
+
+
+@pytest.mark.parametrize("shape", [Cylinder(0.04, 0.2), Box((0.1, 0.06, 0.2)), Sphere(0.05)],
+                         ids=["cylinder", "box", "sphere"])
+def test_particle_frames_match_sensor_object_distances(shape):
+    """The prepared one-GEMM path gives the same distances as the per-call function."""
+    rng = np.random.default_rng(11)
+    rot = random_rotations(rng, 20)
+    tr = rng.normal(scale=0.1, size=(20, 3))
+    centres = rng.normal(scale=0.15, size=(7, 5, 3))
+    radii = np.zeros(5)
+    ref = sensor_object_distances(centres, radii, rot, tr, shape)            # (W, S, K)
+    got = ParticleFrames(rot, tr, shape).point_distances(centres.reshape(-1, 3))
+    assert got.shape == (35, 20)
+    assert np.allclose(got, ref.reshape(35, 20), atol=1e-12)

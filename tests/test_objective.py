@@ -9,6 +9,7 @@ import pytest
 from ompl_infograsp.belief import BeliefOptions, PoseBelief
 from ompl_infograsp.collision import CollisionChecker
 from ompl_infograsp.errors import ConfigError
+from ompl_infograsp.distances import sensor_object_distances
 from ompl_infograsp.objective import InformationGainObjective, ObjectiveWeights, make_objective
 from ompl_infograsp.observation import ObservationModel
 from ompl_infograsp.pipeline import problem_definition
@@ -153,7 +154,9 @@ def test_bad_weights_name_the_key():
         ObjectiveWeights(delta=float("nan"))
 
 
-def test_broad_phase_and_particle_cull_do_not_change_costs(world):
+def test_broad_phase_and_prepared_frames_do_not_change_J(world):
+    """J of the objective's hot path (broad phase, ParticleFrames, information_factor_rows)
+    equals the reference: coal-tested sensor_object_distances -> ObservationModel.information_factor."""
     robot, _, si = world
     q0 = robot.q_start[robot.arm_idx_q]
     rng = np.random.default_rng(5)
@@ -161,12 +164,18 @@ def test_broad_phase_and_particle_cull_do_not_change_costs(world):
     prob = problem(world, (0.04, 0.0025, 0.0), q0, target, k=48)
     fast = InformationGainObjective(si, prob)
     full = InformationGainObjective(si, prob, broad_phase=False)
+    b = prob.belief
     js = []
     for _ in range(60):  # edges around the hand-over-object configuration: many are near
         a = target + rng.normal(scale=0.08, size=6)
-        b = a + rng.normal(scale=0.08, size=6)
-        t_fast, t_full = fast.edge_terms(a, b), full.edge_terms(a, b)
-        assert t_fast.J == pytest.approx(t_full.J, rel=1e-12, abs=1e-300)
+        q_b = a + rng.normal(scale=0.08, size=6)
+        t_fast, t_full = fast.edge_terms(a, q_b), full.edge_terms(a, q_b)
+        pos, rot = fast.hand.palm_batch(fast.waypoints(a, q_b))
+        d = sensor_object_distances(fast.hand.sensor_centres(pos, rot), fast.hand.sensor_radii,
+                                    b.rotations, b.translations, prob.scene.object_shape)
+        j_ref = prob.observation.information_factor(d)
+        assert t_fast.J == pytest.approx(j_ref, rel=1e-9, abs=1e-300)
+        assert t_full.J == pytest.approx(j_ref, rel=1e-9, abs=1e-300)
         assert t_fast.cost == pytest.approx(t_full.cost, rel=1e-12)
-        js.append(t_full.J)
+        js.append(j_ref)
     assert min(js) < 0.9 and fast.broad_phase_skips < 60  # the near case was exercised

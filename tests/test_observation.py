@@ -240,3 +240,16 @@ def test_far_particles_left_out_give_the_same_j():
     assert m.information_factor(d, n_far=5) == m.information_factor(full) or abs(
         m.information_factor(d, n_far=5) - m.information_factor(full)
     ) < 1e-14
+
+
+def test_information_factor_rows_equals_information_factor():
+    """The objective's (P, K) hot path gives the (W, S, K) reference's J, including J = 1 and
+    contacts (d <= 0) and distances just beyond d_max."""
+    rng = np.random.default_rng(4)
+    for trial in range(50):
+        w, s, k = rng.integers(1, 9), rng.integers(1, 7), rng.integers(1, 40)
+        d = rng.uniform(-0.01, 0.12, size=(w, s, k))
+        if trial % 10 == 0:
+            d[:] = 0.2  # nothing in range
+        ref = M.information_factor(d)
+        assert M.information_factor_rows(d.reshape(w * s, k)) == pytest.approx(ref, rel=1e-12, abs=1e-300)
