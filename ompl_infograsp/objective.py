@@ -151,6 +151,9 @@ class InformationGainObjective(ob.OptimizationObjective):
         self._centre = 0.5 * (lo + hi)
         rho = float(np.sqrt(np.max(np.sum((self._translations - self._centre) ** 2, axis=1))))
         self._reach2 = (near + rho) ** 2
+        # per sensor centre: within this of the particles' centre, or no particle in range
+        row_reach = bounding_radius(self._shape) + problem.observation.d_max + float(self.hand.sensor_radii.max()) + rho
+        self._row_reach2 = row_reach**2
         self._radii_cols: dict[int, np.ndarray] = {}
         goal_pos, goal_rot = self.hand.palm(problem.q_goal)
         self.goal_distance = GoalDistance(
@@ -218,6 +221,45 @@ class InformationGainObjective(ob.OptimizationObjective):
         d -= self._radii_column(len(palm_pos))
         return self.problem.observation.information_factor_rows(d)
 
+    def information_factors(self, palm_pos: np.ndarray, palm_rot: np.ndarray, offsets: np.ndarray,
+                            max_rows: int = 100_000) -> np.ndarray:
+        """J (Eq. 3) of many edges at once (no broad phase): edge e's waypoints are rows
+        ``offsets[e]:offsets[e + 1]`` of ``palm_pos`` (N, 3) / ``palm_rot`` (N, 3, 3).
+
+        The same values as :meth:`information_factor` edge by edge (tested), with the distances,
+        ``h`` and ``Phi`` of all edges in one pass per chunk of about ``max_rows`` (waypoint,
+        sensor) rows: what a re-plan on a cached roadmap needs for thousands of edges.
+        """
+        offsets = np.asarray(offsets, dtype=np.int64)
+        n_edges = len(offsets) - 1
+        out = np.ones(n_edges)
+        k = len(self._translations)
+        if not self.information or k < 2 or n_edges == 0:
+            return out
+        obs = self.problem.observation
+        n_s = len(self.hand.sensor_radii)
+        start = 0
+        while start < n_edges:
+            # the most edges whose rows fit in max_rows (at least one)
+            stop = int(np.searchsorted(offsets, offsets[start] + max_rows // n_s, side="right")) - 1
+            stop = min(max(stop, start + 1), n_edges)
+            lo, hi = offsets[start], offsets[stop]
+            centres = self.hand.sensor_centres(palm_pos[lo:hi], palm_rot[lo:hi]).reshape(-1, 3)
+            # rows (waypoint, sensor) out of every particle's reach have h = 0 for all particles
+            # and add nothing to any Phi_i: leave them out (exact); an edge left with no rows has J = 1
+            dc = centres - self._centre
+            keep = np.einsum("ri,ri->r", dc, dc) <= self._row_reach2
+            if keep.any():
+                counts = np.add.reduceat(keep.astype(np.int64), (offsets[start:stop] - lo) * n_s)
+                d = self._frames.point_distances(centres[keep])
+                d -= self._radii_column(hi - lo)[keep]
+                seen = counts > 0
+                starts = (np.cumsum(counts) - counts)[seen]
+                block = out[start:stop]
+                block[seen] = obs.information_factors_rows(d, starts)
+            start = stop
+        return out
+
     def palm_in_reach(self, palm_pos: np.ndarray) -> np.ndarray:
         """Per palm position (W, 3): could a sensor be within d_max of some particle? (False
         is certain: the palm is beyond reach of the sphere around all particle origins.)"""
@@ -228,7 +270,9 @@ class InformationGainObjective(ob.OptimizationObjective):
         """The sensor radii stacked for ``waypoints`` waypoints, as a (W*S, 1) column (cached)."""
         col = self._radii_cols.get(waypoints)
         if col is None:
-            col = self._radii_cols[waypoints] = np.tile(self.hand.sensor_radii, waypoints)[:, None]
+            col = np.tile(self.hand.sensor_radii, waypoints)[:, None]
+            if waypoints <= 64:  # single edges; batches (re-plans) vary in size
+                self._radii_cols[waypoints] = col
         return col
 
     def edge_terms(self, q_a: np.ndarray, q_b: np.ndarray) -> EdgeTerms:

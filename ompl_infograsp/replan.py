@@ -157,10 +157,13 @@ class Roadmap:
             return J
         # broad phase per waypoint, then per edge (the objective's own criterion)
         near_wp = objective.palm_in_reach(self.e_pos)
-        cand = np.flatnonzero(np.add.reduceat(near_wp.astype(np.int64), self.e_off[:-1]) > 0)
-        for i in cand:
-            s, t = self.e_off[i], self.e_off[i + 1]
-            J[i] = objective.information_factor(self.e_pos[s:t], self.e_rot[s:t])
+        is_cand = np.add.reduceat(near_wp.astype(np.int64), self.e_off[:-1]) > 0
+        cand = np.flatnonzero(is_cand)
+        if len(cand):
+            lengths = np.diff(self.e_off)
+            rows = np.repeat(is_cand, lengths)
+            offsets = np.concatenate([[0], np.cumsum(lengths[cand])])
+            J[cand] = objective.information_factors(self.e_pos[rows], self.e_rot[rows], offsets)
         return J
 
     def vertex_dq(self, goal: GoalDistance, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:

@@ -179,3 +179,26 @@ def test_broad_phase_and_prepared_frames_do_not_change_J(world):
         assert t_fast.cost == pytest.approx(t_full.cost, rel=1e-12)
         js.append(j_ref)
     assert min(js) < 0.9 and fast.broad_phase_skips < 60  # the near case was exercised
+
+
+def test_batched_J_of_many_edges_equals_edge_by_edge(world):
+    """information_factors (re-plans on a cached roadmap) = information_factor per edge."""
+    robot, _, si = world
+    q0 = robot.q_start[robot.arm_idx_q]
+    rng = np.random.default_rng(8)
+    target = ik_palm(robot, pin.SE3(pin.utils.rotate("y", np.pi), np.array([0.5, 0.1, 0.24])), q0)
+    obj = InformationGainObjective(si, problem(world, (0.04, 0.0025, 0.0), q0, target, k=24))
+    pos_chunks, rot_chunks, offsets, per_edge = [], [], [0], []
+    for _ in range(40):
+        a = target + rng.normal(scale=0.08, size=6)
+        b = a + rng.normal(scale=0.1, size=6)
+        p, r = obj.hand.palm_batch(obj.waypoints(a, b))
+        pos_chunks.append(p)
+        rot_chunks.append(r)
+        offsets.append(offsets[-1] + len(p))
+        per_edge.append(obj.information_factor(p, r))
+    pos, rot = np.concatenate(pos_chunks), np.concatenate(rot_chunks)
+    for max_rows in (100_000, 200, 1):  # one chunk, several, one edge per chunk
+        got = obj.information_factors(pos, rot, np.array(offsets), max_rows=max_rows)
+        assert np.allclose(got, per_edge, rtol=1e-9, atol=1e-300)
+    assert min(per_edge) < 0.9 and max(per_edge) == 1.0  # informative and blind edges both present
