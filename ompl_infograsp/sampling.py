@@ -27,8 +27,9 @@ the roadmap around the goal.
 axes instead of the particles: an ablation whose roadmap is the same whatever the belief, so that
 any change of the path with the belief is the objective's doing (tests/test_scenarios.py).
 
-Only planners that draw valid states (PRM, PRM*, LazyPRM, LazyPRM*, SPARS) use it; the
-tree planners call OMPL's plain state sampler.
+PRM and PRM* draw their milestones from the valid state sampler, so they use it; the tree
+planners of :data:`~ompl_infograsp.planner.PLANNER_TYPES` (RRT*, BIT*, ...) draw plain states
+from the state space's sampler and do not.
 """
 
 from __future__ import annotations
