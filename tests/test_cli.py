@@ -59,6 +59,22 @@ def test_result_json_is_self_describing(planned):
     assert len(rows) == len(q) + 2 and rows[0].startswith("index,")
 
 
+def test_config_in_result_json_replans_the_same_path(planned, tmp_path):
+    """result.json's validated config (sampler included) is a complete run config: planning from
+    it again gives the very same path (seeded OMPL RNG, numpy Generators)."""
+    _, r = planned
+    assert r["config"]["sampler"]["type"] == "belief"
+    cfg = tmp_path / "again.yaml"
+    cfg.write_text(yaml.safe_dump(r["config"]))
+    out = tmp_path / "again"
+    p = cli("plan", str(cfg), "--out", str(out))
+    assert p.returncode == 0, p.stderr[-3000:]
+    again = json.loads((out / "result.json").read_text())
+    assert again["config"] == {**r["config"], "output": again["config"]["output"]}
+    assert again["path"]["q"] == r["path"]["q"]
+    assert again["objective"]["cost"] == r["objective"]["cost"]
+
+
 def test_rerun_replaces_folder_and_leaves_no_temporaries(planned):
     out, _ = planned
     leftovers = [p.name for p in out.parent.iterdir() if p.name.startswith(".")]
