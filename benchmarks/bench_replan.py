@@ -52,9 +52,7 @@ def main() -> None:
     q0 = pipeline.start_configuration(cfg, setup)
     belief = pipeline.sample_belief(cfg, setup.scene)
     qg = np.asarray(find_pregrasp(robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, 2), q0)[0].q_arm)
-    pipeline.restrict_to_query(cfg, setup, q0, qg)  # the root-goal sampling box, as a run does
-    problem = pipeline.make_problem(cfg, setup, belief, q0, qg)
-    pipeline.use_sampler(cfg, setup, problem)  # the config's roadmap sampler, as a run does
+    problem = pipeline.prepare_query(cfg, setup, belief, q0, qg)  # sampling box and sampler, as a run does
     replan_options = ReplanOptions(max_edge=cfg.planner.max_edge)
 
     # fresh plan, information objective (as pipeline.run)

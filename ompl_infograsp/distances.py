@@ -88,6 +88,15 @@ def bounding_radius(shape: Any) -> float:
     return float(shape.radius)
 
 
+def particle_sphere(translations: ArrayLike) -> tuple[NDArray[np.float64], float]:
+    """A sphere holding every particle origin: centre (the middle of their bounding box) and
+    radius. The first level of the broad phases (``observation.may_touch``, the objective's)."""
+    t = np.asarray(translations, dtype=float)
+    lo, hi = t.min(axis=0), t.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    return centre, float(np.sqrt(np.max(np.sum((t - centre) ** 2, axis=1))))
+
+
 def to_object_frame(points: NDArray[np.float64], rotations: NDArray[np.float64],
                     translations: NDArray[np.float64]) -> NDArray[np.float64]:
     """Express world points in each object frame: ``local = R_k^T (p - t_k)``.

@@ -46,7 +46,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 from ompl import base as ob
 
-from .distances import ParticleFrames, bounding_radius
+from .distances import ParticleFrames, bounding_radius, particle_sphere
 from .errors import ConfigError
 from .hand_kinematics import RigidHand
 from .metrics import GoalDistance, d_bound, hand_travel, joint_limit_penalty, se3_distance
@@ -147,9 +147,7 @@ class InformationGainObjective(ob.OptimizationObjective):
         # Broad phase: a sensor can be within d_max of a particle only if the palm is within
         # `near` of its origin, hence within `near + rho` of the centre of all particle origins.
         near = self.hand.reach_radius + problem.observation.d_max + bounding_radius(self._shape)
-        lo, hi = self._translations.min(axis=0), self._translations.max(axis=0)
-        self._centre = 0.5 * (lo + hi)
-        rho = float(np.sqrt(np.max(np.sum((self._translations - self._centre) ** 2, axis=1))))
+        self._centre, rho = particle_sphere(self._translations)
         self._reach2 = (near + rho) ** 2
         # per sensor centre: within this of the particles' centre, or no particle in range
         row_reach = bounding_radius(self._shape) + problem.observation.d_max + float(self.hand.sensor_radii.max()) + rho

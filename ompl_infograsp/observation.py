@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .distances import bounding_radius, sensor_object_distances
+from .distances import bounding_radius, particle_sphere, sensor_object_distances
 from .errors import ConfigError
 
 __all__ = ["ObservationModel", "may_touch", "J_MIN"]
@@ -208,9 +208,7 @@ def may_touch(centers: ArrayLike, radii: ArrayLike, translations: ArrayLike, sha
     reach = (float(d_max) + bounding_radius(shape) + r) * (1.0 + 1e-9) + 1e-12   # (S,)
     pts = c.reshape(-1, 3)
     reach_p = np.broadcast_to(reach, c.shape[:2]).reshape(-1)                    # (W*S,)
-    lo, hi = t.min(axis=0), t.max(axis=0)
-    m = 0.5 * (lo + hi)
-    rho = float(np.sqrt(np.max(np.sum((t - m) ** 2, axis=1))))
+    m, rho = particle_sphere(t)
     dm = np.sqrt(np.sum((pts - m) ** 2, axis=1))
     if np.all(dm > reach_p + rho):
         return False

@@ -133,6 +133,15 @@ def use_sampler(cfg: RunConfig, setup: Setup, problem: PlanningProblem) -> None:
                                    generator(cfg.seed, STREAM_SAMPLER))
 
 
+def prepare_query(cfg: RunConfig, setup: Setup, belief: PoseBelief, q_root: np.ndarray, q_goal: np.ndarray) -> PlanningProblem:
+    """The query's SpaceInformation, problem and roadmap sampler, in the order they need:
+    :func:`restrict_to_query` replaces ``setup.si``, so the sampler goes on the new one."""
+    restrict_to_query(cfg, setup, q_root, q_goal)
+    problem = make_problem(cfg, setup, belief, q_root, q_goal)
+    use_sampler(cfg, setup, problem)
+    return problem
+
+
 def problem_definition(si: ob.SpaceInformation, q_root: np.ndarray, q_goal: np.ndarray, objective: ob.OptimizationObjective) -> ob.ProblemDefinition:
     space = si.getStateSpace()
     s, g = space.allocState(), space.allocState()
@@ -200,9 +209,7 @@ def run(cfg: RunConfig, setup: Setup | None = None) -> RunOutcome:
     candidates = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, STREAM_GRASP), q_root)
     q_goal = np.asarray(candidates[0].q_arm, dtype=float)
     timing["goal_ik"] = time.perf_counter() - t1
-    restrict_to_query(cfg, setup, q_root, q_goal)
-    problem = make_problem(cfg, setup, belief, q_root, q_goal)
-    use_sampler(cfg, setup, problem)
+    problem = prepare_query(cfg, setup, belief, q_root, q_goal)
     objective = make_objective(cfg.objective, setup.si, problem, cfg.weights)
     pdef = problem_definition(setup.si, q_root, q_goal, objective)
     plan = solve(setup.si, pdef, cfg.planner, cfg.objective)

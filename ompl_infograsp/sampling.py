@@ -9,7 +9,7 @@ there, so paths into the goal take whichever few neighbours the goal has, whatev
 (measured: the same path under x and under y uncertainty for most seeds; README, "Fig. 1 in
 numbers").
 
-``BeliefValidStateSampler`` draws a share ``fraction`` of the milestones around the *grasp
+``HypothesisValidStateSampler`` draws a share ``fraction`` of the milestones around the *grasp
 hypotheses*: the goal configuration moved so the palm follows the object to particle ``p^i``,
 through the palm Jacobian at the goal (a first-order IK step),
 
@@ -51,11 +51,11 @@ class SamplerOptions:
     """Config section ``sampler``: how PRM's milestones are drawn.
 
     ``type``: ``uniform`` (OMPL's own valid state sampler), ``belief`` or ``goal`` (see the
-    module docstring). ``spread`` [m]: per-axis std of ``goal``'s offsets. ``fraction`` in [0, 1]: share of ``belief`` samples drawn around the grasp
-    hypotheses. ``scale`` >= 0 stretches the particle offsets (1.5: a little beyond the particles,
-    where a contact is still informative). ``position_std`` [m], ``rotation_std`` [rad],
-    ``joint_std`` [rad] >= 0: the noise terms. ``attempts`` >= 1: draws per sample before it
-    reports failure to the planner.
+    module docstring). ``fraction`` in [0, 1]: share of samples drawn around the grasp
+    hypotheses. ``scale`` >= 0 stretches the offsets (1.5: a little beyond the particles, where a
+    contact is still informative). ``position_std`` [m], ``rotation_std`` [rad], ``joint_std``
+    [rad] >= 0: the noise terms. ``spread`` [m]: per-axis std of ``goal``'s offsets.
+    ``attempts`` >= 1: draws per sample before it reports failure to the planner.
     """
 
     type: str = "uniform"
@@ -95,7 +95,7 @@ def damped_pinv(jac: NDArray[np.float64], damping: float = 1e-3) -> NDArray[np.f
     return j.T @ np.linalg.inv(j @ j.T + damping**2 * np.eye(j.shape[0]))
 
 
-class BeliefValidStateSampler(ob.ValidStateSampler):
+class HypothesisValidStateSampler(ob.ValidStateSampler):
     """OMPL valid state sampler around the grasp hypotheses (module docstring)."""
 
     def __init__(
@@ -167,22 +167,22 @@ def install_hypothesis_sampler(
     palm_jacobian: NDArray[np.float64],
     particle_positions: NDArray[np.float64],
     rng: np.random.Generator,
-) -> list[BeliefValidStateSampler]:
-    """Make ``si`` hand out :class:`BeliefValidStateSampler` s of ``options.type`` (``belief``
+) -> list[HypothesisValidStateSampler]:
+    """Make ``si`` hand out :class:`HypothesisValidStateSampler` s of ``options.type`` (``belief``
     or ``goal``), before the planner's setup.
 
     ``palm_jacobian`` (6, n): the palm's world-aligned [linear; angular] Jacobian at ``q_goal``.
     ``particle_positions`` (K, 3), index 0 the most likely (used by ``belief``; ``goal`` ignores
-    them). Returns the list the allocator
-    appends each sampler to (they share ``rng``, so a run stays repeatable); ``si`` keeps it.
+    them). Returns the list the allocator appends each sampler to (they share ``rng``, so a run
+    stays repeatable); ``si`` keeps it.
     """
     pinv = damped_pinv(palm_jacobian)
     positions = np.asarray(particle_positions, dtype=float).reshape(-1, 3)
     offsets = positions - positions[0] if options.type == "belief" else None
-    made: list[BeliefValidStateSampler] = []
+    made: list[HypothesisValidStateSampler] = []
 
     def allocate(space_information):
-        sampler = BeliefValidStateSampler(space_information, q_goal, pinv, offsets, options, rng)
+        sampler = HypothesisValidStateSampler(space_information, q_goal, pinv, offsets, options, rng)
         made.append(sampler)  # nanobind: keep the Python object alive while OMPL holds it
         return sampler
 

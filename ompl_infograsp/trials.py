@@ -302,9 +302,7 @@ def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]
     cands = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp,
                           generator(seed, pipeline.STREAM_GRASP), q_root)
     q_goal = np.asarray(cands[0].q_arm, float)
-    pipeline.restrict_to_query(cfg, setup, q_root, q_goal)
-    problem = pipeline.make_problem(cfg, setup, belief, q_root, q_goal)
-    pipeline.use_sampler(cfg, setup, problem)
+    problem = pipeline.prepare_query(cfg, setup, belief, q_root, q_goal)
     pdef = pipeline.problem_definition(setup.si, q_root, q_goal,
                                        make_objective("path_length", setup.si, problem, cfg.weights))
     t1 = time.perf_counter()

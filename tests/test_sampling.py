@@ -13,9 +13,11 @@ from ompl import base as ob
 from ompl_infograsp import pipeline
 from ompl_infograsp.config import load_config
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.planner import RoadmapSession
-from ompl_infograsp.sampling import BeliefValidStateSampler, SamplerOptions, damped_pinv, install_hypothesis_sampler
+from ompl_infograsp.grasp import find_pregrasp
 from ompl_infograsp.objective import make_objective
+from ompl_infograsp.planner import RoadmapSession
+from ompl_infograsp.sampling import HypothesisValidStateSampler, SamplerOptions, damped_pinv, install_hypothesis_sampler
+from ompl_infograsp.seeding import generator
 
 X = Path(__file__).resolve().parents[1] / "configs" / "x_uncertainty.yaml"
 
@@ -27,9 +29,6 @@ def query():
     setup = pipeline.build_setup(cfg)
     q_root = pipeline.start_configuration(cfg, setup)
     belief = pipeline.sample_belief(cfg, setup.scene)
-    from ompl_infograsp.grasp import find_pregrasp
-    from ompl_infograsp.seeding import generator
-
     cands = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, pipeline.STREAM_GRASP), q_root)
     q_goal = np.asarray(cands[0].q_arm, float)
     pipeline.restrict_to_query(cfg, setup, q_root, q_goal)
@@ -73,7 +72,7 @@ def test_noise_free_hypothesis_moves_the_palm_by_the_particle_offset(query):
     p_goal, r_goal = hand.palm(q_goal)
     for offset in ([0.05, 0.0, 0.0], [0.0, -0.05, 0.0], [0.0, 0.0, 0.03]):
         offsets = np.array([[0.0, 0.0, 0.0], offset])
-        s = BeliefValidStateSampler(setup.si, q_goal, damped_pinv(jac), offsets, opts, np.random.default_rng(0))
+        s = HypothesisValidStateSampler(setup.si, q_goal, damped_pinv(jac), offsets, opts, np.random.default_rng(0))
         qs = [s.hypothesis() for _ in range(20)]
         moved = [q for q in qs if not np.allclose(q, q_goal)]
         assert moved, "with two particles some draws pick the displaced one"
@@ -108,9 +107,7 @@ def test_samples_are_valid_in_bounds_and_split_by_fraction(query):
 def near_goal_milestones(cfg, setup, belief, q_root, q_goal, sampler: SamplerOptions, n: int) -> int:
     """Milestones of an n-milestone PRM whose palm is within 10 cm of the goal palm."""
     cfg = replace(cfg, sampler=sampler)
-    pipeline.restrict_to_query(cfg, setup, q_root, q_goal)
-    problem = pipeline.make_problem(cfg, setup, belief, q_root, q_goal)
-    pipeline.use_sampler(cfg, setup, problem)
+    problem = pipeline.prepare_query(cfg, setup, belief, q_root, q_goal)
     pdef = pipeline.problem_definition(setup.si, q_root, q_goal, make_objective("path_length", setup.si, problem))
     session = RoadmapSession(setup.si, pdef, replace(cfg.planner, max_milestones=n))
     session.grow(n, 60.0)
