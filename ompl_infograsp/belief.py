@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from . import validate
 from .errors import ConfigError
 
 __all__ = ["BeliefOptions", "PoseBelief", "rot_z"]
@@ -56,7 +57,7 @@ class BeliefOptions:
     """How to sample the particles ``p^1..p^k`` (config section ``belief``).
 
     Attributes:
-        k: number of particles, int >= 1 (k = 1: only the most likely pose, no uncertainty).
+        k: number of particles, int in [1, 10000] (k = 1: only the most likely pose, no uncertainty).
         std: (3,) standard deviations [m] >= 0 along the principal axes.
         axes_yaw: rotation [rad] of the principal axes about world z.
         yaw_std: standard deviation [rad] >= 0 of the object's yaw about world z.
@@ -71,11 +72,7 @@ class BeliefOptions:
     seed: int | None = None
 
     def __post_init__(self) -> None:
-        if isinstance(self.k, bool) or not isinstance(self.k, Integral):
-            raise ConfigError("belief.k", f"must be an integer >= 1, got {self.k!r}")
-        if int(self.k) < 1:
-            raise ConfigError("belief.k", f"must be >= 1, got {self.k!r}")
-        object.__setattr__(self, "k", int(self.k))
+        object.__setattr__(self, "k", validate.integer("belief.k", self.k, lo=1))
 
         if isinstance(self.std, (str, bytes)):
             raise ConfigError("belief.std", f"must be 3 numbers, got {self.std!r}")

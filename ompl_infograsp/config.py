@@ -9,6 +9,7 @@ dotted config keys. Every key is documented in the README ("Configuration").
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,7 @@ import pinocchio as pin
 import yaml
 
 from .belief import BeliefOptions
+from . import validate
 from .errors import ConfigError
 from .grasp import GraspOptions
 from .objective import OBJECTIVE_NAMES, ObjectiveWeights
@@ -38,40 +40,6 @@ def _mapping(raw: Any, key: str, allowed: tuple[str, ...]) -> dict[str, Any]:
     for k in raw:
         if k not in allowed:
             raise ConfigError(f"{key}.{k}" if key else str(k), f"unknown key; valid: {', '.join(allowed)}")
-    return raw
-
-
-def _number(raw: Any, key: str) -> float:
-    if isinstance(raw, bool) or not isinstance(raw, (int, float)):
-        raise ConfigError(key, f"must be a number, got {raw!r}")
-    if not math.isfinite(raw):
-        raise ConfigError(key, f"must be finite, got {raw!r}")
-    return float(raw)
-
-
-def _integer(raw: Any, key: str, minimum: int) -> int:
-    if isinstance(raw, bool) or not isinstance(raw, int):
-        raise ConfigError(key, f"must be an integer, got {raw!r}")
-    if raw < minimum:
-        raise ConfigError(key, f"must be >= {minimum}, got {raw}")
-    return raw
-
-
-def _vector(raw: Any, key: str, n: int = 3) -> tuple[float, ...]:
-    if not isinstance(raw, (list, tuple)) or len(raw) != n:
-        raise ConfigError(key, f"must be a list of {n} numbers, got {raw!r}")
-    return tuple(_number(v, f"{key}[{i}]") for i, v in enumerate(raw))
-
-
-def _string(raw: Any, key: str) -> str:
-    if not isinstance(raw, str) or not raw:
-        raise ConfigError(key, f"must be a non-empty string, got {raw!r}")
-    return raw
-
-
-def _boolean(raw: Any, key: str) -> bool:
-    if not isinstance(raw, bool):
-        raise ConfigError(key, f"must be true or false, got {raw!r}")
     return raw
 
 
@@ -212,13 +180,15 @@ def _options(cls: type, raw: dict[str, Any], key: str, rename: dict[str, str] | 
 def parse_config(raw: Any) -> RunConfig:
     """Validate a loaded YAML document; raise ``ConfigError`` naming the first bad key."""
     raw = _mapping(raw, "", SECTIONS)
-    name = _string(raw.get("name", "default"), "name")
-    seed = _integer(raw.get("seed", 1), "seed", 0)
+    name = validate.string("name", raw.get("name", "default"))
+    if any(not c.isprintable() for c in name):
+        raise ConfigError("name", f"must be a one-line printable label, got {name!r}")
+    seed = validate.integer("seed", raw.get("seed", 1), lo=0, hi=2**32 - 1)
 
     r = _mapping(raw.get("robot"), "robot", ("description", "start"))
     robot = RobotSection(
-        description=_string(r.get("description", "ur5_fivefinger"), "robot.description"),
-        start=_vector(r["start"], "robot.start", 6) if r.get("start") is not None else None,
+        description=validate.string("robot.description", r.get("description", "ur5_fivefinger")),
+        start=validate.vector("robot.start", r["start"], 6) if r.get("start") is not None else None,
     )
 
     sc = _mapping(raw.get("scene"), "scene", ("table", "object"))
@@ -226,19 +196,19 @@ def parse_config(raw: Any) -> RunConfig:
     o = _mapping(sc.get("object"), "scene.object", ("shape", "radius", "height", "position", "rpy"))
     d = SceneSection()
     scene = SceneSection(
-        table_size=_vector(t.get("size", list(d.table_size)), "scene.table.size"),
-        table_position=_vector(t.get("position", list(d.table_position)), "scene.table.position"),
-        object_shape=_string(o.get("shape", d.object_shape), "scene.object.shape"),
-        object_radius=_number(o.get("radius", d.object_radius), "scene.object.radius"),
-        object_height=_number(o.get("height", d.object_height), "scene.object.height"),
-        object_position=_vector(o.get("position", list(d.object_position)), "scene.object.position"),
-        object_rpy=_vector(o.get("rpy", list(d.object_rpy)), "scene.object.rpy"),
+        table_size=validate.vector("scene.table.size", t.get("size", list(d.table_size)), 3),
+        table_position=validate.vector("scene.table.position", t.get("position", list(d.table_position)), 3),
+        object_shape=validate.string("scene.object.shape", o.get("shape", d.object_shape)),
+        object_radius=validate.number("scene.object.radius", o.get("radius", d.object_radius)),
+        object_height=validate.number("scene.object.height", o.get("height", d.object_height)),
+        object_position=validate.vector("scene.object.position", o.get("position", list(d.object_position)), 3),
+        object_rpy=validate.vector("scene.object.rpy", o.get("rpy", list(d.object_rpy)), 3),
     )
     scene.build()  # value checks (positive sizes, known shape) with the scene's own rules
 
     b = _mapping(raw.get("belief"), "belief", ("k", "std", "axes_yaw", "yaw_std"))
     if "std" in b:
-        _vector(b["std"], "belief.std")
+        validate.vector("belief.std", b["std"], 3)
     belief = _options(BeliefOptions, {**b, "seed": seed}, "belief")
 
     observation = _options(ObservationModel, _mapping(raw.get("observation"), "observation", ("eta", "lambda", "d_max", "noise_std")), "observation", {"lam": "lambda"})
@@ -267,11 +237,18 @@ def parse_config(raw: Any) -> RunConfig:
 
     out = _mapping(raw.get("output"), "output", ("dir", "figure", "html"))
     output = OutputSection(
-        dir=_string(out.get("dir", "out/" + name), "output.dir"),
-        figure=_boolean(out.get("figure", True), "output.figure"),
-        html=_boolean(out.get("html", True), "output.html"),
+        dir=validate.string("output.dir", out.get("dir", "out/" + folder_name(name))),
+        figure=validate.boolean("output.figure", out.get("figure", True)),
+        html=validate.boolean("output.html", out.get("html", True)),
     )
     return RunConfig(name, seed, robot, scene, belief, observation, objective, weights, planner, sampler, grasp, output)
+
+
+def folder_name(name: str) -> str:
+    """The default output folder's name for the label ``name``: one path component, never ``..``
+    or hidden (``"../../tmp/x"`` -> ``"tmp_x"``), so ``out/<name>`` stays inside ``out/``."""
+    safe = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._")
+    return safe or "run"
 
 
 def apply_overrides(
@@ -311,16 +288,28 @@ def apply_overrides(
 def load_yaml(path: str | Path) -> dict[str, Any]:
     """Read a YAML config file; a missing file or bad YAML is a ConfigError naming it."""
     p = Path(path)
+    if p.is_dir():
+        raise ConfigError("config", f"{p} is a folder, not a config file")
     if not p.is_file():
         raise ConfigError("config", f"file not found: {p}")
     try:
-        data = yaml.safe_load(p.read_text())
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ConfigError("config", f"not a text (UTF-8) file: {p}") from None
+    except OSError as exc:
+        raise ConfigError("config", f"cannot read {p}: {exc.strerror}") from None
+    if "\x00" in text:
+        raise ConfigError("config", f"not a text file (NUL bytes): {p}")
+    try:
+        data = yaml.safe_load(text)
+    except RecursionError:
+        raise ConfigError("config", f"nested too deeply: {p}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
         raise ConfigError("config", f"not valid YAML{where}: {p}") from None
-    if data is None:
-        data = {}
+    if data is None:  # 0 bytes, or only comments: almost always the wrong file; `{}` means defaults
+        raise ConfigError("config", f"config file is empty: {p} (write {{}} to run every default)")
     if not isinstance(data, dict):
         raise ConfigError("config", f"must be a mapping of sections, got {type(data).__name__}")
     return data

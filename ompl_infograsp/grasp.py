@@ -39,6 +39,7 @@ import pinocchio as pin
 
 from .collision import CollisionChecker
 from .distances import sensor_object_distances
+from . import validate
 from .errors import ConfigError
 from .robot import RobotModel
 from .scene import Cylinder, Scene
@@ -58,21 +59,11 @@ __all__ = [
 
 # ---------------------------------------------------------------------------------------- options
 def _num(key: str, v: object) -> float:
-    try:
-        x = float(v)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ConfigError(key, f"must be a number, got {v!r}") from None
-    if not math.isfinite(x):
-        raise ConfigError(key, f"must be finite, got {v!r}")
-    return x
+    return validate.number(key, v)
 
 
 def _int(key: str, v: object, lo: int) -> int:
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-        raise ConfigError(key, f"must be an integer, got {v!r}")
-    if int(v) < lo:
-        raise ConfigError(key, f"must be >= {lo}, got {v}")
-    return int(v)
+    return validate.integer(key, v, lo=lo)
 
 
 @dataclass(frozen=True)

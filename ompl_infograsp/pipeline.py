@@ -7,6 +7,7 @@ information objective's terms (J along the path, particle coverage), whatever ob
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -97,11 +98,33 @@ def restrict_to_query(cfg: RunConfig, setup: Setup, q_root: np.ndarray, q_goal: 
         setup.si = space_information(cfg, setup.robot, setup.checker, *box)
 
 
+#: Largest working set one edge's J may need (distances, h and temporaries over W x S x k).
+EDGE_MEMORY_BUDGET = 4 * 2**30
+
+
+def check_edge_memory(cfg: RunConfig, robot: RobotModel, sensors: int) -> None:
+    """Refuse, before any work, a config whose longest possible edge would need more memory for
+    J (Eq. 3) than :data:`EDGE_MEMORY_BUDGET`: W waypoints (edge length / ``edge_step``) x S
+    sensors x k particles, a few float64 arrays of that size."""
+    lo, hi = joint_box(robot)
+    longest = cfg.planner.max_edge if cfg.planner.max_edge is not None else float(np.linalg.norm(hi - lo))
+    waypoints = math.ceil(longest / cfg.weights.edge_step) + 1
+    need = 4 * 8 * waypoints * sensors * cfg.belief.k
+    if need > EDGE_MEMORY_BUDGET:
+        raise ConfigError(
+            "objective.edge_step",
+            f"edges up to {longest:.2f} rad at edge_step {cfg.weights.edge_step:g} with belief.k = "
+            f"{cfg.belief.k} and {sensors} sensors would need {need / 2**30:.1f} GiB per edge (limit "
+            f"{EDGE_MEMORY_BUDGET / 2**30:.0f} GiB); raise edge_step, lower belief.k or set planner.max_edge",
+        )
+
+
 def build_setup(cfg: RunConfig) -> Setup:
     try:
         robot = load_robot(cfg.robot.description)
     except ModelError as exc:
         raise ConfigError("robot.description", str(exc)) from None
+    check_edge_memory(cfg, robot, len(robot.sensors))
     scene = cfg.scene.build()
     checker = CollisionChecker(robot, scene)
     si = space_information(cfg, robot, checker, *joint_box(robot))

@@ -38,6 +38,7 @@ import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 
+from . import validate
 from .errors import ConfigError
 
 #: Planners the entry point accepts (``geometric::<name>``); PRM-family use the safe route.
@@ -110,9 +111,8 @@ class PlannerSpec:
             valid = ", ".join(f"geometric::{p}" for p in PLANNER_TYPES)
             raise ConfigError("planner.type", f"unknown planner {self.type!r}; valid: {valid}")
         _check_positive("planner.time", self.time, "a positive number of seconds")
-        m = self.max_milestones
-        if m is not None and (isinstance(m, bool) or not isinstance(m, int) or m < 1):
-            raise ConfigError("planner.max_milestones", f"must be a positive integer, got {m!r}")
+        if self.max_milestones is not None:
+            validate.integer("planner.max_milestones", self.max_milestones, lo=1)
         _check_positive("planner.collision_step", self.collision_step, "a joint step in (0, 0.5] rad", upper=0.5)
         if self.max_edge is not None:
             _check_positive("planner.max_edge", self.max_edge, "a positive joint distance [rad] or null")

@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 from ompl import base as ob
 
+from . import validate
 from .errors import ConfigError
 
 SAMPLER_TYPES: tuple[str, ...] = ("uniform", "belief", "goal")
@@ -84,9 +85,7 @@ class SamplerOptions:
                 or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0 for v in sp)):
             raise ConfigError("sampler.spread", f"must be 3 finite numbers >= 0 [m], got {sp!r}")
         object.__setattr__(self, "spread", tuple(float(v) for v in sp))
-        a = self.attempts
-        if isinstance(a, bool) or not isinstance(a, int) or a < 1:
-            raise ConfigError("sampler.attempts", f"must be an integer >= 1, got {a!r}")
+        validate.integer("sampler.attempts", self.attempts, lo=1)
 
 
 def damped_pinv(jac: NDArray[np.float64], damping: float = 1e-3) -> NDArray[np.float64]:
@@ -111,7 +110,10 @@ class HypothesisValidStateSampler(ob.ValidStateSampler):
         diag(options.spread^2))`` offsets instead (the ``goal`` sampler)."""
         super().__init__(si)
         self.setName("goal" if offsets is None else "belief")
-        self.si = si
+        # the validity checker, not ``si``: a Python reference to ``si`` from an object that ``si``
+        # itself holds (through this sampler's allocator) is a cycle through C++ that no garbage
+        # collector sees; both would then outlive the script (nanobind's "leaked instances")
+        self.validity = si.getStateValidityChecker()
         self.q_goal = np.asarray(q_goal, dtype=float)
         self.jac_pinv = np.asarray(jac_pinv, dtype=float)
         self.offsets = None if offsets is None else np.asarray(offsets, dtype=float).reshape(-1, 3)
@@ -148,14 +150,14 @@ class HypothesisValidStateSampler(ob.ValidStateSampler):
             else:
                 self.uniform.sampleUniform(state)
                 self.uniform_samples += 1
-            if self.si.isValid(state):
+            if self.validity.isValid(state):
                 return True
         return False
 
     def sampleNear(self, state, near, distance) -> bool:  # noqa: N802 (OMPL's name)
         for _ in range(self.options.attempts):
             self.uniform.sampleUniformNear(state, near, distance)
-            if self.si.isValid(state):
+            if self.validity.isValid(state):
                 return True
         return False
 

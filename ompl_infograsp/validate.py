@@ -1,0 +1,97 @@
+"""One set of rules for reading user values: every failure is ``ConfigError(key, problem)``.
+
+The rules, the same for every option class and config section:
+
+* a number is an ``int`` or ``float`` (numpy scalars included), finite; booleans are never
+  numbers, numeric strings (``"0.02"``) are errors;
+* bounds are closed (``lo <= x``) unless ``lo_open``/``hi_open`` say otherwise;
+* an integer is an ``int`` (or numpy integer) within ``[lo, hi]``; ``hi`` is how the resource
+  limits are stated (``belief.k``, ``planner.max_milestones``, ...: see :data:`LIMITS`);
+* a vector is a list or tuple of exactly ``n`` numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from numbers import Integral, Real
+from typing import Any
+
+from .errors import ConfigError
+
+#: Upper bounds of the values that size memory or work, checked before anything is allocated.
+#: Each is far above any sensible run and far below what would exhaust this 24 GiB machine
+#: (e.g. J at k particles holds a few (W x S x k) float arrays per edge; the cached-roadmap
+#: re-plan holds (edges x k)).
+LIMITS: dict[str, int] = {
+    "belief.k": 10_000,
+    "planner.max_milestones": 200_000,
+    "grasp.close_steps": 10_000,
+    "grasp.candidates": 1_000,
+    "grasp.ik_max_iter": 100_000,
+    "grasp.ik_seeds": 1_000,
+    "sampler.attempts": 100_000,
+    "trials": 100_000,
+    "replans": 1_000,
+    "workers": 256,
+}
+
+
+def _describe(value: Any) -> str:
+    return repr(value) if not isinstance(value, str) else f"the string {value!r}"
+
+
+def number(key: str, value: Any, *, lo: float | None = None, hi: float | None = None,
+           lo_open: bool = False, hi_open: bool = False) -> float:
+    """A finite real number within the bounds, as ``float``."""
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise ConfigError(key, f"must be a number, got {_describe(value)}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise ConfigError(key, f"must be finite, got {value!r}")
+    if lo is not None and (x <= lo if lo_open else x < lo):
+        raise ConfigError(key, f"must be {'>' if lo_open else '>='} {lo:g}, got {value!r}")
+    if hi is not None and (x >= hi if hi_open else x > hi):
+        raise ConfigError(key, f"must be {'<' if hi_open else '<='} {hi:g}, got {value!r}")
+    return x
+
+
+def integer(key: str, value: Any, *, lo: int | None = None, hi: int | None = None) -> int:
+    """An integer within ``[lo, hi]`` (``hi`` defaults to the key's entry in :data:`LIMITS`)."""
+    if isinstance(value, bool) or not isinstance(value, Integral):
+        raise ConfigError(key, f"must be an integer, got {_describe(value)}")
+    n = int(value)
+    hi = LIMITS.get(key) if hi is None else hi
+    if lo is not None and n < lo:
+        raise ConfigError(key, f"must be >= {lo}, got {n}")
+    if hi is not None and n > hi:
+        raise ConfigError(key, f"must be <= {hi} (the documented limit), got {n}")
+    return n
+
+
+def vector(key: str, value: Any, n: int, *, lo: float | None = None) -> tuple[float, ...]:
+    """A list or tuple of exactly ``n`` finite numbers (each ``>= lo`` if given)."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != n:
+        raise ConfigError(key, f"must be a list of {n} numbers, got {_describe(value)}")
+    return tuple(number(f"{key}[{i}]", v, lo=lo) for i, v in enumerate(value))
+
+
+def boolean(key: str, value: Any) -> bool:
+    """``true`` or ``false`` (never 0/1 or a string)."""
+    if not isinstance(value, bool):
+        raise ConfigError(key, f"must be true or false, got {_describe(value)}")
+    return value
+
+
+def string(key: str, value: Any) -> str:
+    """A non-empty string."""
+    if not isinstance(value, str) or not value:
+        raise ConfigError(key, f"must be a non-empty string, got {_describe(value)}")
+    return value
+
+
+def choice(key: str, value: Any, valid: Sequence[str]) -> str:
+    """One of ``valid``."""
+    if not isinstance(value, str) or value not in valid:
+        raise ConfigError(key, f"unknown value {_describe(value)}; valid: {', '.join(valid)}")
+    return value

@@ -1,0 +1,124 @@
+"""A mutation corpus of bad configs: each exits 2 with one line naming the key, no traceback, and
+writes nothing (``ompl-infograsp plan`` in a subprocess, as a user runs it)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: (expected key in the message, the config file's text). YAML text, so .nan/.inf/strings/bools
+#: reach the validators exactly as a user's file would deliver them.
+CORPUS: list[tuple[str, str]] = [
+    ("belief.k", "belief: {k: .nan}"),
+    ("belief.k", "belief: {k: 2.5}"),
+    ("belief.k", "belief: {k: true}"),
+    ("belief.k", "belief: {k: '32'}"),
+    ("belief.k", "belief: {k: -3}"),
+    ("belief.k", "belief: {k: 20000000}"),
+    ("belief.std", "belief: {std: 0.04}"),
+    ("belief.std[1]", "belief: {std: [0.04, .inf, 0]}"),
+    ("belief.std[0]", "belief: {std: [true, 0, 0]}"),
+    ("belief.std", "belief: {std: [0.04, 0, -0.01]}"),
+    ("belief.yaw_std", "belief: {yaw_std: -1}"),
+    ("belief.axes_yaw", "belief: {axes_yaw: .nan}"),
+    ("observation.eta", "observation: {eta: .inf}"),
+    ("observation.lambda", "observation: {lambda: '100'}"),
+    ("observation.d_max", "observation: {d_max: [0.01]}"),
+    ("observation.noise_std", "observation: {noise_std: false}"),
+    ("objective.alpha", "objective: {alpha: -.inf}"),
+    ("objective.j_floor", "objective: {j_floor: 1.0}"),
+    ("objective.edge_step", "objective: {edge_step: 0}"),
+    ("objective.edge_step", "objective: {edge_step: 1.0e-6}\nbelief: {k: 10000}"),
+    ("objective.rotation_weight", "objective: {rotation_weight: '0.1'}"),
+    ("objective.name", "objective: {name: 7}"),
+    ("planner.time", "planner: {time: .nan}"),
+    ("planner.time", "planner: {time: true}"),
+    ("planner.max_milestones", "planner: {max_milestones: 1.0e+12}"),
+    ("planner.max_milestones", "planner: {max_milestones: 100000000}"),
+    ("planner.collision_step", "planner: {collision_step: -0.1}"),
+    ("planner.max_edge", "planner: {max_edge: '0.4'}"),
+    ("planner.type", "planner: {type: [PRM]}"),
+    ("planner.nope", "planner: {nope: 1}"),
+    ("sampler.attempts", "sampler: {attempts: 10000000000}"),
+    ("sampler.scale", "sampler: {scale: .nan}"),
+    ("grasp.standoff", "grasp: {standoff: true}"),
+    ("grasp.standoff", "grasp: {standoff: '0.02'}"),
+    ("grasp.close_steps", "grasp: {close_steps: 1000000000}"),
+    ("grasp.candidates", "grasp: {candidates: 0}"),
+    ("grasp.approach_yaw", "grasp: {approach_yaw: .inf}"),
+    ("grasp.ik_seeds", "grasp: {ik_seeds: 2.0}"),
+    ("scene.table.size", "scene: {table: {size: [1, 1]}}"),
+    ("scene.table.size", "scene: {table: {size: [1, -1, 0.05]}}"),
+    ("scene.object.height", "scene: {object: {height: -0.2}}"),
+    ("scene.object.position[2]", "scene: {object: {position: [0.5, 0.1, .nan]}}"),
+    ("scene.object.rpy", "scene: {object: {rpy: 'flat'}}"),
+    ("scene.colour", "scene: {colour: red}"),
+    ("robot.start", "robot: {start: [0, 0, 0]}"),
+    ("robot.description", "robot: {description: ''}"),
+    ("output.figure", "output: {figure: 'yes'}"),
+    ("output.html", "output: {html: 1}"),
+    ("seed", "seed: -1"),
+    ("seed", "seed: 1.5"),
+    ("name", "name: [a, b]"),
+    ("name", "name: \"two\\nlines\""),
+    ("belief", "belief: [1, 2]"),
+    ("bogus", "bogus: 1"),
+    ("config", ""),  # empty file
+    ("config", "# only a comment\n\n"),
+    ("config", "[1, 2, 3]"),
+    ("config", "belief: {k: [unclosed"),
+    ("config", "!!python/object/apply:os.system ['echo pwned']"),
+]
+
+
+def _run(tmp_path: Path, cfg: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run([sys.executable, "-m", "ompl_infograsp", "plan", str(cfg), "--out", str(tmp_path / "out")],
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
+
+
+def _check(p: subprocess.CompletedProcess, key: str, tmp_path: Path, files_before: set[str]) -> None:
+    lines = [line for line in p.stderr.splitlines() if line.strip()]
+    assert p.returncode == 2, (p.returncode, p.stderr[-2000:])
+    assert len(lines) == 1, p.stderr
+    assert f": error: {key}" in lines[0] or f"error: {key}:" in lines[0], lines[0]
+    assert "Traceback" not in p.stderr and p.stdout == ""
+    assert {q.name for q in tmp_path.iterdir()} == files_before, "nothing may be written"
+
+
+def test_the_corpus_is_large_enough():
+    assert len(CORPUS) + 3 >= 40
+
+
+@pytest.mark.parametrize("key,text", CORPUS, ids=[f"{i}-{k}" for i, (k, _) in enumerate(CORPUS)])
+def test_bad_config_exits_2_with_one_line_naming_the_key(tmp_path, key, text):
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(text)
+    _check(_run(tmp_path, cfg), key, tmp_path, {"bad.yaml"})
+
+
+def test_garbage_bytes(tmp_path):
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_bytes(bytes(range(256)) * 4)
+    _check(_run(tmp_path, cfg), "config", tmp_path, {"bad.yaml"})
+
+
+def test_a_directory_and_a_missing_file(tmp_path):
+    (tmp_path / "adir").mkdir()
+    _check(_run(tmp_path, tmp_path / "adir"), "config", tmp_path, {"adir"})
+    _check(_run(tmp_path, tmp_path / "missing.yaml"), "config", tmp_path, {"adir"})
+
+
+def test_empty_mapping_still_means_every_default(tmp_path):
+    """``{}`` is the way to ask for all defaults (only an empty file is refused)."""
+    from ompl_infograsp.config import load_config, parse_config
+
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("{}\n")
+    assert load_config(cfg) == parse_config({})
