@@ -66,13 +66,13 @@ import re
 import shutil
 import socket
 import sqlite3
-import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
+from .outputs import atomic_path
 
 __all__ = [
     "COLUMN_TYPES",
@@ -450,21 +450,6 @@ def format_log(
     return "".join(out)
 
 
-@contextlib.contextmanager
-def _atomic_path(path: Path, suffix: str):
-    """Yield a temporary path next to ``path``; move it over ``path`` only on success."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
 def write_log(
     path: str | os.PathLike[str],
     experiment: Experiment,
@@ -478,7 +463,7 @@ def write_log(
     """
     text = format_log(experiment, planners, columns, progress_columns)
     path = Path(path)
-    with _atomic_path(path, ".tmp") as tmp:
+    with atomic_path(path, ".tmp") as tmp:
         with open(tmp, "w", encoding="utf-8", newline="\n") as f:
             f.write(text)
             f.flush()
@@ -520,7 +505,7 @@ def write_database(
             raise ConfigError("log_paths", f"no such log file: {p}")
     read_log, compute_views = _ompl_statistics()
     db_path = Path(db_path)
-    with _atomic_path(db_path, ".db.tmp") as tmp:
+    with atomic_path(db_path, ".db.tmp") as tmp:
         if append and db_path.exists():
             shutil.copyfile(db_path, tmp)
         else:

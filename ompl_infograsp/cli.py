@@ -1,7 +1,8 @@
 """The ``ompl-infograsp`` command (also ``python -m ompl_infograsp``).
 
 Exit codes: 0 planned; 1 no path within the budget (``result.json`` says so); 2 bad input (one
-line naming the key, no traceback, nothing written that claims success).
+line naming the key, no traceback, nothing written); 130 / 143 stopped by SIGINT (Ctrl-C) / SIGTERM
+(no partial output folder is left).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from . import interrupts
 from .errors import InfograspError
 
 EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
@@ -26,15 +28,17 @@ class _Parser(argparse.ArgumentParser):
 def _plan(args: argparse.Namespace) -> int:
     from . import pipeline
     from .config import load_config
+    from .outputs import claim
     from .results import write_outputs
     from .seeding import quiet_ompl, seed_ompl
 
     cfg = load_config(args.config, seed=args.seed, planner=args.planner, objective=args.objective, time=args.time, out=args.out)
+    target = claim(cfg.output.dir, "plan", "--out" if args.out is not None else "output.dir")
     quiet_ompl()
     seed_ompl(cfg.seed)
     setup = pipeline.build_setup(cfg)
     outcome = pipeline.run(cfg, setup)
-    res = write_outputs(outcome, Path(cfg.output.dir), pipeline.model_files(setup.robot))
+    res = write_outputs(outcome, target, pipeline.model_files(setup.robot))
     m = res["metrics"]
     print(
         f"{res['status']}: {cfg.objective} with {outcome.plan.planner}, cost {res['objective']['cost']}, "
@@ -88,17 +92,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    func: Callable[[argparse.Namespace], int] = args.func
+    """Run the command; SIGINT/SIGTERM raise :class:`~.interrupts.Interrupted` from here on."""
+    interrupts.install()
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        func: Callable[[argparse.Namespace], int] = args.func
         return func(args)
     except InfograspError as exc:
         sys.stderr.write(f"ompl-infograsp: error: {exc}\n")
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        sys.stderr.write("ompl-infograsp: interrupted\n")
-        return 130
+    except KeyboardInterrupt as exc:
+        sys.stderr.write(f"ompl-infograsp: interrupted ({exc}); nothing half-written was left\n")
+        return interrupts.exit_code(exc)
 
 
 def entry() -> None:

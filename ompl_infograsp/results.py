@@ -1,7 +1,8 @@
 """The output folder of a run: ``result.json`` (self-describing), ``trajectory.csv``, pictures.
 
-The whole folder is written into a temporary sibling and renamed into place at the end, so a
-crash or a bad input never leaves a half-written folder (or one that claims success).
+The whole folder is written into a temporary sibling and renamed into place at the end
+(:mod:`.outputs`), so a crash, an interrupt or a bad input never leaves a half-written folder
+(or one that claims success), and nothing the program did not write is replaced.
 """
 
 from __future__ import annotations
@@ -9,9 +10,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
-import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from .config import dataclass_dict
+from .outputs import Claim, atomic_file, publish, staging
 from .pipeline import RunOutcome
 from .robot import RobotModel
 
@@ -154,16 +153,16 @@ def write_trajectory_csv(path: Path, joint_names: list[str], qs: list[list[float
             w.writerow([i, *[f"{v:.9g}" for v in q]])
 
 
-def write_outputs(o: RunOutcome, out_dir: Path, model_files: dict[str, str]) -> dict[str, Any]:
-    """Write the run's folder atomically; returns the result dict."""
+def write_outputs(o: RunOutcome, target: Claim, model_files: dict[str, str]) -> dict[str, Any]:
+    """Write the run's folder into a temporary sibling, then put it in place (:mod:`.outputs`:
+    only a new or empty folder, or this program's own earlier result, is replaced).
+    Returns the result dict."""
     from .viz import render_figure, render_html
 
-    out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
     res = result_dict(o, model_files)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    try:
-        (tmp / "result.json").write_text(json.dumps(res, indent=1))
+    with staging(target) as tmp:
+        with atomic_file(tmp / "result.json") as f:
+            json.dump(res, f, indent=1)
         qs = res["path"]["q"] + ([res["grasp"]["q"]] if res["grasp"]["q"] is not None else [])
         write_trajectory_csv(tmp / "trajectory.csv", res["joint_names"], qs)
         if res["status"] != "failed":
@@ -171,15 +170,5 @@ def write_outputs(o: RunOutcome, out_dir: Path, model_files: dict[str, str]) -> 
                 render_figure(res, tmp / "figure.png")
             if o.config.output.html:
                 render_html(res, tmp / "view.html")
-        os.chmod(tmp, 0o755)
-        if out_dir.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.old.", dir=out_dir.parent))
-            os.replace(out_dir, old / "x")
-            os.replace(tmp, out_dir)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        publish(tmp, target)
     return res

@@ -14,13 +14,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
+
+from ..outputs import atomic_path
 
 # Colours of Fig. 1 (white traces and most likely cylinder, blue particles) on a dark ground so
 # that white reads. Public so that tests and other views can use the same palette.
@@ -198,27 +198,12 @@ def cylinder_grid(radius: float, height: float, n_theta: int = 24) -> tuple[np.n
 
 
 def atomic_write(path: Path, write: Callable[[Path], None]) -> Path:
-    """Call ``write(tmp)`` on a temporary file next to ``path``, then ``os.replace`` it.
-
-    Readers never see a half-written file; on failure the temporary file is removed and
-    ``path`` is untouched.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + path.suffix,
-                                    dir=path.parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
-    try:
+    """Call ``write(tmp)`` on a temporary file next to ``path``, then put it in place
+    (:func:`ompl_infograsp.outputs.atomic_path`): readers never see a half-written file; on
+    failure ``path`` is untouched."""
+    with atomic_path(path, suffix=".tmp" + Path(path).suffix) as tmp:
         write(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it 0600; give it a normal file's mode
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    return Path(path)
 
 
 # --------------------------------------------------------------------------------------------
