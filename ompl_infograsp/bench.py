@@ -21,7 +21,8 @@ A bench YAML (``configs/bench.yaml``)::
 
 Every run is a job of :func:`ompl_infograsp.sweep.run_sweep`, in a fresh process (OMPL's RNG is
 process-global and seeded once per process), seeded with its own seed. Outputs (``--out DIR``),
-each written atomically (temporary file + ``os.replace``):
+each written atomically (temporary file + ``os.replace``), into a folder that is new, empty or
+this bench's own (never anything else: :mod:`ompl_infograsp.outputs`):
 
 * ``<scenario>.log``: one OMPL benchmark log per scenario (experiment), "planners" named
   ``<planner>_<objective>``, our metrics as run properties (:data:`RUN_COLUMNS`);
@@ -29,7 +30,8 @@ each written atomically (temporary file + ``os.replace``):
 * ``summary.md`` / ``summary.csv``: per scenario x planner x objective (:data:`SUMMARY_FIELDS`),
   computed from the database as read back;
 * ``time.png``, ``coverage.png``, ``success.png``: matplotlib plots;
-* ``jobs.json``: every job's arguments, pid/host and error (if any).
+* ``jobs.json``: every job's arguments, pid/host and error (if any);
+* ``runs.jsonl``: each finished run as it ended (an interrupted bench resumes from it).
 
 Collision checks are counted by wrapping the SpaceInformation's validity checker in the job's
 process (a counter around the same callable); they include every check made through ``si``
@@ -52,18 +54,18 @@ import re
 import socket
 import statistics
 import sys
-import tempfile
 import time
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from numbers import Integral, Real
 from pathlib import Path
 from typing import Any
 
-from . import benchlog
+from . import benchlog, jsonlog
 from .config import SECTIONS, apply_overrides, load_yaml, parse_config
 from .errors import ConfigError
 from .objective import OBJECTIVE_NAMES
+from .outputs import atomic_file, claim, fingerprint
 from .planner import PLANNER_TYPES
 from .sweep import BACKENDS, JobRecord, SweepOptions, run_sweep
 
@@ -385,23 +387,6 @@ def _error_row(record: JobRecord) -> dict[str, Any]:
 # Outputs
 
 
-@contextlib.contextmanager
-def _atomic(path: Path, mode: str = "w") -> Iterator[Any]:
-    """Open a temporary file next to ``path``; replace ``path`` with it only on success."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, mode, **({"encoding": "utf-8", "newline": ""} if "b" not in mode else {})) as f:
-            yield f
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
 def _cpu_info() -> str:
     model = platform.processor() or "unknown"
     with contextlib.suppress(OSError):
@@ -535,7 +520,7 @@ def _fmt(v: Any) -> str:
 
 def _write_summary(rows: Sequence[Mapping[str, Any]], out: Path, bench: BenchConfig) -> tuple[Path, Path]:
     csv_path, md_path = out / "summary.csv", out / "summary.md"
-    with _atomic(csv_path) as f:
+    with atomic_file(csv_path) as f:
         w = csv.DictWriter(f, fieldnames=list(SUMMARY_FIELDS))
         w.writeheader()
         for r in rows:
@@ -552,7 +537,7 @@ def _write_summary(rows: Sequence[Mapping[str, Any]], out: Path, bench: BenchCon
     ]
     for r in rows:
         lines.append("| " + " | ".join(_fmt(r[k]) for k in SUMMARY_FIELDS) + " |")
-    with _atomic(md_path) as f:
+    with atomic_file(md_path) as f:
         f.write("\n".join(lines) + "\n")
     return md_path, csv_path
 
@@ -598,7 +583,7 @@ def _write_plots(db_path: Path, bench: BenchConfig, rows: Sequence[Mapping[str, 
 
 
 def _save_fig(fig: Any, path: Path) -> Path:
-    with _atomic(path, "wb") as f:
+    with atomic_file(path, "wb") as f:
         fig.savefig(f, format="png", dpi=110)
     return path
 
@@ -615,9 +600,18 @@ def _write_jobs(records: Sequence[JobRecord], out: Path) -> Path:
         "pid": r.pid,
         "host": r.host,
     } for r in records]
-    with _atomic(path) as f:
+    with atomic_file(path) as f:
         json.dump(data, f, indent=1)
     return path
+
+
+def _job_key(job: Mapping[str, Any]) -> list[Any]:
+    return [job["scenario"], job["planner"], job["objective"], int(job["run"])]
+
+
+def _record_line(record: JobRecord) -> dict[str, Any]:
+    return {"key": _job_key(record.args), "value": record.value, "seconds": record.seconds,
+            "pid": record.pid, "host": record.host}
 
 
 def run_bench(
@@ -628,18 +622,45 @@ def run_bench(
     client: Any | None = None,
     plots: bool = True,
 ) -> BenchResult:
-    """Run every job of ``bench`` with :func:`run_sweep` and write all outputs into ``out``."""
-    out = Path(out)
+    """Run every job of ``bench`` with :func:`run_sweep` and write all outputs into ``out``.
+
+    ``out`` must be new, empty, or a bench folder of the same bench (:mod:`.outputs`), checked
+    before anything runs. Each finished run is appended to ``out/runs.jsonl`` as it ends, so an
+    interrupted bench resumes with the runs it had (runs that raised are tried again); the logs,
+    the database and the summaries are then written from all runs, each file atomically.
+    """
+    jobs = bench_jobs(bench)
+    target = claim(out, "bench", "--out", fingerprint([{**j, "raw": j["raw"]} for j in jobs]))
+    out = target.path
     opts = options or SweepOptions(backend=bench.backend, workers=bench.workers, address=bench.address)
     opts = SweepOptions(backend=opts.backend, workers=opts.workers, address=opts.address, isolate=True,
                         seed_key="seed", progress=opts.progress, description=f"bench {bench.name}")
-    jobs = bench_jobs(bench)
+    runs_log = out / "runs.jsonl"
+    cut = jsonlog.repair(runs_log)
+    if cut:
+        print(f"{runs_log}: cut off a torn last line ({cut} bytes) left by an interrupted run; that run goes again")
+    done = {tuple(r["key"]): r for r in jsonlog.read(runs_log, "--out") if "key" in r}
+    target.open()
+    todo = [i for i, j in enumerate(jobs) if tuple(_job_key(j)) not in done]
     start = _dt.datetime.now()
     t0 = time.perf_counter()
-    records = run_sweep(bench_job, jobs, opts, client=client)
+
+    def log(record: JobRecord) -> None:
+        if record.ok:
+            jsonlog.append(runs_log, _record_line(record))
+
+    new = run_sweep(bench_job, [jobs[i] for i in todo], opts, client=client, on_record=log)
     seconds = time.perf_counter() - t0
+    by_index = dict(zip(todo, new))
+    records = []
+    for i, job in enumerate(jobs):
+        if i in by_index:
+            records.append(replace(by_index[i], index=i))
+        else:
+            r = done[tuple(_job_key(job))]
+            records.append(JobRecord(index=i, args=job, value=r["value"], seconds=r.get("seconds"),
+                                     pid=r.get("pid"), host=r.get("host")))
     time_limit = max(parse_config(j["raw"]).planner.time for j in jobs)
-    out.mkdir(parents=True, exist_ok=True)
     logs = _write_logs(bench, records, out, start, seconds, time_limit)
     db = benchlog.write_database(logs, out / "benchmark.db")
     rows = summarize(db, bench)

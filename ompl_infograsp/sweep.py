@@ -5,8 +5,8 @@ carries its own seed. OMPL's RNG is process-global and can be seeded only once p
 (``ompl.util.RNG.setSeed`` after the first RNG exists warns "Changing seed now will not lead to
 deterministic sampling"), so by default every job runs in a fresh process:
 
-* ``backend="processes"``: a ``ProcessPoolExecutor`` with the ``spawn`` context and
-  ``max_tasks_per_child=1`` (one job per fresh worker process), ``workers`` at a time.
+* ``backend="processes"``: ``workers`` jobs at a time, each in a fresh ``python`` subprocess
+  (killed if the sweep is interrupted).
 * ``backend="sequential"``: one job at a time, each in a fresh ``python`` subprocess
   (``isolate=False``: in the calling process, for debugging; then only the first seed holds).
 * ``backend="dask"``: tasks on a ``distributed`` cluster (``client`` or ``address``); with
@@ -20,17 +20,17 @@ dies, gives a record with ``error`` set; the sweep goes on. Progress is shown wi
 from __future__ import annotations
 
 import concurrent.futures as cf
-import multiprocessing as mp
+import contextlib
 import os
 import pickle
 import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import traceback as _tb
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from numbers import Integral
 from pathlib import Path
@@ -134,15 +134,35 @@ def _call(fn: Callable[..., Any], args: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _child_main(in_path: str, out_path: str) -> int:
-    """Entry point of an isolated job process: read ``(fn, args)``, write ``_call``'s outcome."""
-    with open(in_path, "rb") as f:
-        fn, args = pickle.load(f)
-    out = _call(fn, args)
-    tmp = out_path + ".tmp"
-    with open(tmp, "wb") as f:
-        pickle.dump(out, f)
-    os.replace(tmp, out_path)
+    """Entry point of an isolated job process: read ``(fn, args)``, write ``_call``'s outcome.
+
+    A SIGINT/SIGTERM (Ctrl-C reaches the whole process group) ends the job quietly, without a
+    result: the parent drops the record in flight.
+    """
+    from .interrupts import install
+
+    install()
+    try:
+        with open(in_path, "rb") as f:
+            fn, args = pickle.load(f)
+        out = _call(fn, args)
+        tmp = out_path + ".tmp"
+        with open(tmp, "wb") as f:
+            pickle.dump(out, f)
+        os.replace(tmp, out_path)
+    except KeyboardInterrupt:
+        return 130
     return 0
+
+
+def child_entry() -> None:
+    """``python -c`` entry of a job process. It ends with ``os._exit`` once its output file is
+    complete: the job's OMPL objects would otherwise make nanobind print its (harmless)
+    "leaked instances" report at interpreter teardown, once per job."""
+    code = _child_main(sys.argv[1], sys.argv[2])
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 def _describe_exit(code: int) -> str:
@@ -156,11 +176,29 @@ def _describe_exit(code: int) -> str:
     return f"exit code {code}"
 
 
+#: Job processes still running (killed if the sweep is interrupted).
+_LIVE: set[subprocess.Popen] = set()
+_LIVE_LOCK = threading.Lock()
+
+
+def _stop_live_jobs() -> None:
+    """Kill every job process this sweep started that is still running (after an interrupt)."""
+    with _LIVE_LOCK:
+        procs = list(_LIVE)
+    for proc in procs:
+        with contextlib.suppress(OSError):
+            proc.kill()
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.wait(timeout=5)
+
+
 def _call_isolated(fn: Callable[..., Any], args: Mapping[str, Any]) -> dict[str, Any]:
     """Run ``_call(fn, args)`` in a fresh ``python`` subprocess (its own OMPL RNG).
 
     A plain subprocess, not ``multiprocessing``: it works inside daemonic processes (Dask
-    workers). The child gets this process's ``sys.path``, as ``spawn`` would give it.
+    workers) and on every Python version. The child gets this process's ``sys.path``, as
+    ``spawn`` would give it.
     """
     with tempfile.TemporaryDirectory(prefix="infograsp-job-") as d:
         in_path, out_path = str(Path(d) / "in.pkl"), str(Path(d) / "out.pkl")
@@ -173,18 +211,26 @@ def _call_isolated(fn: Callable[..., Any], args: Mapping[str, Any]) -> dict[str,
         env = dict(os.environ)
         paths = [p if p else os.getcwd() for p in sys.path]
         env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
-        code = (
-            "import sys; from ompl_infograsp.sweep import _child_main; "
-            "sys.exit(_child_main(sys.argv[1], sys.argv[2]))"
-        )
+        code = "from ompl_infograsp.sweep import child_entry; child_entry()"
         t0 = time.perf_counter()
-        proc = subprocess.run([sys.executable, "-c", code, in_path, out_path], env=env, cwd=os.getcwd())
+        proc = subprocess.Popen([sys.executable, "-c", code, in_path, out_path], env=env, cwd=os.getcwd())
+        with _LIVE_LOCK:
+            _LIVE.add(proc)
+        try:
+            returncode = proc.wait()
+        except BaseException:
+            proc.kill()
+            proc.wait()
+            raise
+        finally:
+            with _LIVE_LOCK:
+                _LIVE.discard(proc)
         if os.path.exists(out_path):
             with open(out_path, "rb") as f:
                 return pickle.load(f)
         return {
             "value": None,
-            "error": f"WorkerDied: the job's process ended without a result ({_describe_exit(proc.returncode)})",
+            "error": f"WorkerDied: the job's process ended without a result ({_describe_exit(returncode)})",
             "seconds": time.perf_counter() - t0,
             "pid": None,
             "host": socket.gethostname(),
@@ -217,48 +263,35 @@ def _failed(index: int, args: Mapping[str, Any], exc: BaseException) -> JobRecor
     )
 
 
-def _run_sequential(fn, jobs, isolate, bar) -> list[JobRecord]:
+def _run_sequential(fn, jobs, isolate, bar, on_record) -> list[JobRecord]:
     records = []
     for i, args in enumerate(jobs):
         out = _call_isolated(fn, args) if isolate else _call(fn, args)
         records.append(_record(i, args, out))
+        on_record(records[-1])
         bar.update(1)
     return records
 
 
-def _run_processes(fn, jobs, workers, bar) -> list[JobRecord]:
+def _run_processes(fn, jobs, workers, bar, on_record) -> list[JobRecord]:
+    """``workers`` jobs at a time, each in a fresh process (threads wait on the processes)."""
     records: list[JobRecord | None] = [None] * len(jobs)
-    broken: list[int] = []
-    ctx = mp.get_context("spawn")
-    pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx, max_tasks_per_child=1)
+    threads = cf.ThreadPoolExecutor(max_workers=min(workers, len(jobs)))
     try:
-        futures = {pool.submit(_call, fn, args): i for i, args in enumerate(jobs)}
+        futures = {threads.submit(_call_isolated, fn, args): i for i, args in enumerate(jobs)}
         for fut in cf.as_completed(futures):
             i = futures[fut]
             try:
                 records[i] = _record(i, jobs[i], fut.result())
-                bar.update(1)
-            except BrokenProcessPool:
-                broken.append(i)  # some worker died: we cannot tell which job it ran
             except Exception as exc:  # noqa: BLE001 - e.g. the arguments did not pickle
                 records[i] = _failed(i, jobs[i], exc)
-                bar.update(1)
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+            on_record(records[i])
+            bar.update(1)
+    except BaseException:  # an interrupt: drop the jobs in flight, stop their processes
+        threads.shutdown(wait=False, cancel_futures=True)
+        _stop_live_jobs()
         raise
-    pool.shutdown(wait=True)
-    if broken:
-        # Rerun each job of the broken pool in its own subprocess: the culprit fails alone,
-        # the innocent ones succeed (each still in a fresh process, so with its own seed).
-        with cf.ThreadPoolExecutor(max_workers=workers) as threads:
-            futs = {threads.submit(_call_isolated, fn, jobs[i]): i for i in sorted(broken)}
-            for fut in cf.as_completed(futs):
-                i = futs[fut]
-                try:
-                    records[i] = _record(i, jobs[i], fut.result())
-                except Exception as exc:  # noqa: BLE001
-                    records[i] = _failed(i, jobs[i], exc)
-                bar.update(1)
+    threads.shutdown(wait=True)
     return records  # type: ignore[return-value]
 
 
@@ -273,7 +306,7 @@ def _import_distributed():
     return distributed
 
 
-def _run_dask(fn, jobs, client, address, isolate, bar) -> list[JobRecord]:
+def _run_dask(fn, jobs, client, address, isolate, bar, on_record) -> list[JobRecord]:
     distributed = _import_distributed()
     own = None
     if client is None:
@@ -292,6 +325,7 @@ def _run_dask(fn, jobs, client, address, isolate, bar) -> list[JobRecord]:
                 records[i] = _record(i, jobs[i], fut.result())
             except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker
                 records[i] = _failed(i, jobs[i], exc)
+            on_record(records[i])
             bar.update(1)
     finally:
         if futures:
@@ -307,13 +341,17 @@ def run_sweep(
     options: SweepOptions = SweepOptions(),
     *,
     client: Any | None = None,
+    on_record: Callable[[JobRecord], None] | None = None,
 ) -> list[JobRecord]:
     """Run ``fn(**job)`` for every job; return one :class:`JobRecord` per job, in job order.
 
     ``fn`` must be a top-level (importable, picklable) function and every job dict picklable.
     ``client``: a ``distributed.Client`` for the ``"dask"`` backend (else ``options.address``).
     A job that raises or whose process dies yields a record with ``error`` set.
+    ``on_record`` is called in this process with each record as soon as its job ends (e.g. to
+    append it to a log: a sweep interrupted later loses none of the finished jobs).
     """
+    on_record = on_record or (lambda record: None)
     if not callable(fn):
         raise ConfigError("sweep.fn", f"must be callable, got {fn!r}")
     jobs = [dict(j) for j in jobs]
@@ -331,10 +369,10 @@ def run_sweep(
     with tqdm(total=len(jobs), desc=options.description, file=sys.stderr, disable=not options.progress,
               unit="job") as bar:
         if options.backend == "sequential":
-            return _run_sequential(fn, jobs, options.isolate, bar)
+            return _run_sequential(fn, jobs, options.isolate, bar, on_record)
         if options.backend == "processes":
-            return _run_processes(fn, jobs, options.workers, bar)
-        return _run_dask(fn, jobs, client, options.address, options.isolate, bar)
+            return _run_processes(fn, jobs, options.workers, bar, on_record)
+        return _run_dask(fn, jobs, client, options.address, options.isolate, bar, on_record)
 
 
 def rng_probe(seed: int, n: int = 3) -> dict[str, Any]:

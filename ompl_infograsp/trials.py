@@ -33,7 +33,8 @@ One **trial** (:func:`run_trial`):
 
 :func:`main_trials` runs paired trials over processes (``sweep.run_sweep``, one fresh process
 per trial: OMPL's RNG is seeded once per process), appends one JSON line per finished trial to
-``trials.jsonl`` (flushed, so an interrupted sweep resumes where it stopped), and writes
+``trials.jsonl`` (written by the parent as each trial ends, so an interrupted sweep resumes where
+it stopped, with nothing lost or repeated), and writes
 ``summary.json``, ``trials.csv``, ``summary.md`` and ``summary.png``.
 """
 
@@ -41,7 +42,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import fcntl
 import hashlib
 import json
 import math
@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from . import pipeline
+from . import jsonlog, pipeline, validate
 from .belief import PoseBelief, rot_z
 from .collision import CollisionChecker
 from .config import RunConfig, load_config
@@ -64,6 +64,7 @@ from .filter import (FilterOptions, contact_likelihood, no_contact_likelihood,
                      observation_likelihood, pose_error, update, yaw_of)
 from .grasp import close_fingers, find_pregrasp, reach_in
 from .grasp_quality import GraspCriterion, judge_grasp
+from .outputs import atomic_file, claim, fingerprint
 from .objective import OBJECTIVE_NAMES, InformationGainObjective, make_objective
 from .planner import RoadmapSession
 from .replan import ReplanOptions, Roadmap, dense_path
@@ -331,23 +332,10 @@ def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]
     }
 
 
-def append_jsonl(path: str | Path, record: dict[str, Any]) -> None:
-    """Append one JSON line (locked, flushed, fsynced: safe from several processes)."""
-    with open(path, "a") as f:
-        fcntl.flock(f, fcntl.LOCK_EX)
-        f.write(json.dumps(record) + "\n")
-        f.flush()
-        os.fsync(f.fileno())
-        fcntl.flock(f, fcntl.LOCK_UN)
-
-
 def run_trial_job(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...],
-                  options: TrialOptions, jsonl: str | None = None) -> dict[str, Any]:
-    """A sweep job: :func:`run_trial`, then its line appended to ``jsonl`` as soon as it ends."""
-    rec = run_trial(cfg, index, seed, objectives, options)
-    if jsonl:
-        append_jsonl(jsonl, rec)
-    return rec
+                  options: TrialOptions) -> dict[str, Any]:
+    """A sweep job: :func:`run_trial` (the parent appends its record to the log)."""
+    return run_trial(cfg, index, seed, objectives, options)
 
 
 # ---------------------------------------------------------------------------------- summary
@@ -363,23 +351,18 @@ def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float
 
 
 def read_trials(path: str | Path) -> dict[int, dict[str, Any]]:
-    """Trials already in a ``trials.jsonl`` (a truncated last line is ignored)."""
-    out: dict[int, dict[str, Any]] = {}
-    p = Path(path)
-    if not p.is_file():
-        return out
-    for line in p.read_text().splitlines():
-        try:
-            rec = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        out[int(rec["trial"])] = rec
-    return out
+    """Trials in a ``trials.jsonl``, by index (a later record of an index replaces an earlier one).
+    A torn last line must have been cut off first (:func:`.jsonlog.repair`)."""
+    return {int(rec["trial"]): rec for rec in jsonlog.read(path, "--out")}
 
 
-def summarise(trials: list[dict[str, Any]], objectives: tuple[str, ...], max_replans: int) -> dict[str, Any]:
-    """Per-objective statistics of paired trials."""
-    out: dict[str, Any] = {"trials": len(trials), "max_replans": max_replans, "objectives": {}}
+def summarise(trials: list[dict[str, Any]], objectives: tuple[str, ...], max_replans: int,
+              requested: int | None = None, failed: int = 0) -> dict[str, Any]:
+    """Per-objective statistics of paired trials; ``requested`` trials were asked for, ``failed``
+    of them raised (or their process died) and are not among ``trials``."""
+    out: dict[str, Any] = {"trials": len(trials), "requested": len(trials) if requested is None else requested,
+                           "completed": len(trials), "failed": failed, "max_replans": max_replans,
+                           "objectives": {}}
     for name in objectives:
         rs = [t["results"][name] for t in trials if name in t["results"]]
         n = len(rs)
@@ -425,7 +408,8 @@ def summarise(trials: list[dict[str, Any]], objectives: tuple[str, ...], max_rep
 def _markdown(summary: dict[str, Any], objectives: tuple[str, ...]) -> str:
     r = summary["max_replans"]
     lines = [
-        f"Paired trials: {summary['trials']}; re-plan limit R = {r}.",
+        f"Paired trials: {summary['requested']} requested, {summary['completed']} completed, "
+        f"{summary['failed']} failed; re-plan limit R = {r}.",
         "",
         f"| objective | n | success at 1st closing [95% Wilson] | success within R={r} [95% Wilson] "
         "| mean re-plans | mean contacts | p1 error 0 / after 1st / 2nd update [mm] | plan time first / total [s] |",
@@ -477,18 +461,21 @@ def _plot(summary: dict[str, Any], objectives: tuple[str, ...], path: Path) -> N
     a2.set_ylabel("mean error of p^1 [mm]")
     a2.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    with atomic_file(path, "wb") as f:
+        fig.savefig(f, format="png", dpi=120)
     plt.close(fig)
 
 
-def write_summary(trials: list[dict[str, Any]], objectives: tuple[str, ...], max_replans: int, out: Path) -> dict[str, Any]:
-    """summary.json, trials.csv, summary.md and summary.png in ``out``."""
-    summary = summarise(trials, objectives, max_replans)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+def write_summary(trials: list[dict[str, Any]], objectives: tuple[str, ...], max_replans: int, out: Path,
+                  requested: int | None = None, failed: int = 0) -> dict[str, Any]:
+    """summary.json, trials.csv, summary.md and summary.png in ``out`` (each written atomically)."""
+    summary = summarise(trials, objectives, max_replans, requested, failed)
+    with atomic_file(out / "summary.json") as f:
+        json.dump(summary, f, indent=2)
     cols = ["trial", "seed", "objective", "outcome", "success", "success_first_closing", "closings",
             "replans", "contacts", "pose_error_initial", "pose_error_final", "plan_time_first",
             "plan_time_total", "initial_offset"]
-    with open(out / "trials.csv", "w", newline="") as f:
+    with atomic_file(out / "trials.csv") as f:
         wr = csv.writer(f)
         wr.writerow(cols)
         for t in trials:
@@ -501,51 +488,64 @@ def write_summary(trials: list[dict[str, Any]], objectives: tuple[str, ...], max
                              r["closings"], r["replans"], r["contacts"], f"{r['pose_error_initial']:.5f}",
                              f"{final:.5f}", f"{r['plan_time_first']:.4f}", f"{r['plan_time_total']:.4f}",
                              f"{t['initial_offset']:.5f}"])
-    (out / "summary.md").write_text(_markdown(summary, objectives))
+    with atomic_file(out / "summary.md") as f:
+        f.write(_markdown(summary, objectives))
     _plot(summary, objectives, out / "summary.png")
     return summary
 
 
 # ---------------------------------------------------------------------------------- CLI
 def main_trials(args: argparse.Namespace) -> int:
-    """``ompl-infograsp trials CONFIG --trials N --out DIR [--objectives ..] [--replans R] [--workers W]``."""
+    """``ompl-infograsp trials CONFIG --trials N --out DIR [--objectives ..] [--replans R] [--workers W]``.
+
+    Everything is checked before any work: the options, the config, and the output folder (new,
+    empty, or trials of the same config and re-plan limit, which are resumed: :mod:`.outputs`).
+    Each finished trial is appended to ``trials.jsonl`` by this process as soon as it ends; a
+    torn last line left by a killed run is cut off (and reported) before anything is appended.
+    """
     from .sweep import SweepOptions, run_sweep
 
-    cfg = load_config(args.config)
-    n = args.trials
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ConfigError("trials", f"must be an integer >= 1, got {n!r}")
+    n = validate.integer("--trials", args.trials, lo=1, hi=validate.LIMITS["trials"])
     objectives = tuple(o.strip() for o in str(args.objectives).split(",") if o.strip())
     if not objectives:
-        raise ConfigError("objectives", "needs at least one objective")
+        raise ConfigError("--objectives", "needs at least one objective")
     for o in objectives:
         if o not in OBJECTIVE_NAMES:
-            raise ConfigError("objectives", f"unknown objective {o!r}; valid: {', '.join(OBJECTIVE_NAMES)}")
+            raise ConfigError("--objectives", f"unknown objective {o!r}; valid: {', '.join(OBJECTIVE_NAMES)}")
     if len(set(objectives)) != len(objectives):
-        raise ConfigError("objectives", f"repeated objective in {args.objectives!r}")
-    replans = 3 if args.replans is None else args.replans
+        raise ConfigError("--objectives", f"repeated objective in {args.objectives!r}")
+    replans = 3 if args.replans is None else validate.integer("--replans", args.replans, lo=0, hi=validate.LIMITS["replans"])
+    workers = validate.integer("--workers", args.workers, lo=1, hi=validate.LIMITS["workers"])
+    cfg = load_config(args.config)
     options = TrialOptions(max_replans=replans)
-    workers = args.workers
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ConfigError("workers", f"must be an integer >= 1, got {workers!r}")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    config = {k: v for k, v in cfg.to_dict().items() if k != "output"}
+    target = claim(args.out, "trials", "--out", fingerprint({"config": config, "max_replans": replans}))
+    out = target.path
     jsonl = out / "trials.jsonl"
+    cut = jsonlog.repair(jsonl)
+    if cut:
+        print(f"{jsonl}: cut off a torn last line ({cut} bytes) left by an interrupted run; that trial runs again")
     done = read_trials(jsonl)
+    target.open()
     todo = [i for i in range(n) if not (i in done and all(o in done[i]["results"] for o in objectives))]
-    jobs = [dict(cfg=cfg, index=i, seed=trial_seed(cfg.seed, i), objectives=objectives, options=options,
-                 jsonl=str(jsonl)) for i in todo]
+    jobs = [dict(cfg=cfg, index=i, seed=trial_seed(cfg.seed, i), objectives=objectives, options=options)
+            for i in todo]
+
+    def log(record) -> None:
+        if record.ok:
+            jsonlog.append(jsonl, record.value)
+
     failed = []
     if jobs:
         records = run_sweep(run_trial_job, jobs, SweepOptions(backend="processes", workers=workers,
-                                                              description="trials"))
+                                                              description="trials"), on_record=log)
         failed = [r for r in records if not r.ok]
         for r in failed:
             print(f"trial {r.args['index']} failed: {r.error}")
     done = read_trials(jsonl)
     trials = [done[i] for i in sorted(done) if i < n]
-    summary = write_summary(trials, objectives, replans, out)
+    summary = write_summary(trials, objectives, replans, out, requested=n, failed=len(failed))
     print(_markdown(summary, objectives))
-    print(f"{len(trials)} trials in {jsonl} ({len(todo) - len(failed)} new, {len(failed)} failed); "
-          f"wrote summary.json, trials.csv, summary.md, summary.png in {out}")
-    return 0 if not failed else 1
+    print(f"trials: {n} requested, {len(trials)} completed ({len(todo) - len(failed)} new), "
+          f"{len(failed)} failed; log {jsonl}; wrote summary.json, trials.csv, summary.md, summary.png in {out}")
+    return 0 if not failed and len(trials) == n else 1

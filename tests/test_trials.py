@@ -12,7 +12,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from ompl_infograsp import pipeline
+from ompl_infograsp import jsonlog, pipeline
 from ompl_infograsp.collision import CollisionChecker
 from ompl_infograsp.config import load_config
 from ompl_infograsp.errors import ConfigError
@@ -51,10 +51,18 @@ def trial_records(tmp_path_factory):
     jsonl = tmp_path_factory.mktemp("trials") / "trials.jsonl"
     cfg = _small_cfg()
     job = dict(cfg=cfg, index=0, seed=trial_seed(cfg.seed, 0), objectives=OBJECTIVES,
-               options=TrialOptions(max_replans=2), jsonl=str(jsonl))
-    recs = run_sweep(run_trial_job, [job, dict(job, jsonl=None)],
-                     SweepOptions(backend="processes", workers=2, progress=False))
+               options=TrialOptions(max_replans=2))
+    logged = []
+
+    def log(record):  # as main_trials does: the parent appends each finished trial
+        if not logged:
+            jsonlog.append(jsonl, record.value)
+        logged.append(record.index)
+
+    recs = run_sweep(run_trial_job, [job, dict(job)],
+                     SweepOptions(backend="processes", workers=2, progress=False), on_record=log)
     assert all(r.ok for r in recs), [r.error for r in recs]
+    assert sorted(logged) == [0, 1]  # on_record saw every record, in this process
     return [r.value for r in recs], jsonl
 
 
@@ -76,7 +84,7 @@ def test_trial_end_to_end(trial_records):
         assert r["plan_time_first"] > 0 and r["plan_time_total"] >= r["plan_time_first"]
     # same seed -> same result (two processes)
     assert _strip_times(rec) == _strip_times(again)
-    # the job appended its line to trials.jsonl
+    # the parent appended its line to trials.jsonl
     assert list(read_trials(jsonl)) == [0]
 
 
@@ -89,7 +97,7 @@ def test_main_trials_resumes_without_rerunning(trial_records, tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     # an earlier, interrupted sweep: one finished trial and a truncated line
-    (out / "trials.jsonl").write_text(json.dumps(rec) + "\n" + json.dumps(rec)[:40])
+    (out / "trials.jsonl").write_text(json.dumps(rec) + "\n" + json.dumps(rec)[:40])  # no marker: an earlier version's folder
     args = argparse.Namespace(config=str(cfg_path), trials=1, out=str(out),
                               objectives="information,nominal,path_length", replans=2, workers=1)
     assert main_trials(args) == 0  # nothing left to run: must not start a job

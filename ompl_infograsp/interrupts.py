@@ -1,0 +1,42 @@
+"""Ctrl-C (SIGINT) and SIGTERM stop a command promptly, wherever it is.
+
+Measured (``tests/test_interrupts.py``): an exception raised in one of our Python callbacks while
+OMPL's C++ code runs (validity checker, ``motionCost``, the roadmap sampler, a termination
+condition) unwinds through OMPL back to the Python caller, so a signal that raises is acted on
+within one callback, i.e. within milliseconds of planning work. What made Ctrl-C look ignored is
+the process's inherited disposition: a command started in the background by a shell inherits
+SIGINT as *ignored*, and Python then leaves it ignored; SIGTERM's default kills the process without
+unwinding, which leaves temporary folders behind. :func:`install` (called by the command line)
+therefore sets both signals to raise :class:`Interrupted`, which unwinds normally: temporary
+output folders are removed on the way out, worker processes are stopped, logs stay valid.
+"""
+
+from __future__ import annotations
+
+import signal
+from types import FrameType
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class Interrupted(KeyboardInterrupt):
+    """A SIGINT or SIGTERM; ``signum`` says which (the command exits with 128 + signum)."""
+
+    def __init__(self, signum: int = signal.SIGINT) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = int(signum)
+
+
+def _raise(signum: int, frame: FrameType | None) -> None:
+    raise Interrupted(signum)
+
+
+def install() -> None:
+    """SIGINT and SIGTERM raise :class:`Interrupted` in this process (the command line's rule)."""
+    for sig in SIGNALS:
+        signal.signal(sig, _raise)
+
+
+def exit_code(exc: KeyboardInterrupt) -> int:
+    """The conventional exit status of a command stopped by ``exc`` (130 for SIGINT, 143 for TERM)."""
+    return 128 + (exc.signum if isinstance(exc, Interrupted) else int(signal.SIGINT))

@@ -1,0 +1,141 @@
+"""Ctrl-C and SIGTERM stop the commands promptly and leave nothing half-written; torn logs resume.
+
+Each test runs the real command in a subprocess and signals it the way a terminal or a job
+scheduler would.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+TRIAL_CONFIG = ROOT / "benchmarks" / "trials_x_uncertainty" / "config.yaml"
+
+
+def start(*args: str, cwd: Path) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.Popen([sys.executable, "-m", "ompl_infograsp", *args], cwd=cwd, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def long_plan_config(tmp_path: Path, planner: str) -> Path:
+    cfg = tmp_path / "long.yaml"
+    cfg.write_text(yaml.safe_dump({"planner": {"type": planner, "time": 30.0, "max_milestones": None},
+                                   "output": {"figure": False, "html": False}}))
+    return cfg
+
+
+@pytest.mark.parametrize("planner,sig,code", [("geometric::PRMstar", signal.SIGINT, 130),
+                                              ("geometric::PRMstar", signal.SIGTERM, 143),
+                                              ("geometric::RRTstar", signal.SIGINT, 130)])
+def test_a_signal_stops_a_30s_plan_within_3s_leaving_no_folder(tmp_path, planner, sig, code):
+    cfg = long_plan_config(tmp_path, planner)
+    proc = start("plan", str(cfg), "--out", str(tmp_path / "res"), cwd=tmp_path)
+    time.sleep(6.0)  # imports, robot, goal IK: planning is under way by now
+    assert proc.poll() is None, proc.communicate()
+    t0 = time.monotonic()
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=30)
+    elapsed = time.monotonic() - t0
+    assert proc.returncode == code, err[-2000:]
+    assert elapsed < 3.0, f"took {elapsed:.1f} s to stop"
+    assert "Traceback" not in err and "interrupted" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["long.yaml"], "no output folder, no temporaries"
+
+
+def test_sigint_ignored_by_the_parent_shell_still_stops_the_command(tmp_path):
+    """A shell starts background jobs with SIGINT ignored; the command still obeys ``kill -INT``."""
+    cfg = long_plan_config(tmp_path, "geometric::PRMstar")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-m", "ompl_infograsp", "plan", str(cfg), "--out", str(tmp_path / "r")],
+                            cwd=tmp_path, env=env, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    time.sleep(6.0)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=30)
+    assert proc.returncode == 130
+
+
+def _trial_config(tmp_path: Path) -> Path:
+    raw = yaml.safe_load(TRIAL_CONFIG.read_text())
+    raw["planner"]["max_milestones"] = 150
+    cfg = tmp_path / "trials.yaml"
+    cfg.write_text(yaml.safe_dump(raw))
+    return cfg
+
+
+def _records(jsonl: Path) -> list[dict]:
+    text = jsonl.read_text()
+    assert text == "" or text.endswith("\n"), "the log must end on a whole line"
+    return [json.loads(line) for line in text.splitlines()]
+
+
+def test_interrupted_trials_keep_a_valid_log_and_resume_without_loss_or_duplicates(tmp_path):
+    cfg = _trial_config(tmp_path)
+    out = tmp_path / "t"
+    args = ("trials", str(cfg), "--trials", "3", "--out", str(out), "--objectives", "information,path_length",
+            "--replans", "1")
+    proc = start(*args, cwd=tmp_path)
+    jsonl = out / "trials.jsonl"
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and not (jsonl.is_file() and jsonl.read_text().count("\n") >= 1):
+        time.sleep(0.2)
+    assert jsonl.is_file(), proc.communicate()
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and time.monotonic() - t0 < 5.0, err[-2000:]
+    assert "Traceback" not in err
+    first = _records(jsonl)
+    assert 1 <= len(first) < 3
+    p = start(*args, cwd=tmp_path)
+    stdout, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err[-2000:]
+    recs = _records(jsonl)
+    assert sorted(r["trial"] for r in recs) == [0, 1, 2], "every trial once"
+    assert recs[: len(first)] == first, "the finished trials were kept as they were"
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["requested"], summary["completed"], summary["failed"]) == (3, 3, 0)
+    assert "3 requested, 3 completed" in stdout
+
+
+def test_a_torn_log_line_is_cut_reported_and_the_trial_run_again(tmp_path):
+    cfg = _trial_config(tmp_path)
+    out = tmp_path / "t"
+    args = ("trials", str(cfg), "--trials", "1", "--out", str(out), "--objectives", "path_length", "--replans", "0")
+    p = start(*args, cwd=tmp_path)
+    _, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err[-2000:]
+    jsonl = out / "trials.jsonl"
+    whole = jsonl.read_text()
+    jsonl.write_text(whole + whole[: len(whole) // 2])  # a second record, killed mid-write
+    args = ("trials", str(cfg), "--trials", "2", "--out", str(out), "--objectives", "path_length", "--replans", "0")
+    p = start(*args, cwd=tmp_path)
+    stdout, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err[-2000:]
+    assert "torn last line" in stdout
+    recs = _records(jsonl)  # every line readable
+    assert sorted(r["trial"] for r in recs) == [0, 1]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["requested"] == summary["completed"] == summary["trials"] == 2
+
+
+def test_a_damaged_line_inside_the_log_is_refused_not_dropped(tmp_path):
+    cfg = _trial_config(tmp_path)
+    out = tmp_path / "t"
+    out.mkdir()
+    (out / "trials.jsonl").write_text('{"trial": 0, "results": {}}\nnot json\n{"trial": 1, "results": {}}\n')
+    before = (out / "trials.jsonl").read_bytes()
+    p = start("trials", str(cfg), "--trials", "2", "--out", str(out), cwd=tmp_path)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 2 and "line 2" in err and "Traceback" not in err
+    assert (out / "trials.jsonl").read_bytes() == before
