@@ -57,7 +57,7 @@ class BeliefOptions:
     """How to sample the particles ``p^1..p^k`` (config section ``belief``).
 
     Attributes:
-        k: number of particles, int in [1, 10000] (k = 1: only the most likely pose, no uncertainty).
+        k: number of particles, int in [1, 100000] (k = 1: only the most likely pose, no uncertainty).
         std: (3,) standard deviations [m] >= 0 along the principal axes.
         axes_yaw: rotation [rad] of the principal axes about world z.
         yaw_std: standard deviation [rad] >= 0 of the object's yaw about world z.

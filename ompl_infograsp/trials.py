@@ -505,7 +505,7 @@ def main_trials(args: argparse.Namespace) -> int:
     """
     from .sweep import SweepOptions, run_sweep
 
-    n = validate.integer("--trials", args.trials, lo=1, hi=validate.LIMITS["trials"])
+    n = validate.integer("--trials", args.trials, lo=1)
     objectives = tuple(o.strip() for o in str(args.objectives).split(",") if o.strip())
     if not objectives:
         raise ConfigError("--objectives", "needs at least one objective")
@@ -514,8 +514,8 @@ def main_trials(args: argparse.Namespace) -> int:
             raise ConfigError("--objectives", f"unknown objective {o!r}; valid: {', '.join(OBJECTIVE_NAMES)}")
     if len(set(objectives)) != len(objectives):
         raise ConfigError("--objectives", f"repeated objective in {args.objectives!r}")
-    replans = 3 if args.replans is None else validate.integer("--replans", args.replans, lo=0, hi=validate.LIMITS["replans"])
-    workers = validate.integer("--workers", args.workers, lo=1, hi=validate.LIMITS["workers"])
+    replans = 3 if args.replans is None else validate.integer("--replans", args.replans, lo=0)
+    workers = validate.integer("--workers", args.workers, lo=1)
     cfg = load_config(args.config)
     options = TrialOptions(max_replans=replans)
     config = {k: v for k, v in cfg.to_dict().items() if k != "output"}

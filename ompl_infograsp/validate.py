@@ -24,16 +24,16 @@ from .errors import ConfigError
 #: (e.g. J at k particles holds a few (W x S x k) float arrays per edge; the cached-roadmap
 #: re-plan holds (edges x k)).
 LIMITS: dict[str, int] = {
-    "belief.k": 10_000,
+    "belief.k": 100_000,
     "planner.max_milestones": 200_000,
     "grasp.close_steps": 10_000,
     "grasp.candidates": 1_000,
     "grasp.ik_max_iter": 100_000,
     "grasp.ik_seeds": 1_000,
     "sampler.attempts": 100_000,
-    "trials": 100_000,
-    "replans": 1_000,
-    "workers": 256,
+    "--trials": 100_000,
+    "--replans": 1_000,
+    "--workers": 256,
 }
 
 

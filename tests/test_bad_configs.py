@@ -122,3 +122,21 @@ def test_empty_mapping_still_means_every_default(tmp_path):
     cfg = tmp_path / "c.yaml"
     cfg.write_text("{}\n")
     assert load_config(cfg) == parse_config({})
+
+
+def test_huge_k_is_refused_before_anything_is_allocated(tmp_path):
+    """``belief.k: 20000000`` used to allocate gigabytes and die in numpy; now it is one line and
+    the process stays small (peak resident memory of the command measured by its parent)."""
+    cfg = tmp_path / "huge.yaml"
+    cfg.write_text("belief: {k: 20000000}\n")
+    probe = ("import resource, subprocess, sys; "
+             "p = subprocess.run([sys.executable, '-m', 'ompl_infograsp', 'plan', sys.argv[1], '--out', sys.argv[2]], "
+             "capture_output=True, text=True); "
+             "print(p.returncode, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss); sys.stderr.write(p.stderr)")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.run([sys.executable, "-c", probe, str(cfg), str(tmp_path / "out")], capture_output=True,
+                       text=True, timeout=300, cwd=tmp_path, env=env)
+    code, peak_kib = map(int, p.stdout.split())
+    assert code == 2 and "belief.k" in p.stderr and "Traceback" not in p.stderr
+    assert peak_kib < 600 * 1024, f"peak {peak_kib / 1024:.0f} MiB"
+    assert not (tmp_path / "out").exists()

@@ -164,3 +164,15 @@ def test_real_run_view_renders_in_headless_chromium(planned, tmp_path):
     assert _near(plot, TABLE_COLOR, 30).sum() > 2000, "table not drawn"
     assert _bluish(plot).sum() > 300, "particle cylinders not drawn"
     assert _near(plot, TRACE_COLOR, 20).sum() > 100, "fingertip traces not drawn"
+
+
+def test_readme_python_example_is_the_example_script():
+    """Every statement of the README's Python example is in examples/plan_in_python.py (which
+    tests/test_leaks.py runs), so the README's code runs as printed."""
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split("Use it from Python", 1)[1].split("```python", 1)[1].split("```", 1)[0]
+    script = " ".join((ROOT / "examples" / "plan_in_python.py").read_text().split())
+    for stmt in block.split("\n"):
+        code = " ".join(stmt.split("#", 1)[0].split())
+        if code:
+            assert code in script, code

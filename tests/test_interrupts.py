@@ -139,3 +139,30 @@ def test_a_damaged_line_inside_the_log_is_refused_not_dropped(tmp_path):
     _, err = p.communicate(timeout=120)
     assert p.returncode == 2 and "line 2" in err and "Traceback" not in err
     assert (out / "trials.jsonl").read_bytes() == before
+
+
+def test_an_interrupted_bench_resumes_with_the_runs_it_had(tmp_path):
+    bench = tmp_path / "b.yaml"
+    bench.write_text(yaml.safe_dump({
+        "name": "b", "objectives": ["path_length", "information"], "planners": ["PRM"], "runs": 2,
+        "scenarios": [{"name": "s", "config": {"planner": {"max_milestones": 60}}}]}))
+    out = tmp_path / "bench"
+    proc = start("bench", str(bench), "--out", str(out), cwd=tmp_path)
+    runs = out / "runs.jsonl"
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and not (runs.is_file() and runs.read_text().count("\n") >= 1):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err, err[-2000:]
+    first = _records(runs)
+    assert 1 <= len(first) < 4
+    p = start("bench", str(bench), "--out", str(out), cwd=tmp_path)
+    stdout, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err[-2000:]
+    keys = [tuple(r["key"]) for r in _records(runs)]
+    assert sorted(keys) == sorted({(s, "PRM", o, r) for s in ["s"] for o in ["path_length", "information"] for r in (0, 1)})
+    assert _records(runs)[: len(first)] == first
+    jobs = json.loads((out / "jobs.json").read_text())
+    assert len(jobs) == 4 and all(j["ok"] for j in jobs)
+    assert (out / "benchmark.db").stat().st_size > 0

@@ -29,6 +29,8 @@ import numpy as np
 import pytest
 import yaml
 
+pytestmark = pytest.mark.slow  # about 4.5 minutes on 2 cores
+
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ("no_uncertainty", "x_uncertainty", "y_uncertainty")
 OBJECTIVES = ("information", "path_length")
