@@ -42,7 +42,6 @@ objective's own counter (``InformationGainObjective.motion_cost_calls``); OMPL's
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import csv
 import datetime as _dt
@@ -53,7 +52,6 @@ import platform
 import re
 import socket
 import statistics
-import sys
 import time
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -82,7 +80,6 @@ __all__ = [
     "bench_job",
     "run_bench",
     "summarize",
-    "main_bench",
 ]
 
 #: Run properties of every log (``"<name> <TYPE>"``; database column = words joined by ``_``).
@@ -668,35 +665,3 @@ def run_bench(
     _write_jobs(records, out)
     pngs = _write_plots(db, bench, rows, out) if plots else []
     return BenchResult(out, tuple(logs), db, tuple(records), tuple(rows), tuple(pngs), seconds)
-
-
-def main_bench(args: argparse.Namespace) -> int:
-    """``ompl-infograsp bench CONFIG --out DIR [--workers N] [--backend B] [--address A]``.
-
-    Exit 0 if every run ran (solved or not), 1 if some run raised or its process died (the
-    outputs are still written, the errors are in ``jobs.json`` and the logs' ``error`` column).
-    Bad input raises ``ConfigError`` (exit 2, nothing run).
-    """
-    bench = load_bench(args.config)
-    workers = getattr(args, "workers", None)
-    backend = getattr(args, "backend", None)
-    address = getattr(args, "address", None) or bench.address
-    if backend is None:
-        backend = "dask" if getattr(args, "address", None) else bench.backend
-    if backend not in BACKENDS:
-        raise ConfigError("--backend", f"must be one of {', '.join(BACKENDS)}, got {backend!r}")
-    if backend == "dask" and not address:
-        raise ConfigError("--address", "the dask backend needs a scheduler address (--address or address:)")
-    if workers is None or (workers == 1 and bench.workers > 1 and backend == bench.backend):
-        workers = bench.workers
-    options = SweepOptions(backend=backend, workers=int(workers), address=address if backend == "dask" else None)
-    res = run_bench(bench, args.out, options)
-    solved = sum(1 for r in res.records if r.ok and r.value.get("solved"))
-    print(
-        f"bench {bench.name}: {len(res.records)} runs ({solved} exact, {res.errors} errors) in {res.seconds:.1f} s; "
-        f"wrote {res.database}, {len(res.logs)} logs, summary.md/.csv, {len(res.plots)} plots in {res.out}"
-    )
-    for r in res.records:
-        if not r.ok:
-            sys.stderr.write(f"run {r.args['scenario']} {r.args['planner']}_{r.args['objective']} seed {r.args['seed']}: {r.error}\n")
-    return 0 if res.errors == 0 else 1

@@ -49,15 +49,36 @@ def _plan(args: argparse.Namespace) -> int:
 
 
 def _trials(args: argparse.Namespace) -> int:
-    from .trials import main_trials
+    from .trials import parse_objectives, run_trials
 
-    return main_trials(args)
+    return run_trials(args.config, args.trials, args.out, parse_objectives(args.objectives),
+                      replans=args.replans, workers=args.workers)
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from .bench import main_bench
+    from .bench import BACKENDS, load_bench, run_bench
+    from .errors import ConfigError
+    from .sweep import SweepOptions
 
-    return main_bench(args)
+    bench = load_bench(args.config)
+    backend = args.backend or ("dask" if args.address else bench.backend)
+    address = args.address or bench.address
+    if backend not in BACKENDS:
+        raise ConfigError("--backend", f"must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if backend == "dask" and not address:
+        raise ConfigError("--address", "the dask backend needs a scheduler address (--address or address:)")
+    workers = bench.workers if args.workers is None else args.workers
+    options = SweepOptions(backend=backend, workers=workers, address=address if backend == "dask" else None)
+    res = run_bench(bench, args.out, options)
+    solved = sum(1 for r in res.records if r.ok and r.value.get("solved"))
+    print(
+        f"bench {bench.name}: {len(res.records)} runs ({solved} exact, {res.errors} errors) in {res.seconds:.1f} s; "
+        f"wrote {res.database}, {len(res.logs)} logs, summary.md/.csv, {len(res.plots)} plots in {res.out}"
+    )
+    for r in res.records:
+        if not r.ok:
+            sys.stderr.write(f"run {r.args['scenario']} {r.args['planner']}_{r.args['objective']} seed {r.args['seed']}: {r.error}\n")
+    return EXIT_OK if res.errors == 0 else EXIT_NO_PATH
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -75,16 +96,16 @@ def build_parser() -> argparse.ArgumentParser:
     tr = sub.add_parser("trials", help="closed-loop grasp trials: information vs nominal vs path_length")
     tr.add_argument("config")
     tr.add_argument("--trials", type=int, default=20, help="number of paired trials")
-    tr.add_argument("--out", required=True, help="output folder (resumes if it holds earlier trials)")
+    tr.add_argument("--out", required=True, help="output folder (resumes if it holds earlier trials of this config)")
     tr.add_argument("--objectives", default="information,nominal,path_length")
-    tr.add_argument("--replans", type=int, default=None, help="max re-plans per trial")
+    tr.add_argument("--replans", type=int, default=None, help="max re-plans per trial (default: trials.max_replans)")
     tr.add_argument("--workers", type=int, default=1)
     tr.set_defaults(func=_trials)
 
     be = sub.add_parser("bench", help="benchmark objectives x planners x scenarios in OMPL's log format")
     be.add_argument("config", help="bench YAML (configs/bench*.yaml)")
-    be.add_argument("--out", required=True)
-    be.add_argument("--workers", type=int, default=1)
+    be.add_argument("--out", required=True, help="output folder (resumes if it holds earlier runs of this bench)")
+    be.add_argument("--workers", type=int, default=None, help="processes at a time (default: the bench's workers:)")
     be.add_argument("--backend", default=None, help="sequential | processes | dask")
     be.add_argument("--address", default=None, help="Dask scheduler address for --backend dask")
     be.set_defaults(func=_bench)

@@ -21,14 +21,21 @@ import yaml
 from .belief import BeliefOptions
 from . import validate
 from .errors import ConfigError
+from .filter import FilterOptions
 from .grasp import GraspOptions
+from .grasp_quality import GraspCriterion
 from .objective import OBJECTIVE_NAMES, ObjectiveWeights
 from .observation import ObservationModel
 from .planner import PLANNER_TYPES, PlannerSpec, planner_parameters
+from .replan import ReplanOptions
 from .sampling import SamplerOptions
 from .scene import Box, Cylinder, Scene, pose_from_xyz_rpy
+from .trial_options import TrialOptions
 
-SECTIONS = ("name", "seed", "robot", "scene", "belief", "observation", "objective", "planner", "sampler", "grasp", "output")
+SECTIONS = ("name", "seed", "robot", "scene", "belief", "observation", "objective", "planner", "sampler", "grasp",
+            "trials", "replan", "filter", "grasp_quality", "output")
+#: ReplanOptions fields set from the config's ``replan`` section (``max_edge`` is the planner's).
+REPLAN_KEYS = ("connect_k", "check_step", "max_lazy_rounds")
 
 
 # -- small typed readers ---------------------------------------------------------------------
@@ -107,6 +114,10 @@ class RunConfig:
     planner: PlannerSpec = field(default_factory=lambda: PlannerSpec(max_milestones=1000))
     sampler: SamplerOptions = field(default_factory=SamplerOptions)
     grasp: GraspOptions = field(default_factory=GraspOptions)
+    trials: TrialOptions = field(default_factory=TrialOptions)
+    replan: ReplanOptions = field(default_factory=ReplanOptions)
+    filter: FilterOptions = field(default_factory=FilterOptions)
+    grasp_quality: GraspCriterion = field(default_factory=GraspCriterion)
     output: OutputSection = field(default_factory=OutputSection)
 
     def to_dict(self) -> dict[str, Any]:
@@ -151,6 +162,10 @@ class RunConfig:
             },
             "sampler": dataclass_dict(self.sampler),
             "grasp": dataclass_dict(self.grasp),
+            "trials": dataclass_dict(self.trials),
+            "replan": {k: getattr(self.replan, k) for k in REPLAN_KEYS},
+            "filter": dataclass_dict(self.filter),
+            "grasp_quality": dataclass_dict(self.grasp_quality),
             "output": {"dir": self.output.dir, "figure": self.output.figure, "html": self.output.html},
         }
 
@@ -235,13 +250,20 @@ def parse_config(raw: Any) -> RunConfig:
 
     grasp = _options(GraspOptions, _mapping(raw.get("grasp"), "grasp", tuple(f.name for f in fields(GraspOptions))), "grasp")
 
+    trials = _options(TrialOptions, _mapping(raw.get("trials"), "trials", tuple(f.name for f in fields(TrialOptions))), "trials")
+    replan = _options(ReplanOptions, _mapping(raw.get("replan"), "replan", REPLAN_KEYS), "replan")
+    filter_options = _options(FilterOptions, _mapping(raw.get("filter"), "filter", tuple(f.name for f in fields(FilterOptions))), "filter")
+    quality = _options(GraspCriterion, _mapping(raw.get("grasp_quality"), "grasp_quality",
+                                                tuple(f.name for f in fields(GraspCriterion))), "grasp_quality")
+
     out = _mapping(raw.get("output"), "output", ("dir", "figure", "html"))
     output = OutputSection(
         dir=validate.string("output.dir", out.get("dir", "out/" + folder_name(name))),
         figure=validate.boolean("output.figure", out.get("figure", True)),
         html=validate.boolean("output.html", out.get("html", True)),
     )
-    return RunConfig(name, seed, robot, scene, belief, observation, objective, weights, planner, sampler, grasp, output)
+    return RunConfig(name, seed, robot, scene, belief, observation, objective, weights, planner, sampler, grasp,
+                     trials, replan, filter_options, quality, output)
 
 
 def folder_name(name: str) -> str:

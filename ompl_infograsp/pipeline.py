@@ -28,11 +28,11 @@ from .problem import PlanningProblem
 from .robot import RobotModel, load_robot
 from .sampling import install_hypothesis_sampler
 from .scene import Scene
-from .seeding import generator
+from .seeding import Stream, generator
 from .space import make_space_information
 
-#: numpy sub-streams of the run seed
-STREAM_BELIEF, STREAM_GRASP, STREAM_SAMPLER = 1, 2, 3
+#: numpy sub-streams of the run seed (named in ``seeding.Stream``)
+STREAM_BELIEF, STREAM_GRASP, STREAM_SAMPLER = Stream.BELIEF, Stream.GRASP, Stream.SAMPLER
 
 
 @dataclass(frozen=True)

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from ompl import base as ob
 
+from . import validate
 from .collision import CollisionChecker
 from .metrics import GoalDistance, hand_travel, joint_limit_penalty, rotation_angle
 from .objective import InformationGainObjective, ObjectiveWeights
@@ -46,7 +47,7 @@ __all__ = ["ReplanOptions", "Roadmap", "ReplanResult", "dense_path", "motion_val
 
 @dataclass(frozen=True)
 class ReplanOptions:
-    """Options of a roadmap re-plan.
+    """Options of a roadmap re-plan (config section ``replan``; ``max_edge`` comes from the planner).
 
     connect_k: nearest roadmap vertices the new root / goal are joined to (collision-checked).
     check_step: [rad] largest joint step at which edges are collision-checked (fine resolution).
@@ -61,10 +62,12 @@ class ReplanOptions:
     max_edge: float | None = None
 
     def __post_init__(self) -> None:
-        if self.connect_k < 1:
-            raise ValueError(f"connect_k must be >= 1, got {self.connect_k}")
-        if not self.check_step > 0:
-            raise ValueError(f"check_step must be > 0, got {self.check_step}")
+        object.__setattr__(self, "connect_k", validate.integer("replan.connect_k", self.connect_k, lo=1, hi=10_000))
+        object.__setattr__(self, "check_step", validate.number("replan.check_step", self.check_step, lo=0.0, lo_open=True))
+        object.__setattr__(self, "max_lazy_rounds",
+                           validate.integer("replan.max_lazy_rounds", self.max_lazy_rounds, lo=1, hi=1_000_000))
+        if self.max_edge is not None:
+            object.__setattr__(self, "max_edge", validate.number("planner.max_edge", self.max_edge, lo=0.0, lo_open=True))
 
 
 @dataclass(frozen=True)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from enum import IntEnum
+
 import numpy as np
 from ompl import util as ou
 
@@ -26,6 +28,18 @@ def seed_ompl(seed: int) -> int:
             f"run seed {seed} in a fresh process"
         )
     return _ompl_seed
+
+
+class Stream(IntEnum):
+    """Every numpy sub-stream of a run seed, named in one place (values fixed: they are part of
+    what a seed reproduces)."""
+
+    BELIEF = 1  # the particles p^1..p^k
+    GRASP = 2  # the pre-grasp IK seeds
+    SAMPLER = 3  # the roadmap sampler around the grasp hypotheses
+    TRUE_POSE = 11  # a trial's true object pose
+    FILTER = 12  # a trial's particle filter
+    REGRASP = 13  # a trial's pre-grasp IK after a belief update (with the re-plan index)
 
 
 def generator(seed: int, *stream: int) -> np.random.Generator:

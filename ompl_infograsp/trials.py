@@ -31,7 +31,9 @@ One **trial** (:func:`run_trial`):
    closing is itself an observation (the closed hand's sensors that touch, and those that do not)
    and, within the re-plan limit, the hand re-opens, retreats and re-plans.
 
-:func:`main_trials` runs paired trials over processes (``sweep.run_sweep``, one fresh process
+:class:`ObjectiveTrial` is that loop for one objective, one method per step (``plan``,
+``execute``, ``observe_contact``, ``retarget``, ``close_and_judge``, ``observe_failed_closing``).
+:func:`run_trials` runs paired trials over processes (``sweep.run_sweep``, one fresh process
 per trial: OMPL's RNG is seeded once per process), appends one JSON line per finished trial to
 ``trials.jsonl`` (written by the parent as each trial ends, so an interrupted sweep resumes where
 it stopped, with nothing lost or repeated), and writes
@@ -40,14 +42,9 @@ it stopped, with nothing lost or repeated), and writes
 
 from __future__ import annotations
 
-import argparse
-import csv
 import hashlib
-import json
-import math
-import os
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -60,51 +57,19 @@ from .collision import CollisionChecker
 from .config import RunConfig, load_config
 from .distances import sensor_object_distances
 from .errors import ConfigError
-from .filter import (FilterOptions, contact_likelihood, no_contact_likelihood,
-                     observation_likelihood, pose_error, update, yaw_of)
+from .filter import contact_likelihood, no_contact_likelihood, observation_likelihood, pose_error, update, yaw_of
 from .grasp import close_fingers, find_pregrasp, reach_in
-from .grasp_quality import GraspCriterion, judge_grasp
-from .outputs import atomic_file, claim, fingerprint
+from .grasp_quality import GraspVerdict, judge_grasp
 from .objective import OBJECTIVE_NAMES, InformationGainObjective, make_objective
+from .outputs import claim, fingerprint
 from .planner import RoadmapSession
 from .replan import ReplanOptions, Roadmap, dense_path
-from .seeding import generator, quiet_ompl, seed_ompl
+from .seeding import Stream, generator, quiet_ompl, seed_ompl
+from .trial_options import TrialOptions
+from .trial_summary import markdown, read_trials, write_summary
 
-__all__ = ["TrialOptions", "sample_true_pose", "run_trial", "run_trial_job", "wilson_interval",
-           "summarise", "main_trials", "trial_seed"]
-
-#: numpy sub-streams of a trial seed (pipeline uses 1 = belief, 2 = grasp)
-STREAM_TRUE, STREAM_FILTER, STREAM_REGRASP = 11, 12, 13
-
-
-@dataclass(frozen=True)
-class TrialOptions:
-    """Options of one closed-loop trial.
-
-    max_replans: re-plans allowed after the first plan (after a contact or a failed closing).
-    exec_step: [rad] largest joint step of the kinematic execution (contact detection).
-    retreat: [rad] joint-path length the hand backs off along the executed path after a contact.
-    close_radius: [m] a contact with the palm this close to its pre-grasp position counts as the
-        pre-grasp reached (guarded approach): the fingers close there instead of re-planning.
-    filter: particle-filter options. criterion: the grasp criterion. replan: roadmap re-plan
-    options.
-    """
-
-    max_replans: int = 3
-    exec_step: float = 0.01
-    retreat: float = 0.1
-    close_radius: float = 0.02
-    filter: FilterOptions = field(default_factory=FilterOptions)
-    criterion: GraspCriterion = field(default_factory=GraspCriterion)
-    replan: ReplanOptions = field(default_factory=ReplanOptions)
-
-    def __post_init__(self) -> None:
-        if isinstance(self.max_replans, bool) or not isinstance(self.max_replans, int) or self.max_replans < 0:
-            raise ConfigError("replans", f"must be an integer >= 0, got {self.max_replans!r}")
-        if not self.exec_step > 0:
-            raise ConfigError("trials.exec_step", f"must be > 0, got {self.exec_step!r}")
-        if not self.retreat >= 0:
-            raise ConfigError("trials.retreat", f"must be >= 0, got {self.retreat!r}")
+__all__ = ["TrialOptions", "ObjectiveTrial", "sample_true_pose", "run_trial", "run_trial_job", "run_trials",
+           "trial_seed"]
 
 
 def trial_seed(base_seed: int, index: int) -> int:
@@ -122,171 +87,206 @@ def sample_true_pose(mean: pin.SE3, cfg: RunConfig, rng: np.random.Generator) ->
     return pin.SE3(rot, np.asarray(mean.translation) + offset)
 
 
-# ---------------------------------------------------------------------------------- one trial
-def _first_contact(dense: np.ndarray, d_true: np.ndarray, true_checker: CollisionChecker) -> int | None:
-    """Index of the first waypoint touching the true object (sensor d <= 0 or link collision)."""
-    sensor_hit = (d_true <= 0.0).any(axis=1)
-    for i, q in enumerate(dense):
-        if sensor_hit[i] or not true_checker.is_valid_arm(q):
-            return i
-    return None
+@dataclass(frozen=True)
+class Execution:
+    """One executed reach: the waypoints run (up to the first contact, if any), their sensor
+    centres and sensor-to-true-object distances, where it touched, and what touched at the goal."""
+
+    dense: np.ndarray  # (W, n_arm)
+    centres: np.ndarray  # (W, S, 3)
+    d_true: np.ndarray  # (W, S)
+    contact: int | None  # waypoint of a contact before the pre-grasp (None: none)
+    goal_touch: np.ndarray | None  # (S,) sensors touching when a guarded approach stopped at the goal
 
 
-def _retreat_index(dense: np.ndarray, c: int, n_back: int, checker: CollisionChecker,
-                   true_checker: CollisionChecker, d_true: np.ndarray) -> int:
-    r = max(0, c - n_back)
-    while r > 0 and not (checker.is_valid_arm(dense[r]) and true_checker.is_valid_arm(dense[r])
-                         and float(d_true[r].min()) > 0.0):
-        r -= 1
-    return r
+class ObjectiveTrial:
+    """The closed loop of one objective in one trial (module docstring, steps 3-5)."""
 
+    def __init__(self, name: str, cfg: RunConfig, setup: pipeline.Setup, roadmap: Roadmap, belief: PoseBelief,
+                 true_pose: pin.SE3, q_root: np.ndarray, q_goal: np.ndarray, seed: int,
+                 replan: ReplanOptions) -> None:
+        self.name, self.cfg, self.setup, self.roadmap, self.seed = name, cfg, setup, roadmap, seed
+        self.options: TrialOptions = cfg.trials
+        self.replan_options = replan
+        self.true_pose = true_pose
+        self.r_true, self.t_true = np.asarray(true_pose.rotation), np.asarray(true_pose.translation)
+        self.true_checker = CollisionChecker(setup.robot, setup.scene.with_object_pose(true_pose))
+        self.rng = generator(seed, Stream.FILTER)
+        self.belief, self.checker, self.q_root, self.q_goal = belief, setup.checker, q_root, q_goal
+        self.n_back = max(0, int(round(self.options.retreat / self.options.exec_step)))
+        self.replans = self.contacts = self.lazy = 0
+        self.closings: list[bool] = []
+        self.reasons: list[str] = []
+        self.errors: list[float] = []
+        self.plan_times: list[float] = []
+        self.joint_travel = 0.0
+        self.error0 = pose_error(belief, true_pose)[0]
 
-def _run_objective(name: str, cfg: RunConfig, setup: pipeline.Setup, roadmap: Roadmap,
-                   belief0: PoseBelief, true_pose: pin.SE3, q_root0: np.ndarray, q_goal0: np.ndarray,
-                   seed: int, options: TrialOptions) -> dict[str, Any]:
-    robot, hand = setup.robot, setup.hand
-    shape = setup.scene.object_shape
-    radii = hand.sensor_radii
-    r_true = np.asarray(true_pose.rotation)
-    t_true = np.asarray(true_pose.translation)
-    true_checker = CollisionChecker(robot, setup.scene.with_object_pose(true_pose))
-    rng = generator(seed, STREAM_FILTER)
-    belief, checker, q_root, q_goal = belief0, setup.checker, q_root0, q_goal0
-    n_back = max(0, int(round(options.retreat / options.exec_step)))
-    replans = contacts = 0
-    closings: list[bool] = []
-    reasons: list[str] = []
-    errors: list[float] = []
-    plan_times: list[float] = []
-    lazy = 0
-    joint_travel = 0.0
-    outcome = "replan_limit"
-    e0 = pose_error(belief, true_pose)[0]
-
-    def observe(lik: np.ndarray) -> None:
-        nonlocal belief
-        belief = update(belief, lik, rng, options.filter)
-        errors.append(pose_error(belief, true_pose)[0])
-
-    def new_target(step: int) -> bool:
-        nonlocal checker, q_goal
-        scene_k = setup.scene.with_object_pose(belief.most_likely)
-        checker = CollisionChecker(robot, scene_k)
-        try:
-            cands = find_pregrasp(robot, scene_k, checker, cfg.grasp,
-                                  generator(seed, STREAM_REGRASP, step), q_root)
-        except ConfigError:
-            return False
-        q_goal = np.asarray(cands[0].q_arm, float)
-        return True
-
-    def retreat_and_retarget(dense: np.ndarray, index: int, d_true: np.ndarray) -> bool:
-        """Back off along the executed path from ``index`` and aim at the new p^1's pre-grasp."""
-        nonlocal q_root
-        scene_k = setup.scene.with_object_pose(belief.most_likely)
-        r = _retreat_index(dense, index, n_back, CollisionChecker(robot, scene_k), true_checker, d_true)
-        q_root = dense[r].copy()
-        return new_target(replans)
-
-    while True:
-        problem = pipeline.make_problem(cfg, setup, belief, q_root, q_goal)
-        objective = make_objective(name, setup.si, problem, cfg.weights)
+    # ------------------------------------------------------------------ the steps
+    def plan(self) -> np.ndarray | None:
+        """Search the cached roadmap from the current root to the current pre-grasp."""
+        cfg, setup = self.cfg, self.setup
+        problem = pipeline.make_problem(cfg, setup, self.belief, self.q_root, self.q_goal)
+        objective = make_objective(self.name, setup.si, problem, cfg.weights)
         obj = objective if isinstance(objective, InformationGainObjective) else None
-        res = roadmap.query(name, problem, obj, checker, options.replan)
-        plan_times.append(res.seconds)
-        lazy += res.lazy_rejected
-        if res.status != "exact":
-            outcome = "plan_failed"
-            break
-        dense = dense_path(res.path, options.exec_step)
-        # the guarded final approach from the pre-grasp to the closing stand-off
-        dense = np.vstack([dense, reach_in(robot, dense[-1], cfg.grasp.reach_in_distance, cfg.grasp)])
+        res = self.roadmap.query(self.name, problem, obj, self.checker, self.replan_options)
+        self.plan_times.append(res.seconds)
+        self.lazy += res.lazy_rejected
+        return res.path if res.status == "exact" else None
+
+    def execute(self, path: np.ndarray) -> Execution:
+        """Run the path and the guarded final approach until the first contact with the TRUE object."""
+        robot, hand, opts = self.setup.robot, self.setup.hand, self.options
+        dense = dense_path(path, opts.exec_step)
+        dense = np.vstack([dense, reach_in(robot, dense[-1], self.cfg.grasp.reach_in_distance, self.cfg.grasp)])
         pos, rot = hand.palm_batch(dense)
         centres = hand.sensor_centres(pos, rot)
-        d_true = sensor_object_distances(centres, radii, r_true[None], t_true[None], shape)[:, :, 0]
-        c = _first_contact(dense, d_true, true_checker)
-        at_goal = c is not None and float(np.linalg.norm(pos[c] - pos[-1])) <= options.close_radius
+        d_true = sensor_object_distances(centres, hand.sensor_radii, self.r_true[None], self.t_true[None],
+                                         self.setup.scene.object_shape)[:, :, 0]
+        c = self._first_contact(dense, d_true)
         goal_touch = None
-        if at_goal:  # guarded approach stopped at the object near the pre-grasp: grasp here
-            contacts += 1
+        if c is not None and float(np.linalg.norm(pos[c] - pos[-1])) <= opts.close_radius:
+            # the guarded approach stopped at the object near the pre-grasp: grasp here
+            self.contacts += 1
             dense, centres, d_true = dense[: c + 1], centres[: c + 1], d_true[: c + 1]
-            goal_touch = d_true[c] <= 0.0
-            c = None
+            goal_touch, c = d_true[c] <= 0.0, None
         if c is not None:
-            contacts += 1
-            joint_travel += float(np.abs(np.diff(dense[: c + 1], axis=0)).sum()) if c > 0 else 0.0
-            touched = d_true[c] <= 0.0
-            d_part = sensor_object_distances(centres[: c + 1], radii, belief.rotations,
-                                             belief.translations, shape)
-            if touched.any():
-                lik = observation_likelihood(d_part, touched, cfg.observation, options.filter)
-            else:  # a link without a sensor touched: only the free path before it is known
-                lik = no_contact_likelihood(d_part[:-1], cfg.observation, options.filter)
-            observe(lik)
-            if replans >= options.max_replans:
-                outcome = "replan_limit"
-                break
-            replans += 1
-            if not retreat_and_retarget(dense, c, d_true):
-                outcome = "no_pregrasp"
-                break
-            continue
-        # pre-grasp reached without contact: close on the TRUE object and judge
-        joint_travel += float(np.abs(np.diff(dense, axis=0)).sum())
-        closure = close_fingers(robot, true_pose, shape, dense[-1], cfg.grasp)
-        s_pos = robot.sensor_positions(closure.q)
-        verdict = judge_grasp(s_pos, robot.sensor_names, robot.sensor_radii, r_true, t_true, shape,
-                              options.criterion)
-        closings.append(bool(verdict.success))
-        reasons.append(verdict.reason)
-        if verdict.success:
-            outcome = "success"
-            break
-        d_path = sensor_object_distances(centres, radii, belief.rotations, belief.translations, shape)
-        d_close = sensor_object_distances(s_pos[None], robot.sensor_radii, belief.rotations,
-                                          belief.translations, shape)
-        d_close_true = sensor_object_distances(s_pos[None], robot.sensor_radii, r_true[None],
-                                               t_true[None], shape)[0, :, 0]
-        touched = d_close_true <= options.criterion.contact_tol
-        if goal_touch is None:
-            lik = no_contact_likelihood(d_path, cfg.observation, options.filter)
-        elif goal_touch.any():
-            lik = observation_likelihood(d_path, goal_touch, cfg.observation, options.filter)
+            self.contacts += 1
+            self.joint_travel += float(np.abs(np.diff(dense[: c + 1], axis=0)).sum()) if c > 0 else 0.0
         else:
-            lik = no_contact_likelihood(d_path[:-1], cfg.observation, options.filter)
+            self.joint_travel += float(np.abs(np.diff(dense, axis=0)).sum())
+        return Execution(dense, centres, d_true, c, goal_touch)
+
+    def observe_contact(self, ex: Execution) -> None:
+        """Update the belief with a contact at ``ex.contact`` and the free path before it."""
+        c = ex.contact
+        touched = ex.d_true[c] <= 0.0
+        d_part = self._particle_distances(ex.centres[: c + 1], self.setup.hand.sensor_radii)
+        obs, filt = self.cfg.observation, self.cfg.filter
         if touched.any():
-            lik = lik * contact_likelihood(d_close[0], touched, cfg.observation, options.filter)
+            lik = observation_likelihood(d_part, touched, obs, filt)
+        else:  # a link without a sensor touched: only the free path before it is known
+            lik = no_contact_likelihood(d_part[:-1], obs, filt)
+        self._update(lik)
+
+    def close_and_judge(self, ex: Execution) -> tuple[GraspVerdict, np.ndarray]:
+        """Close the fingers on the TRUE object at the end of ``ex`` and judge the grasp."""
+        robot = self.setup.robot
+        closure = close_fingers(robot, self.true_pose, self.setup.scene.object_shape, ex.dense[-1], self.cfg.grasp)
+        s_pos = robot.sensor_positions(closure.q)
+        verdict = judge_grasp(s_pos, robot.sensor_names, robot.sensor_radii, self.r_true, self.t_true,
+                              self.setup.scene.object_shape, self.cfg.grasp_quality)
+        self.closings.append(bool(verdict.success))
+        self.reasons.append(verdict.reason)
+        return verdict, s_pos
+
+    def observe_failed_closing(self, ex: Execution, s_pos: np.ndarray) -> None:
+        """A failed closing is an observation: the path, and which closed-hand sensors touch."""
+        robot, obs, filt = self.setup.robot, self.cfg.observation, self.cfg.filter
+        d_path = self._particle_distances(ex.centres, self.setup.hand.sensor_radii)
+        d_close = self._particle_distances(s_pos[None], robot.sensor_radii)
+        d_close_true = sensor_object_distances(s_pos[None], robot.sensor_radii, self.r_true[None], self.t_true[None],
+                                               self.setup.scene.object_shape)[0, :, 0]
+        touched = d_close_true <= self.cfg.grasp_quality.contact_tol
+        if ex.goal_touch is None:
+            lik = no_contact_likelihood(d_path, obs, filt)
+        elif ex.goal_touch.any():
+            lik = observation_likelihood(d_path, ex.goal_touch, obs, filt)
         else:
-            lik = lik * no_contact_likelihood(d_close, cfg.observation, options.filter)
-        observe(lik)
-        if replans >= options.max_replans:
-            outcome = "grasp_failed"
-            break
-        replans += 1
-        if not retreat_and_retarget(dense, len(dense) - 1, d_true):
-            outcome = "no_pregrasp"
-            break
-    return {
-        "objective": name,
-        "outcome": outcome,
-        "success": outcome == "success",
-        "closed": bool(closings),
-        "success_first_closing": bool(closings[0]) if closings else False,
-        "closings": len(closings),
-        "closing_reasons": reasons,
-        "replans": replans,
-        "contacts": contacts,
-        "pose_error_initial": float(e0),
-        "pose_errors": [float(e) for e in errors],
-        "plan_time_first": float(plan_times[0]),
-        "plan_time_total": float(sum(plan_times)),
-        "lazy_rejected_edges": int(lazy),
-        "joint_travel": float(joint_travel),
-    }
+            lik = no_contact_likelihood(d_path[:-1], obs, filt)
+        if touched.any():
+            lik = lik * contact_likelihood(d_close[0], touched, obs, filt)
+        else:
+            lik = lik * no_contact_likelihood(d_close, obs, filt)
+        self._update(lik)
+
+    def retarget(self, dense: np.ndarray, index: int, d_true: np.ndarray) -> bool:
+        """Back off along the executed path from ``index`` and aim at the new p^1's pre-grasp."""
+        robot, scene = self.setup.robot, self.setup.scene.with_object_pose(self.belief.most_likely)
+        self.checker = CollisionChecker(robot, scene)
+        r = self._retreat_index(dense, index, self.checker, d_true)
+        self.q_root = dense[r].copy()
+        try:
+            cands = find_pregrasp(robot, scene, self.checker, self.cfg.grasp,
+                                  generator(self.seed, Stream.REGRASP, self.replans), self.q_root)
+        except ConfigError:
+            return False
+        self.q_goal = np.asarray(cands[0].q_arm, float)
+        return True
+
+    # ------------------------------------------------------------------ the loop
+    def run(self) -> dict[str, Any]:
+        """Plan, execute, observe, re-plan ... until a grasp succeeds or the re-plan limit."""
+        limit = self.options.max_replans
+        while True:
+            path = self.plan()
+            if path is None:
+                return self.record("plan_failed")
+            ex = self.execute(path)
+            if ex.contact is not None:
+                self.observe_contact(ex)
+                if self.replans >= limit:
+                    return self.record("replan_limit")
+                self.replans += 1
+                if not self.retarget(ex.dense, ex.contact, ex.d_true):
+                    return self.record("no_pregrasp")
+                continue
+            verdict, s_pos = self.close_and_judge(ex)
+            if verdict.success:
+                return self.record("success")
+            self.observe_failed_closing(ex, s_pos)
+            if self.replans >= limit:
+                return self.record("grasp_failed")
+            self.replans += 1
+            if not self.retarget(ex.dense, len(ex.dense) - 1, ex.d_true):
+                return self.record("no_pregrasp")
+
+    def record(self, outcome: str) -> dict[str, Any]:
+        """The JSON-ready result of this objective in this trial."""
+        return {
+            "objective": self.name,
+            "outcome": outcome,
+            "success": outcome == "success",
+            "closed": bool(self.closings),
+            "success_first_closing": bool(self.closings[0]) if self.closings else False,
+            "closings": len(self.closings),
+            "closing_reasons": self.reasons,
+            "replans": self.replans,
+            "contacts": self.contacts,
+            "pose_error_initial": float(self.error0),
+            "pose_errors": [float(e) for e in self.errors],
+            "plan_time_first": float(self.plan_times[0]),
+            "plan_time_total": float(sum(self.plan_times)),
+            "lazy_rejected_edges": int(self.lazy),
+            "joint_travel": float(self.joint_travel),
+        }
+
+    # ------------------------------------------------------------------ helpers
+    def _update(self, likelihood: np.ndarray) -> None:
+        self.belief = update(self.belief, likelihood, self.rng, self.cfg.filter)
+        self.errors.append(pose_error(self.belief, self.true_pose)[0])
+
+    def _particle_distances(self, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        b = self.belief
+        return sensor_object_distances(centres, radii, b.rotations, b.translations, self.setup.scene.object_shape)
+
+    def _first_contact(self, dense: np.ndarray, d_true: np.ndarray) -> int | None:
+        """Index of the first waypoint touching the true object (sensor d <= 0 or link collision)."""
+        sensor_hit = (d_true <= 0.0).any(axis=1)
+        for i, q in enumerate(dense):
+            if sensor_hit[i] or not self.true_checker.is_valid_arm(q):
+                return i
+        return None
+
+    def _retreat_index(self, dense: np.ndarray, c: int, checker: CollisionChecker, d_true: np.ndarray) -> int:
+        r = max(0, c - self.n_back)
+        while r > 0 and not (checker.is_valid_arm(dense[r]) and self.true_checker.is_valid_arm(dense[r])
+                             and float(d_true[r].min()) > 0.0):
+            r -= 1
+        return r
 
 
-def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...],
-              options: TrialOptions = TrialOptions()) -> dict[str, Any]:
+def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]) -> dict[str, Any]:
     """One paired trial (module docstring); needs a fresh process for a repeatable roadmap
     (OMPL's RNG is seeded once per process with ``seed``). Returns a JSON-ready dict."""
     t0 = time.perf_counter()
@@ -295,13 +295,13 @@ def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]
     from . import grasp as _grasp, grasp_quality as _gq
     cfg = replace(cfg, seed=int(seed))
     # the cached-roadmap query keeps the roadmap's neighbour threshold
-    options = replace(options, replan=replace(options.replan, max_edge=cfg.planner.max_edge))
+    replan = replace(cfg.replan, max_edge=cfg.planner.max_edge)
     setup = pipeline.build_setup(cfg)
     q_root = pipeline.start_configuration(cfg, setup)
     belief = pipeline.sample_belief(cfg, setup.scene)
-    true_pose = sample_true_pose(setup.scene.object_pose, cfg, generator(seed, STREAM_TRUE))
+    true_pose = sample_true_pose(setup.scene.object_pose, cfg, generator(seed, Stream.TRUE_POSE))
     cands = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp,
-                          generator(seed, pipeline.STREAM_GRASP), q_root)
+                          generator(seed, Stream.GRASP), q_root)
     q_goal = np.asarray(cands[0].q_arm, float)
     problem = pipeline.prepare_query(cfg, setup, belief, q_root, q_goal)
     pdef = pipeline.problem_definition(setup.si, q_root, q_goal,
@@ -312,8 +312,8 @@ def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]
     roadmap = Roadmap.from_planner(session.planner, setup.si, setup.hand, cfg.weights,
                                    setup.robot.arm_lower, setup.robot.arm_upper)
     build = time.perf_counter() - t1
-    results = {name: _run_objective(name, cfg, setup, roadmap, belief, true_pose, q_root, q_goal,
-                                    seed, options) for name in objectives}
+    results = {name: ObjectiveTrial(name, cfg, setup, roadmap, belief, true_pose, q_root, q_goal, seed, replan).run()
+               for name in objectives}
     return {
         "trial": int(index),
         "seed": int(seed),
@@ -332,194 +332,43 @@ def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]
     }
 
 
-def run_trial_job(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...],
-                  options: TrialOptions) -> dict[str, Any]:
+def run_trial_job(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]) -> dict[str, Any]:
     """A sweep job: :func:`run_trial` (the parent appends its record to the log)."""
-    return run_trial(cfg, index, seed, objectives, options)
+    return run_trial(cfg, index, seed, objectives)
 
 
-# ---------------------------------------------------------------------------------- summary
-def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """Wilson score interval (95 % by default) of a binomial proportion k/n."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = k / n
-    den = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
-
-
-def read_trials(path: str | Path) -> dict[int, dict[str, Any]]:
-    """Trials in a ``trials.jsonl``, by index (a later record of an index replaces an earlier one).
-    A torn last line must have been cut off first (:func:`.jsonlog.repair`)."""
-    return {int(rec["trial"]): rec for rec in jsonlog.read(path, "--out")}
-
-
-def summarise(trials: list[dict[str, Any]], objectives: tuple[str, ...], max_replans: int,
-              requested: int | None = None, failed: int = 0) -> dict[str, Any]:
-    """Per-objective statistics of paired trials; ``requested`` trials were asked for, ``failed``
-    of them raised (or their process died) and are not among ``trials``."""
-    out: dict[str, Any] = {"trials": len(trials), "requested": len(trials) if requested is None else requested,
-                           "completed": len(trials), "failed": failed, "max_replans": max_replans,
-                           "objectives": {}}
-    for name in objectives:
-        rs = [t["results"][name] for t in trials if name in t["results"]]
-        n = len(rs)
-        k1 = sum(r["success_first_closing"] for r in rs)
-        kr = sum(r["success"] for r in rs)
-        depth = max((len(r["pose_errors"]) for r in rs), default=0)
-        err_after = []
-        for j in range(depth):
-            vals = [r["pose_errors"][j] for r in rs if len(r["pose_errors"]) > j]
-            err_after.append({"n": len(vals), "mean": float(np.mean(vals)), "median": float(np.median(vals))})
-        out["objectives"][name] = {
-            "n": n,
-            "success_first_closing": k1 / n if n else float("nan"),
-            "success_first_closing_wilson95": wilson_interval(k1, n),
-            "success_within_replans": kr / n if n else float("nan"),
-            "success_within_replans_wilson95": wilson_interval(kr, n),
-            "mean_replans": float(np.mean([r["replans"] for r in rs])) if n else float("nan"),
-            "mean_contacts": float(np.mean([r["contacts"] for r in rs])) if n else float("nan"),
-            "first_plan_contact_rate": float(np.mean([r["contacts"] > 0 for r in rs])) if n else float("nan"),
-            "pose_error_initial_mean": float(np.mean([r["pose_error_initial"] for r in rs])) if n else float("nan"),
-            "pose_error_after_update": err_after,
-            "plan_time_first_mean": float(np.mean([r["plan_time_first"] for r in rs])) if n else float("nan"),
-            "plan_time_total_mean": float(np.mean([r["plan_time_total"] for r in rs])) if n else float("nan"),
-            "outcomes": {o: sum(r["outcome"] == o for r in rs) for o in sorted({r["outcome"] for r in rs})},
-        }
-    if trials:
-        out["roadmap_build_time_mean"] = float(np.mean([t["roadmap_build_time"] for t in trials]))
-        out["milestones_mean"] = float(np.mean([t["milestones"] for t in trials]))
-    # paired comparison information vs each other objective (success within R)
-    if "information" in objectives:
-        pairs = {}
-        for other in objectives:
-            if other == "information":
-                continue
-            both = [t for t in trials if "information" in t["results"] and other in t["results"]]
-            a = sum(t["results"]["information"]["success"] and not t["results"][other]["success"] for t in both)
-            b = sum(t["results"][other]["success"] and not t["results"]["information"]["success"] for t in both)
-            pairs[other] = {"information_only": a, f"{other}_only": b, "n": len(both)}
-        out["paired_discordant"] = pairs
-    return out
-
-
-def _markdown(summary: dict[str, Any], objectives: tuple[str, ...]) -> str:
-    r = summary["max_replans"]
-    lines = [
-        f"Paired trials: {summary['requested']} requested, {summary['completed']} completed, "
-        f"{summary['failed']} failed; re-plan limit R = {r}.",
-        "",
-        f"| objective | n | success at 1st closing [95% Wilson] | success within R={r} [95% Wilson] "
-        "| mean re-plans | mean contacts | p1 error 0 / after 1st / 2nd update [mm] | plan time first / total [s] |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for name in objectives:
-        s = summary["objectives"][name]
-        w1, wr = s["success_first_closing_wilson95"], s["success_within_replans_wilson95"]
-        errs = [f"{s['pose_error_initial_mean'] * 1e3:.1f}"] + \
-               [f"{e['mean'] * 1e3:.1f} (n={e['n']})" for e in s["pose_error_after_update"][:2]]
-        lines.append(
-            f"| {name} | {s['n']} | {s['success_first_closing']:.2f} [{w1[0]:.2f}, {w1[1]:.2f}] "
-            f"| {s['success_within_replans']:.2f} [{wr[0]:.2f}, {wr[1]:.2f}] | {s['mean_replans']:.2f} "
-            f"| {s['mean_contacts']:.2f} | {' / '.join(errs)} "
-            f"| {s['plan_time_first_mean']:.3f} / {s['plan_time_total_mean']:.3f} |"
-        )
-    if "paired_discordant" in summary:
-        lines.append("")
-        for other, p in summary["paired_discordant"].items():
-            lines.append(f"Discordant pairs (success within R), information vs {other}: "
-                         f"{p['information_only']} information only, {p[f'{other}_only']} {other} only, of {p['n']}.")
-    return "\n".join(lines) + "\n"
-
-
-def _plot(summary: dict[str, Any], objectives: tuple[str, ...], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
-    x = np.arange(len(objectives))
-    for off, key, label in ((-0.2, "success_first_closing", "1st closing"),
-                            (0.2, "success_within_replans", f"within R={summary['max_replans']}")):
-        vals = [summary["objectives"][o][key] for o in objectives]
-        ci = [summary["objectives"][o][key + "_wilson95"] for o in objectives]
-        err = np.clip(np.array([[v - c[0] for v, c in zip(vals, ci)], [c[1] - v for v, c in zip(vals, ci)]]), 0.0, None)
-        a1.bar(x + off, vals, 0.4, yerr=err, capsize=4, label=label)
-    a1.set_xticks(x, objectives)
-    a1.set_ylim(0, 1)
-    a1.set_ylabel("grasp success rate (95% Wilson)")
-    a1.legend()
-    a1.set_title(f"{summary['trials']} paired trials")
+def parse_objectives(text: str, key: str = "--objectives") -> tuple[str, ...]:
+    """``"information,nominal"`` -> a tuple of known, distinct objective names."""
+    objectives = tuple(o.strip() for o in str(text).split(",") if o.strip())
+    if not objectives:
+        raise ConfigError(key, "needs at least one objective")
     for o in objectives:
-        s = summary["objectives"][o]
-        ys = [s["pose_error_initial_mean"]] + [e["mean"] for e in s["pose_error_after_update"]]
-        a2.plot(range(len(ys)), np.array(ys) * 1e3, marker="o", label=o)
-    a2.set_xlabel("belief updates (contacts / failed closings)")
-    a2.set_ylabel("mean error of p^1 [mm]")
-    a2.legend()
-    fig.tight_layout()
-    with atomic_file(path, "wb") as f:
-        fig.savefig(f, format="png", dpi=120)
-    plt.close(fig)
+        if o not in OBJECTIVE_NAMES:
+            raise ConfigError(key, f"unknown objective {o!r}; valid: {', '.join(OBJECTIVE_NAMES)}")
+    if len(set(objectives)) != len(objectives):
+        raise ConfigError(key, f"repeated objective in {text!r}")
+    return objectives
 
 
-def write_summary(trials: list[dict[str, Any]], objectives: tuple[str, ...], max_replans: int, out: Path,
-                  requested: int | None = None, failed: int = 0) -> dict[str, Any]:
-    """summary.json, trials.csv, summary.md and summary.png in ``out`` (each written atomically)."""
-    summary = summarise(trials, objectives, max_replans, requested, failed)
-    with atomic_file(out / "summary.json") as f:
-        json.dump(summary, f, indent=2)
-    cols = ["trial", "seed", "objective", "outcome", "success", "success_first_closing", "closings",
-            "replans", "contacts", "pose_error_initial", "pose_error_final", "plan_time_first",
-            "plan_time_total", "initial_offset"]
-    with atomic_file(out / "trials.csv") as f:
-        wr = csv.writer(f)
-        wr.writerow(cols)
-        for t in trials:
-            for name in objectives:
-                r = t["results"].get(name)
-                if r is None:
-                    continue
-                final = r["pose_errors"][-1] if r["pose_errors"] else r["pose_error_initial"]
-                wr.writerow([t["trial"], t["seed"], name, r["outcome"], r["success"], r["success_first_closing"],
-                             r["closings"], r["replans"], r["contacts"], f"{r['pose_error_initial']:.5f}",
-                             f"{final:.5f}", f"{r['plan_time_first']:.4f}", f"{r['plan_time_total']:.4f}",
-                             f"{t['initial_offset']:.5f}"])
-    with atomic_file(out / "summary.md") as f:
-        f.write(_markdown(summary, objectives))
-    _plot(summary, objectives, out / "summary.png")
-    return summary
+def run_trials(config: str | Path, trials: int, out: str | Path, objectives: tuple[str, ...],
+               replans: int | None = None, workers: int = 1) -> int:
+    """``trials`` paired trials of ``objectives`` on ``config`` into the folder ``out``.
 
-
-# ---------------------------------------------------------------------------------- CLI
-def main_trials(args: argparse.Namespace) -> int:
-    """``ompl-infograsp trials CONFIG --trials N --out DIR [--objectives ..] [--replans R] [--workers W]``.
-
-    Everything is checked before any work: the options, the config, and the output folder (new,
-    empty, or trials of the same config and re-plan limit, which are resumed: :mod:`.outputs`).
-    Each finished trial is appended to ``trials.jsonl`` by this process as soon as it ends; a
-    torn last line left by a killed run is cut off (and reported) before anything is appended.
+    Everything is checked before any work: the numbers, the config, and the output folder (new,
+    empty, or trials of the same config, which are resumed: :mod:`.outputs`). Each finished
+    trial is appended to ``trials.jsonl`` by this process as soon as it ends; a torn last line
+    left by a killed run is cut off (and reported) before anything is appended. ``replans``
+    overrides ``trials.max_replans``. Returns the exit status: 0 if every trial completed.
     """
     from .sweep import SweepOptions, run_sweep
 
-    n = validate.integer("--trials", args.trials, lo=1)
-    objectives = tuple(o.strip() for o in str(args.objectives).split(",") if o.strip())
-    if not objectives:
-        raise ConfigError("--objectives", "needs at least one objective")
-    for o in objectives:
-        if o not in OBJECTIVE_NAMES:
-            raise ConfigError("--objectives", f"unknown objective {o!r}; valid: {', '.join(OBJECTIVE_NAMES)}")
-    if len(set(objectives)) != len(objectives):
-        raise ConfigError("--objectives", f"repeated objective in {args.objectives!r}")
-    replans = 3 if args.replans is None else validate.integer("--replans", args.replans, lo=0)
-    workers = validate.integer("--workers", args.workers, lo=1)
-    cfg = load_config(args.config)
-    options = TrialOptions(max_replans=replans)
-    config = {k: v for k, v in cfg.to_dict().items() if k != "output"}
-    target = claim(args.out, "trials", "--out", fingerprint({"config": config, "max_replans": replans}))
+    n = validate.integer("--trials", trials, lo=1)
+    workers = validate.integer("--workers", workers, lo=1)
+    cfg = load_config(config)
+    if replans is not None:
+        cfg = replace(cfg, trials=replace(cfg.trials, max_replans=validate.integer("--replans", replans, lo=0)))
+    config_dict = {k: v for k, v in cfg.to_dict().items() if k != "output"}
+    target = claim(out, "trials", "--out", fingerprint(config_dict))
     out = target.path
     jsonl = out / "trials.jsonl"
     cut = jsonlog.repair(jsonl)
@@ -528,8 +377,7 @@ def main_trials(args: argparse.Namespace) -> int:
     done = read_trials(jsonl)
     target.open()
     todo = [i for i in range(n) if not (i in done and all(o in done[i]["results"] for o in objectives))]
-    jobs = [dict(cfg=cfg, index=i, seed=trial_seed(cfg.seed, i), objectives=objectives, options=options)
-            for i in todo]
+    jobs = [dict(cfg=cfg, index=i, seed=trial_seed(cfg.seed, i), objectives=objectives) for i in todo]
 
     def log(record) -> None:
         if record.ok:
@@ -543,9 +391,10 @@ def main_trials(args: argparse.Namespace) -> int:
         for r in failed:
             print(f"trial {r.args['index']} failed: {r.error}")
     done = read_trials(jsonl)
-    trials = [done[i] for i in sorted(done) if i < n]
-    summary = write_summary(trials, objectives, replans, out, requested=n, failed=len(failed))
-    print(_markdown(summary, objectives))
-    print(f"trials: {n} requested, {len(trials)} completed ({len(todo) - len(failed)} new), "
+    trials_done = [done[i] for i in sorted(done) if i < n]
+    max_replans = cfg.trials.max_replans
+    summary = write_summary(trials_done, objectives, max_replans, out, requested=n, failed=len(failed))
+    print(markdown(summary, objectives))
+    print(f"trials: {n} requested, {len(trials_done)} completed ({len(todo) - len(failed)} new), "
           f"{len(failed)} failed; log {jsonl}; wrote summary.json, trials.csv, summary.md, summary.png in {out}")
-    return 0 if not failed and len(trials) == n else 1
+    return 0 if not failed and len(trials_done) == n else 1

@@ -3,7 +3,6 @@ parallel path (a local Dask cluster of 2 workers) giving the same database as th
 
 from __future__ import annotations
 
-import argparse
 import csv
 import math
 import sqlite3
@@ -12,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from ompl_infograsp import bench as B
+from ompl_infograsp import cli
 from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.sweep import SweepOptions
 
@@ -41,8 +41,7 @@ def _content(db: Path) -> list[tuple]:
 @pytest.fixture(scope="module")
 def sequential(tmp_path_factory) -> tuple[B.BenchResult, Path]:
     out = tmp_path_factory.mktemp("bench_seq")
-    args = argparse.Namespace(config=str(TINY), out=str(out), workers=1, backend="sequential", address=None)
-    assert B.main_bench(args) == 0
+    assert cli.main(["bench", str(TINY), "--out", str(out), "--workers", "1", "--backend", "sequential"]) == 0
     return B.load_bench(TINY), out
 
 
@@ -103,9 +102,8 @@ def test_dask_two_workers_same_database(sequential, tmp_path) -> None:
     bench, out_seq = sequential
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
-        args = argparse.Namespace(config=str(TINY), out=str(tmp_path), workers=1, backend="dask",
-                                  address=cluster.scheduler_address)
-        assert B.main_bench(args) == 0
+        assert cli.main(["bench", str(TINY), "--out", str(tmp_path), "--workers", "1", "--backend", "dask",
+                         "--address", cluster.scheduler_address]) == 0
     assert _content(tmp_path / "benchmark.db") == _content(out_seq / "benchmark.db")
 
 
@@ -141,7 +139,5 @@ def test_bad_bench_config(raw, key, tmp_path) -> None:
 
 
 def test_dask_without_address_is_a_config_error(tmp_path) -> None:
-    args = argparse.Namespace(config=str(TINY), out=str(tmp_path), workers=1, backend="dask", address=None)
-    with pytest.raises(ConfigError):
-        B.main_bench(args)
+    assert cli.main(["bench", str(TINY), "--out", str(tmp_path), "--workers", "1", "--backend", "dask"]) == 2
     assert not any(tmp_path.iterdir())

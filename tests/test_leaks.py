@@ -16,10 +16,11 @@ TRIAL = """
 import dataclasses
 from ompl_infograsp.config import load_config
 from ompl_infograsp.sweep import SweepOptions, run_sweep
-from ompl_infograsp.trials import TrialOptions, run_trial, run_trial_job, trial_seed
+from ompl_infograsp.trials import run_trial, run_trial_job, trial_seed
 cfg = load_config("benchmarks/trials_x_uncertainty/config.yaml")
-cfg = dataclasses.replace(cfg, planner=dataclasses.replace(cfg.planner, max_milestones=120))
-job = dict(cfg=cfg, index=0, seed=trial_seed(cfg.seed, 0), objectives=("information",), options=TrialOptions(max_replans=1))
+cfg = dataclasses.replace(cfg, planner=dataclasses.replace(cfg.planner, max_milestones=120),
+                          trials=dataclasses.replace(cfg.trials, max_replans=1))
+job = dict(cfg=cfg, index=0, seed=trial_seed(cfg.seed, 0), objectives=("information",))
 rec = run_sweep(run_trial_job, [job], SweepOptions(workers=1, progress=False))[0]   # in a job process
 assert rec.ok, rec.error
 here = run_trial(**job)                                                            # and in this one

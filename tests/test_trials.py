@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import math
@@ -22,8 +21,8 @@ from ompl_infograsp.planner import RoadmapSession
 from ompl_infograsp.replan import Roadmap, dense_path
 from ompl_infograsp.seeding import generator, quiet_ompl, seed_ompl
 from ompl_infograsp.sweep import SweepOptions, run_sweep
-from ompl_infograsp.trials import (TrialOptions, main_trials, read_trials, run_trial_job,
-                                   trial_seed, wilson_interval)
+from ompl_infograsp.trial_summary import read_trials, sign_test, wilson_interval
+from ompl_infograsp.trials import parse_objectives, run_trial_job, run_trials, trial_seed
 
 CONFIG = "benchmarks/trials_x_uncertainty/config.yaml"  # frozen copy of the trial config
 OBJECTIVES = ("information", "nominal", "path_length")
@@ -32,7 +31,8 @@ MILESTONES = 150
 
 def _small_cfg():
     cfg = load_config(CONFIG)
-    return dataclasses.replace(cfg, planner=dataclasses.replace(cfg.planner, max_milestones=MILESTONES))
+    return dataclasses.replace(cfg, planner=dataclasses.replace(cfg.planner, max_milestones=MILESTONES),
+                               trials=dataclasses.replace(cfg.trials, max_replans=2))
 
 
 def _strip_times(rec: dict) -> dict:
@@ -50,11 +50,10 @@ def trial_records(tmp_path_factory):
     """The same trial (seed) twice, each in a fresh process (OMPL's RNG is per process)."""
     jsonl = tmp_path_factory.mktemp("trials") / "trials.jsonl"
     cfg = _small_cfg()
-    job = dict(cfg=cfg, index=0, seed=trial_seed(cfg.seed, 0), objectives=OBJECTIVES,
-               options=TrialOptions(max_replans=2))
+    job = dict(cfg=cfg, index=0, seed=trial_seed(cfg.seed, 0), objectives=OBJECTIVES)
     logged = []
 
-    def log(record):  # as main_trials does: the parent appends each finished trial
+    def log(record):  # as run_trials does: the parent appends each finished trial
         if not logged:
             jsonlog.append(jsonl, record.value)
         logged.append(record.index)
@@ -88,7 +87,7 @@ def test_trial_end_to_end(trial_records):
     assert list(read_trials(jsonl)) == [0]
 
 
-def test_main_trials_resumes_without_rerunning(trial_records, tmp_path):
+def test_run_trials_resumes_without_rerunning(trial_records, tmp_path):
     (rec, _), _ = trial_records
     raw = yaml.safe_load(open(CONFIG))
     raw["planner"]["max_milestones"] = MILESTONES
@@ -98,9 +97,7 @@ def test_main_trials_resumes_without_rerunning(trial_records, tmp_path):
     out.mkdir()
     # an earlier, interrupted sweep: one finished trial and a truncated line
     (out / "trials.jsonl").write_text(json.dumps(rec) + "\n" + json.dumps(rec)[:40])  # no marker: an earlier version's folder
-    args = argparse.Namespace(config=str(cfg_path), trials=1, out=str(out),
-                              objectives="information,nominal,path_length", replans=2, workers=1)
-    assert main_trials(args) == 0  # nothing left to run: must not start a job
+    assert run_trials(cfg_path, 1, out, OBJECTIVES, replans=2) == 0  # nothing left to run: must not start a job
     summary = json.loads((out / "summary.json").read_text())
     assert summary["trials"] == 1
     for name in OBJECTIVES:
@@ -110,9 +107,9 @@ def test_main_trials_resumes_without_rerunning(trial_records, tmp_path):
     for f in ("trials.csv", "summary.md", "summary.png"):
         assert (out / f).stat().st_size > 0
     with pytest.raises(ConfigError):
-        main_trials(argparse.Namespace(**{**vars(args), "objectives": "information,bogus"}))
+        parse_objectives("information,bogus")
     with pytest.raises(ConfigError):
-        main_trials(argparse.Namespace(**{**vars(args), "trials": 0}))
+        run_trials(cfg_path, 0, out, OBJECTIVES)
 
 
 def test_wilson_interval():
@@ -121,6 +118,12 @@ def test_wilson_interval():
     lo, hi = wilson_interval(0, 10)
     assert lo == 0.0 and hi == pytest.approx(0.2775, abs=1e-4)
     assert wilson_interval(0, 0) == (0.0, 1.0)
+
+
+def test_sign_test_against_hand_computation():
+    # 8 vs 1 discordant pairs: P(X >= 8 | n = 9, p = 1/2) = (9 + 1) / 512, two-sided doubles it
+    assert sign_test(8, 1) == pytest.approx(20 / 512)
+    assert sign_test(0, 0) == 1.0 and sign_test(3, 3) == pytest.approx(1.0)
 
 
 def test_replan_path_valid_and_cost_matches_objective():
