@@ -25,7 +25,7 @@ tested on hand cases, not coal.
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -40,6 +40,8 @@ __all__ = [
     "point_sphere_signed_distance",
     "sensor_object_distances",
     "sensor_object_distances_coal",
+    "DistanceStep",
+    "ParticleFrames",
 ]
 
 ShapeKind = Literal["cylinder", "box", "sphere"]
@@ -235,34 +237,64 @@ def sensor_object_distances(centers: ArrayLike, radii: ArrayLike, rotations: Arr
     return d
 
 
+class DistanceStep(Protocol):
+    """The distance step of the objective's compiled path (:mod:`ompl_infograsp.kernels`):
+    signed distances from sensor spheres to the object at each of ``k`` particle poses.
+
+    Any object representation plugs in here (a mesh through coal, a signed distance field):
+    ``h``, ``Phi`` and ``J`` (:func:`kernels.information_factors`) only read the result.
+    """
+
+    k: int
+
+    def distances(self, pts: NDArray[np.float64], prad: NDArray[np.float64], n: int,
+                  out: NDArray[np.float64]) -> None:
+        """``out[r, i]`` for rows ``r < n``: signed distance from the sphere (``pts[r]``,
+        ``prad[r]``) to the object at pose i (negative: penetration)."""
+        ...
+
+
 class ParticleFrames:
-    """The particles' object frames prepared once for many queries.
+    """The particles' object frames prepared once for many queries: the :class:`DistanceStep`
+    of the closed-form shapes (cylinder, box, sphere), compiled.
 
     :func:`sensor_object_distances` rebuilds the frame transform on every call; an objective
     that asks for thousands of edges against the same particles keeps it here instead:
-    ``a[i][j, k] = R_k[j, i]`` and ``b[i][k] = (R_k^T t_k)_i``, so ``points @ a[i] - b[i]`` is
-    the object-frame coordinate i of every point for every particle, a contiguous (P, K) array.
+    ``a[i, j, k] = R_k[j, i]`` and ``b[i, k] = (R_k^T t_k)_i``, so ``sum_j p_j a[i, j, k] - b[i, k]``
+    is the object-frame coordinate i of point p for particle k.
     """
 
     def __init__(self, rotations: ArrayLike, translations: ArrayLike, shape: Any) -> None:
+        from . import kernels  # compiled on first use; numpy-only users of this module skip it
+
         rot = np.asarray(rotations, dtype=float)
         tr = np.asarray(translations, dtype=float)
         self.k = int(rot.shape[0])
         self.shape = shape
         self.kind = shape_kind(shape)
-        self.a = [np.ascontiguousarray(rot[:, :, i].T) for i in range(3)]       # (3 j, K)
-        b = np.einsum("kji,kj->ik", rot, tr)
-        self.b = [np.ascontiguousarray(b[i]) for i in range(3)]                  # (K,)
+        self.a = np.ascontiguousarray(rot.transpose(2, 1, 0))                      # (3 i, 3 j, K)
+        self.b = np.ascontiguousarray(np.einsum("kji,kj->ik", rot, tr))            # (3, K)
+        if self.kind == "cylinder":
+            self._kernel = kernels.cylinder_distances
+            self._dims: tuple[float, ...] = (float(shape.radius), float(shape.height))
+        elif self.kind == "box":
+            self._kernel = kernels.box_distances
+            self._dims = tuple(0.5 * float(v) for v in np.asarray(shape.size, dtype=float))
+        else:
+            self._kernel = kernels.sphere_distances
+            self._dims = (float(shape.radius),)
+
+    def distances(self, pts: NDArray[np.float64], prad: NDArray[np.float64], n: int,
+                  out: NDArray[np.float64]) -> None:
+        """:meth:`DistanceStep.distances`: the exact closed forms of this module, compiled."""
+        self._kernel(pts, prad, n, self.a, self.b, *self._dims, out)
 
     def point_distances(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
         """Signed distances (P, K) from points (P, 3) to the object at every particle pose."""
-        x, y, z = (points @ a - b for a, b in zip(self.a, self.b))
-        if self.kind == "cylinder":
-            return _cylinder_sd_inplace(x, y, z, float(self.shape.radius), float(self.shape.height))
-        xyz = np.stack([x, y, z], axis=-1)                                        # (P, K, 3)
-        if self.kind == "box":
-            return point_box_signed_distance(xyz, self.shape.size)
-        return point_sphere_signed_distance(xyz, float(self.shape.radius))
+        pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
+        out = np.empty((len(pts), self.k))
+        self.distances(pts, np.zeros(len(pts)), len(pts), out)
+        return out
 
 
 def _coal_geometry(shape: Any) -> Any:

@@ -5,6 +5,10 @@ the hand during the reach-to-grasp planning" (Sec. I). With the fingers fixed, e
 sits at a constant offset in the palm frame, so one forward-kinematics pass to the palm per
 waypoint gives all sensor centres by a batched rigid transform (numpy), instead of one frame
 placement per sensor.
+
+Batches of arm waypoints (an edge's, a roadmap's) go through the compiled forward kinematics of
+the reduced arm chain (:func:`ompl_infograsp.kernels.palm_placements`: one call for all
+waypoints, tested equal to pinocchio's to 1e-12); single configurations through pinocchio.
 """
 
 from __future__ import annotations
@@ -12,7 +16,19 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from . import kernels
 from .robot import RobotModel
+
+#: pinocchio joint model short names -> :mod:`ompl_infograsp.kernels` joint codes.
+_JOINT_CODES: dict[str, int] = {
+    "JointModelRX": kernels.JOINT_REVOLUTE_X,
+    "JointModelRY": kernels.JOINT_REVOLUTE_Y,
+    "JointModelRZ": kernels.JOINT_REVOLUTE_Z,
+    "JointModelRevoluteUnaligned": kernels.JOINT_REVOLUTE_AXIS,
+    "JointModelPX": kernels.JOINT_PRISMATIC_X,
+    "JointModelPY": kernels.JOINT_PRISMATIC_Y,
+    "JointModelPZ": kernels.JOINT_PRISMATIC_Z,
+}
 
 
 class RigidHand:
@@ -41,6 +57,8 @@ class RigidHand:
         self.arm_palm_id = self.arm_model.getFrameId(robot.palm_frame)
         arm_ids = [self.arm_model.getJointId(n) for n in robot.arm_joint_names]
         self.arm_order = np.array([self.arm_model.joints[j].idx_q for j in arm_ids])
+        #: The arm chain packed for the compiled FK (:meth:`chain`).
+        self.chain_f, self.chain_i = self._pack_chain()
         #: Radius of a ball about the palm frame origin that holds every sensor sphere.
         self.reach_radius = float(
             np.max(np.linalg.norm(self.sensor_offsets, axis=1) + self.sensor_radii)
@@ -58,27 +76,53 @@ class RigidHand:
         m = pin.updateFramePlacement(self.model, self.data, self.palm_id)
         return m.translation.copy(), m.rotation.copy()
 
-    def palm_batch(self, q_arms: np.ndarray, ends: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Palm positions (W, 3) and rotations (W, 3, 3) for arm waypoints (W, n_arm).
+    def _pack_chain(self) -> tuple[np.ndarray, np.ndarray]:
+        """The reduced arm model as the flat arrays of :func:`kernels.edge_geometry`.
 
-        ``ends = (pos_first, rot_first, pos_last, rot_last)``: the placements of the first and
-        last waypoint, already known (an edge's end nodes); only the interior is computed.
+        ``chain_f`` = joint placement rotations (N*9), translations (N*3), unaligned revolute
+        axes (N*3), the palm frame's placement rotation (9) and translation (3);
+        ``chain_i`` = [N, palm parent joint, joint codes (N), index into the arm q (N),
+        parents (N)]. Raises ``NotImplementedError`` for joints other than 1-DOF revolute or
+        prismatic ones.
         """
-        w = len(q_arms)
+        m = self.arm_model
+        nj = m.njoints
+        if m.nq != m.nv or m.nq != nj - 1:
+            raise NotImplementedError(f"arm model with nq={m.nq}, nv={m.nv}, {nj - 1} joints: "
+                                      "only 1-DOF joints are supported by the compiled FK")
+        q_pos = {int(iq): i for i, iq in enumerate(self.arm_order)}  # model idx_q -> arm q index
+        jrot, jpos, jaxis = np.zeros((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((nj, 3))
+        codes, jq = np.zeros(nj, dtype=np.int64), np.zeros(nj, dtype=np.int64)
+        for j in range(1, nj):
+            joint = m.joints[j]
+            name = joint.shortname()
+            if name not in _JOINT_CODES:
+                raise NotImplementedError(f"joint {m.names[j]!r} of type {name} is not supported "
+                                          "by the compiled FK")
+            codes[j] = _JOINT_CODES[name]
+            if codes[j] == kernels.JOINT_REVOLUTE_AXIS:
+                jaxis[j] = np.asarray(joint.extract().axis, dtype=float)
+            jq[j] = q_pos[joint.idx_q]
+            jrot[j] = m.jointPlacements[j].rotation
+            jpos[j] = m.jointPlacements[j].translation
+        frame = m.frames[self.arm_palm_id]
+        chain_f = np.concatenate([jrot.ravel(), jpos.ravel(), jaxis.ravel(),
+                                  np.asarray(frame.placement.rotation).ravel(),
+                                  np.asarray(frame.placement.translation).ravel()])
+        chain_i = np.concatenate([[nj, int(frame.parentJoint)], codes, jq,
+                                  np.asarray(m.parents, dtype=np.int64)]).astype(np.int64)
+        return np.ascontiguousarray(chain_f), np.ascontiguousarray(chain_i)
+
+    def palm_batch(self, q_arms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Palm positions (W, 3) and rotations (W, 3, 3) for arm waypoints (W, n_arm), in one
+        compiled FK call on the reduced arm chain."""
+        qs = np.ascontiguousarray(q_arms, dtype=float).reshape(-1, len(self.arm_order))
+        w = len(qs)
         pos = np.empty((w, 3))
         rot = np.empty((w, 3, 3))
-        model, data, palm = self.arm_model, self.arm_data, self.arm_palm_id
-        q = np.empty(model.nq)
-        first, last = 0, w
-        if ends is not None and w >= 2:
-            pos[0], rot[0], pos[-1], rot[-1] = ends
-            first, last = 1, w - 1
-        for i in range(first, last):
-            q[self.arm_order] = q_arms[i]
-            pin.forwardKinematics(model, data, q)
-            m = pin.updateFramePlacement(model, data, palm)
-            pos[i] = m.translation
-            rot[i] = m.rotation
+        jrot, jpos, jaxis, frot, fpos = kernels.unpack_chain_f(self.chain_f, self.chain_i)
+        jtype, jq, parents, fjoint = kernels.unpack_chain_i(self.chain_i)
+        kernels.palm_placements(qs, jrot, jpos, jtype, jaxis, jq, parents, frot, fpos, fjoint, pos, rot)
         return pos, rot
 
     def palm_jacobian(self, q_arm: np.ndarray) -> np.ndarray:

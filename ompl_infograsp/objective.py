@@ -33,6 +33,13 @@ to y: the hand's travel along a path is at least the SE(3) distance of its ends 
 inequality), and the first and last edges carry at least half of ``d_Q``/``d_cfg`` at x and y. It
 is 0 from a state to itself and positive between distinct states, which PRM's A* fallback needs.
 
+**Compiled path.** Every edge is one call of :func:`kernels.edge_geometry` (waypoints, FK, hand
+travel, end-node terms, the sensor rows some particle can be in range of), then, if any row is
+left, the distance step (a :class:`~ompl_infograsp.distances.DistanceStep`, the object's
+representation: pluggable) and :func:`kernels.information_factors` (h, Phi, J). No arrays are
+allocated per call. The numpy implementation it replaced is kept in
+``tests/reference_objective.py``, and the costs are tested equal to it (1e-9 relative).
+
 ``make_objective`` selects by name: ``information`` (Eq. 2), ``nominal`` (the paper's
 uncertainty-free c2: J = 1 and d in place of d_Q) and ``path_length`` (OMPL's stock
 ``PathLengthOptimizationObjective``), so every comparison goes through one code path.
@@ -46,10 +53,12 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 from ompl import base as ob
 
-from .distances import ParticleFrames, bounding_radius, particle_sphere
+from . import kernels
+from .distances import DistanceStep, ParticleFrames, bounding_radius, particle_sphere
 from .errors import ConfigError
 from .hand_kinematics import RigidHand
-from .metrics import GoalDistance, d_bound, hand_travel, joint_limit_penalty, se3_distance
+from .metrics import GoalDistance, joint_limit_penalty
+from .observation import J_MIN
 from .problem import PlanningProblem
 
 OBJECTIVE_NAMES: tuple[str, ...] = ("information", "nominal", "path_length")
@@ -118,8 +127,10 @@ def _values(state, n: int) -> np.ndarray:
 class InformationGainObjective(ob.OptimizationObjective):
     """c2-bar (Eq. 2) as an OMPL objective; with ``information=False`` the nominal c2.
 
-    Counters ``motion_cost_calls``, ``heuristic_calls`` and ``broad_phase_skips`` let tests and
-    benchmarks see what OMPL asked for.
+    Counters ``motion_cost_calls``, ``heuristic_calls`` and ``broad_phase_skips`` (edges whose J
+    is 1 without any distance work) let tests and benchmarks see what OMPL asked for.
+    ``distance_step``: the object representation's distances (default: the closed-form
+    :class:`~ompl_infograsp.distances.ParticleFrames` of the scene's shape at the particles).
     """
 
     def __init__(
@@ -129,6 +140,7 @@ class InformationGainObjective(ob.OptimizationObjective):
         weights: ObjectiveWeights | None = None,
         information: bool = True,
         broad_phase: bool = True,
+        distance_step: DistanceStep | None = None,
     ) -> None:
         super().__init__(si)
         self.problem = problem
@@ -137,22 +149,22 @@ class InformationGainObjective(ob.OptimizationObjective):
         self.broad_phase = broad_phase
         self.n = len(problem.robot.arm_idx_q)
         self.hand = RigidHand(problem.robot, problem.q_hand)
-        self.lower = np.asarray(problem.robot.arm_lower, dtype=float)
-        self.upper = np.asarray(problem.robot.arm_upper, dtype=float)
+        self.lower = np.ascontiguousarray(problem.robot.arm_lower, dtype=float)
+        self.upper = np.ascontiguousarray(problem.robot.arm_upper, dtype=float)
         belief = problem.belief
         self._rotations = np.ascontiguousarray(belief.rotations)
         self._translations = np.ascontiguousarray(belief.translations)
         self._shape = problem.scene.object_shape
-        self._frames = ParticleFrames(self._rotations, self._translations, self._shape)
+        self._frames: DistanceStep = distance_step or ParticleFrames(self._rotations, self._translations, self._shape)
         # Broad phase: a sensor can be within d_max of a particle only if the palm is within
         # `near` of its origin, hence within `near + rho` of the centre of all particle origins.
         near = self.hand.reach_radius + problem.observation.d_max + bounding_radius(self._shape)
         self._centre, rho = particle_sphere(self._translations)
         self._reach2 = (near + rho) ** 2
         # per sensor centre: within this of the particles' centre, or no particle in range
+        # (small relative slack keeps rounding on the conservative side)
         row_reach = bounding_radius(self._shape) + problem.observation.d_max + float(self.hand.sensor_radii.max()) + rho
-        self._row_reach2 = row_reach**2
-        self._radii_cols: dict[int, np.ndarray] = {}
+        self._row_reach2 = (row_reach * (1.0 + 1e-9) + 1e-12) ** 2
         goal_pos, goal_rot = self.hand.palm(problem.q_goal)
         self.goal_distance = GoalDistance(
             goal_pos,
@@ -166,7 +178,43 @@ class InformationGainObjective(ob.OptimizationObjective):
         self.motion_cost_calls = 0
         self.heuristic_calls = 0
         self.broad_phase_skips = 0
+        self._compiled_setup()
         self.setCostThreshold(ob.Cost(0.0))
+
+    def _compiled_setup(self) -> None:
+        """The constant arguments and reusable buffers of the compiled kernels."""
+        w, obs = self.weights, self.problem.observation
+        g = self.goal_distance
+        params = np.zeros(kernels.N_PARAMS)
+        params[kernels.P_EDGE_STEP] = w.edge_step
+        params[kernels.P_ROT_W] = w.rotation_weight
+        params[kernels.P_JOINT_W] = w.joint_weight
+        params[kernels.P_CFG_MARGIN] = w.cfg_margin
+        params[kernels.P_ROW_REACH2] = self._row_reach2
+        params[kernels.P_CULL] = 1.0 if self.broad_phase else 0.0
+        self._params = params
+        self._sens_off = np.ascontiguousarray(self.hand.sensor_offsets, dtype=float)
+        self._sens_r = np.ascontiguousarray(self.hand.sensor_radii, dtype=float)
+        self._kconst = (self.hand.chain_f, self.hand.chain_i, np.ascontiguousarray(g.goal_position),
+                        np.ascontiguousarray(g.goal_rotation), np.ascontiguousarray(g.metric),
+                        self.lower, self.upper, params)
+        self._centre_c = np.ascontiguousarray(self._centre, dtype=float)
+        self._obs_args = (float(obs.eta), float(obs.lam), float(obs.d_max), float(obs.noise_std) ** 2, J_MIN)
+        self._terms = np.empty(7)
+        self._hterms = np.empty(6)
+        self._j = np.empty(1)
+        self._start0 = np.zeros(1, dtype=np.int64)
+        self._use_j = self.information and len(self._translations) >= 2
+        self._grow(16)
+
+    def _grow(self, waypoints: int) -> None:
+        """Buffers for edges of up to ``waypoints`` waypoints."""
+        s, k = len(self._sens_r), len(self._translations)
+        self._pos = np.empty((waypoints, 3))
+        self._rot = np.empty((waypoints, 3, 3))
+        self._pts = np.empty((waypoints * s, 3))
+        self._prad = np.empty(waypoints * s)
+        self._d = np.empty((waypoints * s, k))
 
     # -- per-node terms ---------------------------------------------------------------------
     def node(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
@@ -174,11 +222,11 @@ class InformationGainObjective(ob.OptimizationObjective):
         key = q.tobytes()
         hit = self._node_cache.get(key)
         if hit is None:
-            pos, rot = self.hand.palm(q)
+            pos, rot = self.hand.palm_batch(q[None])
             hit = (
-                pos,
-                rot,
-                self.goal_distance(pos, rot),
+                pos[0],
+                rot[0],
+                self.goal_distance(pos[0], rot[0]),
                 joint_limit_penalty(q, self.lower, self.upper, self.weights.cfg_margin),
             )
             if len(self._node_cache) > 200_000:
@@ -189,72 +237,58 @@ class InformationGainObjective(ob.OptimizationObjective):
     def node_cost(self, q: np.ndarray) -> float:
         """c1-bar (Eq. 1): alpha d(x, x_root) + beta d_Q(x, goal) + gamma d_cfg(x)."""
         w = self.weights
-        pos, rot, dq, dcfg = self.node(np.asarray(q, dtype=float))
-        rpos, rrot, _, _ = self.node(self.problem.q_root)
-        d_root = float(se3_distance(pos, rot, rpos, rrot, w.rotation_weight))
-        return w.alpha * d_root + w.beta * dq + w.gamma * dcfg
+        q = np.ascontiguousarray(q, dtype=float)
+        kernels.heuristic_terms(q, np.ascontiguousarray(self.problem.q_root, dtype=float), *self._kconst, self._hterms)
+        d_root, _, dq, _, dcfg, _ = self._hterms
+        return w.alpha * float(d_root) + w.beta * float(dq) + w.gamma * float(dcfg)
 
     # -- per-edge terms ---------------------------------------------------------------------
     def waypoints(self, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
-        """Arm waypoints along the straight joint-space edge, at most ``edge_step`` apart."""
+        """Arm waypoints along the straight joint-space edge, at most ``edge_step`` apart (as
+        :func:`kernels.edge_geometry`, which places the last one at q_b exactly)."""
         delta = q_b - q_a
         steps = max(1, math.ceil(float(np.abs(delta).max()) / self.weights.edge_step))
         return q_a + np.multiply.outer(np.arange(steps + 1) / steps, delta)
 
     def information_factor(self, palm_pos: np.ndarray, palm_rot: np.ndarray) -> float:
-        """J (Eq. 3) along waypoints given by their palm placements; 1 if nothing can be touched.
-
-        Broad phase (exact: it only skips edges where every h is 0, so J = 1): the palm never
-        comes within reach of the sphere around all particle origins. Otherwise every sensor's
-        distance to every particle at every waypoint (:class:`ParticleFrames`, one GEMM) and J
-        by :meth:`ObservationModel.information_factor_rows`.
-        """
-        if not self.information or len(self._translations) < 2:
-            return 1.0
-        if self.broad_phase and not self.palm_in_reach(palm_pos).any():
-            self.broad_phase_skips += 1
-            return 1.0
-        centres = self.hand.sensor_centres(palm_pos, palm_rot)
-        d = self._frames.point_distances(centres.reshape(-1, 3))
-        d -= self._radii_column(len(palm_pos))
-        return self.problem.observation.information_factor_rows(d)
+        """J (Eq. 3) along waypoints given by their palm placements; 1 if nothing can be touched
+        (:meth:`information_factors` of one edge)."""
+        return float(self.information_factors(palm_pos, palm_rot, np.array([0, len(palm_pos)]))[0])
 
     def information_factors(self, palm_pos: np.ndarray, palm_rot: np.ndarray, offsets: np.ndarray,
-                            max_rows: int = 100_000) -> np.ndarray:
-        """J (Eq. 3) of many edges at once (no broad phase): edge e's waypoints are rows
+                            max_rows: int = 20_000) -> np.ndarray:
+        """J (Eq. 3) of many edges at once: edge e's waypoints are rows
         ``offsets[e]:offsets[e + 1]`` of ``palm_pos`` (N, 3) / ``palm_rot`` (N, 3, 3).
 
-        The same values as :meth:`information_factor` edge by edge (tested), with the distances,
-        ``h`` and ``Phi`` of all edges in one pass per chunk of about ``max_rows`` (waypoint,
-        sensor) rows: what a re-plan on a cached roadmap needs for thousands of edges.
+        The same values as :meth:`edge_terms` edge by edge (tested), computed in chunks of about
+        ``max_rows`` (waypoint, sensor) rows: the sensor rows some particle can be in range of
+        (:func:`kernels.segment_rows`, exact culling with the broad phase on), the distance step,
+        then ``h``, ``Phi`` and J of every edge (:func:`kernels.information_factors`): what a
+        re-plan on a cached roadmap needs for thousands of edges.
         """
-        offsets = np.asarray(offsets, dtype=np.int64)
+        offsets = np.ascontiguousarray(offsets, dtype=np.int64)
         n_edges = len(offsets) - 1
         out = np.ones(n_edges)
-        k = len(self._translations)
-        if not self.information or k < 2 or n_edges == 0:
+        if not self._use_j or n_edges == 0:
             return out
-        obs = self.problem.observation
-        n_s = len(self.hand.sensor_radii)
+        pos = np.ascontiguousarray(palm_pos, dtype=float)
+        rot = np.ascontiguousarray(palm_rot, dtype=float)
+        n_s, k = len(self._sens_r), len(self._translations)
+        cull = self.broad_phase
         start = 0
         while start < n_edges:
             # the most edges whose rows fit in max_rows (at least one)
             stop = int(np.searchsorted(offsets, offsets[start] + max_rows // n_s, side="right")) - 1
             stop = min(max(stop, start + 1), n_edges)
-            lo, hi = offsets[start], offsets[stop]
-            centres = self.hand.sensor_centres(palm_pos[lo:hi], palm_rot[lo:hi]).reshape(-1, 3)
-            # rows (waypoint, sensor) out of every particle's reach have h = 0 for all particles
-            # and add nothing to any Phi_i: leave them out (exact); an edge left with no rows has J = 1
-            dc = centres - self._centre
-            keep = np.einsum("ri,ri->r", dc, dc) <= self._row_reach2
-            if keep.any():
-                counts = np.add.reduceat(keep.astype(np.int64), (offsets[start:stop] - lo) * n_s)
-                d = self._frames.point_distances(centres[keep])
-                d -= self._radii_column(hi - lo)[keep]
-                seen = counts > 0
-                starts = (np.cumsum(counts) - counts)[seen]
-                block = out[start:stop]
-                block[seen] = obs.information_factors_rows(d, starts)
+            rows = int(offsets[stop] - offsets[start]) * n_s
+            pts, prad = np.empty((rows, 3)), np.empty(rows)
+            starts = np.empty(stop - start, dtype=np.int64)
+            n = kernels.segment_rows(pos, rot, offsets, start, stop, self._sens_off, self._sens_r,
+                                     self._centre_c, self._row_reach2, cull, pts, prad, starts)
+            if n:
+                d = np.empty((n, k))
+                self._frames.distances(pts, prad, n, d)
+                kernels.information_factors(d, starts, n, *self._obs_args, out[start:stop])
             start = stop
         return out
 
@@ -264,41 +298,50 @@ class InformationGainObjective(ob.OptimizationObjective):
         diff = palm_pos - self._centre
         return np.einsum("wi,wi->w", diff, diff) <= self._reach2
 
-    def _radii_column(self, waypoints: int) -> np.ndarray:
-        """The sensor radii stacked for ``waypoints`` waypoints, as a (W*S, 1) column (cached)."""
-        col = self._radii_cols.get(waypoints)
-        if col is None:
-            col = np.tile(self.hand.sensor_radii, waypoints)[:, None]
-            if waypoints <= 64:  # single edges; batches (re-plans) vary in size
-                self._radii_cols[waypoints] = col
-        return col
+    def _edge_cost(self, q_a: np.ndarray, q_b: np.ndarray) -> tuple[float, float, float]:
+        """(cost, J, J_eff) of the edge; its other terms are left in ``self._terms``:
+        travel, |q_b - q_a|, d_Q(a), d_Q(b), d_cfg(a), d_cfg(b), waypoints."""
+        w = self.weights
+        t = self._terms
+        n = kernels.edge_geometry(q_a, q_b, *self._kconst, self._sens_off, self._sens_r, self._centre_c,
+                                  self._pos, self._rot, self._pts, self._prad, t)
+        if n < 0:
+            self._grow(-n)
+            n = kernels.edge_geometry(q_a, q_b, *self._kconst, self._sens_off, self._sens_r, self._centre_c,
+                                      self._pos, self._rot, self._pts, self._prad, t)
+        j = 1.0
+        if self._use_j:
+            if n == 0:
+                self.broad_phase_skips += 1
+            else:
+                self._frames.distances(self._pts, self._prad, n, self._d)
+                kernels.information_factors(self._d, self._start0, n, *self._obs_args, self._j)
+                j = float(self._j[0])
+        j_eff = w.j_floor + (1.0 - w.j_floor) * j if self.information else 1.0
+        db = t[0] + w.joint_weight * t[1]
+        cost = w.delta * j_eff * db + 0.5 * w.beta * (t[2] + t[3]) + 0.5 * w.gamma * (t[4] + t[5])
+        return float(cost), j, j_eff
 
     def edge_terms(self, q_a: np.ndarray, q_b: np.ndarray) -> EdgeTerms:
         """All terms of the symmetric edge weight w(x, x') (see the module docstring)."""
-        w = self.weights
-        pos_a, rot_a, dq_a, dcfg_a = self.node(q_a)
-        pos_b, rot_b, dq_b, dcfg_b = self.node(q_b)
-        qs = self.waypoints(q_a, q_b)
-        pos, rot = self.hand.palm_batch(qs, ends=(pos_a, rot_a, pos_b, rot_b))
-        db = d_bound(hand_travel(pos, rot, w.rotation_weight), q_a, q_b, w.joint_weight)
-        j = self.information_factor(pos, rot)
-        j_eff = w.j_floor + (1.0 - w.j_floor) * j if self.information else 1.0
-        cost = w.delta * j_eff * db + 0.5 * w.beta * (dq_a + dq_b) + 0.5 * w.gamma * (dcfg_a + dcfg_b)
-        return EdgeTerms(j, j_eff, db, dq_a, dq_b, dcfg_a, dcfg_b, cost, len(qs))
+        cost, j, j_eff = self._edge_cost(np.ascontiguousarray(q_a, dtype=float), np.ascontiguousarray(q_b, dtype=float))
+        t = self._terms
+        db = float(t[0] + self.weights.joint_weight * t[1])
+        return EdgeTerms(j, j_eff, db, float(t[2]), float(t[3]), float(t[4]), float(t[5]), cost, int(t[6]))
 
     def edge_cost(self, q_a: np.ndarray, q_b: np.ndarray) -> float:
-        return self.edge_terms(q_a, q_b).cost
+        return self._edge_cost(np.ascontiguousarray(q_a, dtype=float), np.ascontiguousarray(q_b, dtype=float))[0]
 
     def heuristic(self, q_a: np.ndarray, q_b: np.ndarray) -> float:
         """The admissible lower bound h(x, y) of the module docstring."""
         if np.array_equal(q_a, q_b):
             return 0.0
         w = self.weights
-        pos_a, rot_a, dq_a, dcfg_a = self.node(q_a)
-        pos_b, rot_b, dq_b, dcfg_b = self.node(q_b)
-        lb = float(se3_distance(pos_a, rot_a, pos_b, rot_b, w.rotation_weight))
-        lb += w.joint_weight * float(np.linalg.norm(q_b - q_a))
-        return w.delta * self.j_min * lb + 0.5 * w.beta * (dq_a + dq_b) + 0.5 * w.gamma * (dcfg_a + dcfg_b)
+        kernels.heuristic_terms(np.ascontiguousarray(q_a, dtype=float), np.ascontiguousarray(q_b, dtype=float),
+                                *self._kconst, self._hterms)
+        d, jl, dq_a, dq_b, dcfg_a, dcfg_b = self._hterms
+        lb = float(d) + w.joint_weight * float(jl)
+        return w.delta * self.j_min * lb + 0.5 * w.beta * float(dq_a + dq_b) + 0.5 * w.gamma * float(dcfg_a + dcfg_b)
 
     # -- OMPL interface -----------------------------------------------------------------------
     def stateCost(self, s) -> ob.Cost:  # noqa: N802 (OMPL's name)
@@ -306,7 +349,7 @@ class InformationGainObjective(ob.OptimizationObjective):
 
     def motionCost(self, s1, s2) -> ob.Cost:  # noqa: N802
         self.motion_cost_calls += 1
-        return ob.Cost(self.edge_cost(_values(s1, self.n), _values(s2, self.n)))
+        return ob.Cost(self._edge_cost(_values(s1, self.n), _values(s2, self.n))[0])
 
     def motionCostHeuristic(self, s1, s2) -> ob.Cost:  # noqa: N802
         self.heuristic_calls += 1
