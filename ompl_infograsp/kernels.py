@@ -35,12 +35,12 @@ import tempfile
 from pathlib import Path
 
 
-def _cache_dir() -> str | None:
-    """The folder numba should cache in, or None for numba's default (next to this file)."""
+def _cache_dir(package_dir: Path) -> str | None:
+    """The folder numba should cache in, or None for numba's default (``package_dir``'s
+    ``__pycache__``, when it is writable, or ``$NUMBA_CACHE_DIR`` when set)."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         return None
-    here = Path(__file__).resolve().parent
-    pycache = here / "__pycache__"
+    pycache = package_dir / "__pycache__"
     try:
         pycache.mkdir(exist_ok=True)
         probe = pycache / f".numba_probe_{os.getpid()}"
@@ -61,7 +61,7 @@ def _cache_dir() -> str | None:
     return None
 
 
-_dir = _cache_dir()
+_dir = _cache_dir(Path(__file__).resolve().parent)
 if _dir is not None:
     os.environ["NUMBA_CACHE_DIR"] = _dir
 

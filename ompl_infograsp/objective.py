@@ -206,6 +206,23 @@ class InformationGainObjective(ob.OptimizationObjective):
         self._start0 = np.zeros(1, dtype=np.int64)
         self._use_j = self.information and len(self._translations) >= 2
         self._grow(16)
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Load (or, once per machine, compile) every kernel of the hot path now rather than in
+        the planner's first ``motionCost``: one edge with the distance step forced."""
+        q = np.ascontiguousarray(self.problem.q_root, dtype=float)
+        kernels.heuristic_terms(q, q, *self._kconst, self._hterms)
+        kernels.edge_geometry(q, q, *self._kconst, self._sens_off, self._sens_r, self._centre_c,
+                              self._pos, self._rot, self._pts, self._prad, self._terms)
+        if self._use_j:
+            self._pts[0] = self._centre_c
+            self._prad[0] = 0.0
+            self._frames.distances(self._pts, self._prad, 1, self._d)
+            kernels.information_factors(self._d, self._start0, 1, *self._obs_args, self._j)
+            starts = np.zeros(1, dtype=np.int64)
+            kernels.segment_rows(self._pos, self._rot, np.array([0, 1]), 0, 1, self._sens_off, self._sens_r,
+                                 self._centre_c, self._row_reach2, self.broad_phase, self._pts, self._prad, starts)
 
     def _grow(self, waypoints: int) -> None:
         """Buffers for edges of up to ``waypoints`` waypoints."""

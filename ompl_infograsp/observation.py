@@ -135,30 +135,6 @@ class ObservationModel:
         j = total / (k - 1)
         return max(min(j, 1.0), J_MIN)
 
-    def information_factor_rows(self, d: NDArray[np.float64]) -> float:
-        """``J`` (Eq. 3) from distances (P, K): rows are the stacked (waypoint, sensor) pairs,
-        columns the particles, p^1 first. The same value as :meth:`information_factor` on the
-        (W, S, K) array, with fewer passes (the objective's hot path; tested against it)."""
-        if d.shape[1] <= 1 or not (d <= self.d_max).any():
-            return 1.0
-        return float(self.information_factors_rows(d, np.zeros(1, dtype=np.int64))[0])
-
-    def information_factors_rows(self, d: NDArray[np.float64], starts: NDArray[np.int64]) -> NDArray[np.float64]:
-        """``J`` (Eq. 3) of several edges from one (P, K) distance array: edge e owns rows
-        ``starts[e]:starts[e + 1]`` (the last runs to P). Each value is :meth:`information_factor`
-        of that edge's rows."""
-        k = d.shape[1]
-        if k <= 1:
-            return np.ones(len(starts))
-        h = np.exp(-self.lam * np.maximum(d, 0.0))
-        h *= self.eta
-        h *= d <= self.d_max
-        diff = h[:, 1:] - h[:, :1]
-        diff *= diff
-        phi = np.add.reduceat(diff, starts, axis=0) / (self.noise_std ** 2)
-        j = np.exp(-phi).sum(axis=1) / (k - 1)
-        return np.clip(j, J_MIN, 1.0)
-
     def information_factor_from_centers(self, centers: ArrayLike, radii: ArrayLike,
                                         rotations: ArrayLike, translations: ArrayLike,
                                         shape: Any) -> float:

@@ -155,7 +155,7 @@ def test_bad_weights_name_the_key():
 
 
 def test_broad_phase_and_prepared_frames_do_not_change_J(world):
-    """J of the objective's hot path (broad phase, ParticleFrames, information_factor_rows)
+    """J of the objective's compiled hot path (row culling, ParticleFrames, kernels.information_factors)
     equals the reference: coal-tested sensor_object_distances -> ObservationModel.information_factor."""
     robot, _, si = world
     q0 = robot.q_start[robot.arm_idx_q]
@@ -182,7 +182,7 @@ def test_broad_phase_and_prepared_frames_do_not_change_J(world):
 
 
 def test_batched_J_of_many_edges_equals_edge_by_edge(world):
-    """information_factors (re-plans on a cached roadmap) = information_factor per edge."""
+    """information_factors (re-plans on a cached roadmap) = J of edge_terms (the per-edge kernel)."""
     robot, _, si = world
     q0 = robot.q_start[robot.arm_idx_q]
     rng = np.random.default_rng(8)
@@ -196,7 +196,7 @@ def test_batched_J_of_many_edges_equals_edge_by_edge(world):
         pos_chunks.append(p)
         rot_chunks.append(r)
         offsets.append(offsets[-1] + len(p))
-        per_edge.append(obj.information_factor(p, r))
+        per_edge.append(obj.edge_terms(a, b).J)
     pos, rot = np.concatenate(pos_chunks), np.concatenate(rot_chunks)
     for max_rows in (100_000, 200, 1):  # one chunk, several, one edge per chunk
         got = obj.information_factors(pos, rot, np.array(offsets), max_rows=max_rows)

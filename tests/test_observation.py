@@ -242,14 +242,28 @@ def test_far_particles_left_out_give_the_same_j():
     ) < 1e-14
 
 
-def test_information_factor_rows_equals_information_factor():
-    """The objective's (P, K) hot path gives the (W, S, K) reference's J, including J = 1 and
-    contacts (d <= 0) and distances just beyond d_max."""
+def test_compiled_information_factors_equal_information_factor():
+    """The objective's compiled J (kernels.information_factors on (rows, K) segments, one per
+    edge) gives the (W, S, K) reference's J, including J = 1, contacts (d <= 0) and distances
+    just beyond d_max."""
+    from ompl_infograsp import kernels
+    from ompl_infograsp.observation import J_MIN
+
     rng = np.random.default_rng(4)
+    informative = 1.0
     for trial in range(50):
-        w, s, k = rng.integers(1, 9), rng.integers(1, 7), rng.integers(1, 40)
-        d = rng.uniform(-0.01, 0.12, size=(w, s, k))
+        k = int(rng.integers(1, 40))
+        edges = [rng.uniform(-0.01, 0.12, size=(rng.integers(1, 9), rng.integers(1, 7), k)) for _ in range(3)]
         if trial % 10 == 0:
-            d[:] = 0.2  # nothing in range
-        ref = M.information_factor(d)
-        assert M.information_factor_rows(d.reshape(w * s, k)) == pytest.approx(ref, rel=1e-12, abs=1e-300)
+            edges[1][:] = 0.2  # nothing in range
+        refs = [M.information_factor(e) for e in edges]
+        rows = [e.reshape(-1, k) for e in edges]
+        d = np.ascontiguousarray(np.concatenate(rows))
+        starts = np.cumsum([0] + [len(r) for r in rows[:-1]]).astype(np.int64)
+        out = np.empty(3)
+        kernels.information_factors(d, starts, len(d), M.eta, M.lam, M.d_max, M.noise_std ** 2, J_MIN, out)
+        assert out == pytest.approx(refs, rel=1e-12, abs=1e-300)
+        if trial % 10 == 0:
+            assert out[1] == 1.0
+        informative = min(informative, min(refs))
+    assert informative < 0.5  # J well below 1 was exercised
