@@ -11,9 +11,12 @@ with k particles. Edges: ``--pairs`` random valid motions in two families, measu
 
 Each call goes through the OMPL-facing ``motionCost(s1, s2)`` on OMPL states (fresh states for
 every call: no node-cache hits). All in this one process, one configuration after another.
-Prints the figures; asserts nothing.
+``us/call`` is the mean over the family; ``in range`` the mean over its edges that some sensor
+brings within d_max of some particle (J < 1: the full distance + J work, no culling possible).
+Prints the figures (goal near the object: <= 40 us at k = 64, <= 60 us at k = 256); asserts
+nothing.
 
-Run: ``/work/venv/bin/python benchmarks/bench_objective.py [--pairs 400]``
+Run: ``.venv/bin/python benchmarks/bench_objective.py [--pairs 400]``
 """
 
 from __future__ import annotations
@@ -79,7 +82,8 @@ def main() -> None:
     si = setup.si
     print(f"scenario {args.config}: belief std {cfg0.belief.std}, edge_step {cfg0.weights.edge_step} rad, "
           f"{args.pairs} edges per family, edge length ~{args.step} rad")
-    print(f"{'k':>5} {'family':>7} {'broad phase':>12} {'us/call':>9} {'skipped':>8}  mean cost")
+    print(f"{'k':>5} {'family':>7} {'broad phase':>12} {'us/call':>9} {'in range':>9} {'(n)':>5} {'skipped':>8}  mean cost")
+    first_objective = True
     for k in (int(v) for v in args.ks.split(",")):
         cfg = parse_config({**raw, "belief": {**(raw.get("belief") or {}), "k": k}})
         belief = pipeline.sample_belief(cfg, setup.scene)
@@ -87,18 +91,26 @@ def main() -> None:
         for family, pairs in families.items():
             states = [(arm_state(si, a), arm_state(si, b)) for a, b in pairs]
             for broad in (True, False):
+                t_new = time.perf_counter()
                 obj = InformationGainObjective(si, problem, cfg.weights, information=True, broad_phase=broad)
+                t_new = time.perf_counter() - t_new
                 obj.motionCost(*states[0])  # warm-up (first-call allocations)
                 obj._node_cache.clear()
                 obj.broad_phase_skips = 0
-                t = time.perf_counter()
+                times = np.empty(len(states))
                 total = 0.0
-                for s1, s2 in states:
+                for i, (s1, s2) in enumerate(states):
+                    t = time.perf_counter()
                     total += obj.motionCost(s1, s2).value()
-                dt = time.perf_counter() - t
-                print(f"{k:5d} {family:>7} {'on' if broad else 'off':>12} {dt / len(states) * 1e6:9.1f} "
-                      f"{obj.broad_phase_skips / len(states):8.1%}  {total / len(states):.4f}")
-
+                    times[i] = time.perf_counter() - t
+                skipped = obj.broad_phase_skips
+                in_range = np.array([obj.edge_terms(a, b).J < 1.0 for a, b in pairs])
+                print(f"{k:5d} {family:>7} {'on' if broad else 'off':>12} {times.mean() * 1e6:9.1f} "
+                      f"{times[in_range].mean() * 1e6 if in_range.any() else float('nan'):9.1f} {int(in_range.sum()):5d} "
+                      f"{skipped / len(states):8.1%}  {total / len(states):.4f}")
+                if first_objective:
+                    print(f"      (first objective of the process: {t_new * 1e3:.0f} ms, kernel load included)")
+                    first_objective = False
 
 if __name__ == "__main__":
     main()

@@ -1,11 +1,12 @@
-"""Overhead of the information objective: planning time with it / with path_length (goal <= 1.5).
+"""Overhead of the information objective: planning time with it / with path_length (goal <= 1.25
+on the shipped belief-sampled roadmap, <= 1.15 on the uniform one, ``--sampler uniform``).
 
 Same planner (PRM*), same seed, same number of milestones (so the same roadmap and the same
 collision checks), k particles (default 64). Every run is its own fresh process (OMPL's RNG is
 seeded once per process), run one at a time so the two objectives are measured side by side on an
 otherwise idle machine. Prints the figure; asserts nothing.
 
-Run: ``/work/venv/bin/python benchmarks/bench_overhead.py [--k 64] [--milestones 300] [--repeats 2]``
+Run: ``.venv/bin/python benchmarks/bench_overhead.py [--k 64] [--milestones 300] [--repeats 2]``
 """
 
 from __future__ import annotations
@@ -55,17 +56,24 @@ def main() -> None:
     ]
     records = run_sweep(bench_job, jobs, SweepOptions(backend="sequential", description="overhead"))
     times: dict[str, list[float]] = {o: [] for o in objectives}
+    totals: dict[str, list[float]] = {o: [] for o in objectives}
     for rec in records:
         if not rec.ok:
             raise SystemExit(f"run failed: {rec.error}\n{rec.traceback}")
         v, o = rec.value, rec.args["objective"]
         times[o].append(v["time"])
+        totals[o].append(v["total time"])
         print(f"{o:12s} planning {v['time']:7.3f} s  milestones {v['graph states']}  edges {v['graph motions']}  "
-              f"collision checks {v['collision checks']}  motionCost calls {v['motion cost calls']}  status {v['status']}")
+              f"collision checks {v['collision checks']}  motionCost calls {v['motion cost calls']}  status {v['status']}  "
+              f"whole run {v['total time']:.3f} s")
     t_info, t_len = statistics.median(times["information"]), statistics.median(times["path_length"])
     print(f"\nplanning time, PRM* {args.milestones} milestones, k = {args.k}, seed {args.seed} "
           f"(median of {args.repeats}): information {t_info:.3f} s, path_length {t_len:.3f} s")
-    print(f"overhead ratio information / path_length = {t_info / t_len:.2f}  (goal <= 1.5)")
+    ratios = sorted(a / b for a, b in zip(times["information"], times["path_length"]))
+    print(f"overhead ratio information / path_length = {t_info / t_len:.2f}  (pairs {ratios[0]:.2f}-{ratios[-1]:.2f}; "
+          "goal <= 1.25 shipped belief roadmap, <= 1.15 uniform)")
+    w_info, w_len = statistics.median(totals["information"]), statistics.median(totals["path_length"])
+    print(f"whole run (setup, IK, planning, evaluation) information / path_length = {w_info / w_len:.2f}")
 
 
 if __name__ == "__main__":

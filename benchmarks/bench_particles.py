@@ -1,11 +1,11 @@
-"""Scaling with the particle count: planning time at k = 256 / at k = 16, same roadmap (goal <= 2).
+"""Scaling with the particle count: planning time at k = 256 / at k = 16, same roadmap (goal <= 1.3).
 
 PRM* with the information objective, the same seed and the same number of milestones: the
 roadmap comes from OMPL's RNG and the IK goal from its own numpy stream, the particles from
 another, so only the belief differs (the printed milestone/edge/collision-check counts show it).
 Every run is its own fresh process, run one at a time. Prints the figure; asserts nothing.
 
-Run: ``/work/venv/bin/python benchmarks/bench_particles.py [--milestones 300] [--repeats 2]``
+Run: ``.venv/bin/python benchmarks/bench_particles.py [--milestones 300] [--repeats 2]``
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ def main() -> None:
     med = {k: statistics.median(t) for k, t in times.items()}
     print(f"\nplanning time, PRM* {args.milestones} milestones, information objective (median of {args.repeats}): "
           + ", ".join(f"k = {k}: {t:.3f} s" for k, t in med.items()))
-    print(f"ratio time(k = {ks[-1]}) / time(k = {ks[0]}) = {med[ks[-1]] / med[ks[0]]:.2f}  (goal <= 2)")
+    print(f"ratio time(k = {ks[-1]}) / time(k = {ks[0]}) = {med[ks[-1]] / med[ks[0]]:.2f}  (goal <= 1.3)")
 
 
 if __name__ == "__main__":

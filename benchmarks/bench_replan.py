@@ -8,9 +8,9 @@ moved the belief: new belief-dependent weights (J, d_Q) in numpy, the new root (
 on the first path) and the new goal (pre-grasp of the new p^1) joined by collision-checked edges,
 lazy fine-resolution checks of the found path against the new p^1.
 
-    /work/venv/bin/python benchmarks/bench_replan.py [--milestones 300] [--repeats 5]
+    .venv/bin/python benchmarks/bench_replan.py [--milestones 300] [--repeats 5]
 
-Prints the times and the ratio re-plan / fresh (goal <= 0.1).
+Prints the times and the ratio re-plan / fresh (goal <= 0.05).
 """
 
 from __future__ import annotations
@@ -104,7 +104,7 @@ def main() -> None:
     print(f"re-plan after the update (median of {a.repeats}): {tot:.3f} s in all "
           f"(checker + pre-grasp IK {np.median([x[1] for x in times]):.3f} s, roadmap query {q_only:.3f} s), "
           f"status {res.status}, cost {res.cost:.4f}, lazy-rejected edges {res.lazy_rejected}")
-    print(f"ratio re-plan / fresh plan: {tot / t_fresh:.4f} (query only {q_only / t_fresh:.4f}); goal <= 0.1")
+    print(f"ratio re-plan / fresh plan: {tot / t_fresh:.4f} (query only {q_only / t_fresh:.4f}); goal <= 0.05")
 
 
 if __name__ == "__main__":

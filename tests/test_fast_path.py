@@ -26,6 +26,7 @@ from ompl_infograsp.space import make_space_information
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from reference_objective import NumpyParticleFrames, ReferenceObjective  # noqa: E402
+from test_objective import ik_palm  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -36,21 +37,6 @@ def world():
     scene = default_scene()
     si = make_space_information(robot, CollisionChecker(robot, scene), resolution=0.002)
     return robot, scene, si
-
-
-def ik_palm(robot, target: pin.SE3, q0: np.ndarray) -> np.ndarray:
-    """Damped least squares to a palm placement."""
-    data = robot.model.createData()
-    q = robot.full_q(q0, robot.q_hand_open)
-    for _ in range(200):
-        pin.forwardKinematics(robot.model, data, q)
-        m = pin.updateFramePlacement(robot.model, data, robot.palm_frame_id)
-        err = pin.log6(m.actInv(target)).vector
-        if np.linalg.norm(err) < 1e-9:
-            break
-        jac = pin.computeFrameJacobian(robot.model, data, q, robot.palm_frame_id)[:, robot.arm_idx_q]
-        q[robot.arm_idx_q] += jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(6), err)
-    return q[robot.arm_idx_q].copy()
 
 
 def make_problem(world, k: int, scene=None, seed: int = 4) -> PlanningProblem:
