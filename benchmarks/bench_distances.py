@@ -17,12 +17,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 
-from ompl_infograsp.belief import BeliefOptions, PoseBelief
-from ompl_infograsp.distances import sensor_object_distances, sensor_object_distances_coal
-from ompl_infograsp.observation import ObservationModel, may_touch
+from ompl_infograsp.belief.particles import BeliefOptions, PoseBelief
+from ompl_infograsp.geometry.distances import sensor_object_distances, sensor_object_distances_coal
+from ompl_infograsp.belief.observation import ObservationModel, may_touch
 
 try:
-    from ompl_infograsp.scene import Cylinder  # type: ignore[attr-defined]
+    from ompl_infograsp.model.scene import Cylinder  # type: ignore[attr-defined]
 except Exception:  # until scene.py lands
     @dataclass(frozen=True)
     class Cylinder:  # type: ignore[no-redef]

@@ -32,11 +32,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from ompl_infograsp import pipeline  # noqa: E402
-from ompl_infograsp.config import apply_overrides, load_yaml, parse_config  # noqa: E402
-from ompl_infograsp.grasp import find_pregrasp  # noqa: E402
-from ompl_infograsp.objective import InformationGainObjective  # noqa: E402
+from ompl_infograsp.run.config import apply_overrides, load_yaml, parse_config  # noqa: E402
+from ompl_infograsp.grasp.pregrasp import find_pregrasp  # noqa: E402
+from ompl_infograsp.planning.objective import InformationGainObjective  # noqa: E402
 from ompl_infograsp.seeding import generator, quiet_ompl, seed_ompl  # noqa: E402
-from ompl_infograsp.space import arm_state  # noqa: E402
+from ompl_infograsp.planning.space import arm_state  # noqa: E402
 
 
 def edge_pairs(checker, q_root: np.ndarray, q_goal: np.ndarray, lo: np.ndarray, hi: np.ndarray, n: int,

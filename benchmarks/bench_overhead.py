@@ -20,9 +20,9 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from ompl_infograsp.bench import bench_job  # noqa: E402
-from ompl_infograsp.config import apply_overrides, load_yaml  # noqa: E402
-from ompl_infograsp.sweep import SweepOptions, run_sweep  # noqa: E402
+from ompl_infograsp.experiments.bench import bench_job  # noqa: E402
+from ompl_infograsp.run.config import apply_overrides, load_yaml  # noqa: E402
+from ompl_infograsp.experiments.sweep import SweepOptions, run_sweep  # noqa: E402
 
 
 def job_config(config: Path, k: int, milestones: int, objective: str, seed: int,

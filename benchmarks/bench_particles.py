@@ -16,8 +16,8 @@ from pathlib import Path
 
 from bench_overhead import ROOT, job_config  # also puts the repo on sys.path
 
-from ompl_infograsp.bench import bench_job
-from ompl_infograsp.sweep import SweepOptions, run_sweep
+from ompl_infograsp.experiments.bench import bench_job
+from ompl_infograsp.experiments.sweep import SweepOptions, run_sweep
 
 
 def main() -> None:

@@ -23,15 +23,15 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ompl_infograsp import pipeline
-from ompl_infograsp.collision import CollisionChecker
-from ompl_infograsp.config import load_config
-from ompl_infograsp.distances import sensor_object_distances
-from ompl_infograsp.filter import observation_likelihood, update
-from ompl_infograsp.grasp import find_pregrasp
-from ompl_infograsp.objective import make_objective
-from ompl_infograsp.planner import RoadmapSession, solve
-from ompl_infograsp.replan import Roadmap, dense_path, ReplanOptions
+from ompl_infograsp.run import pipeline
+from ompl_infograsp.model.collision import CollisionChecker
+from ompl_infograsp.run.config import load_config
+from ompl_infograsp.geometry.distances import sensor_object_distances
+from ompl_infograsp.belief.filter import observation_likelihood, update
+from ompl_infograsp.grasp.pregrasp import find_pregrasp
+from ompl_infograsp.planning.objective import make_objective
+from ompl_infograsp.planning.planner import RoadmapSession, solve
+from ompl_infograsp.planning.roadmap import Roadmap, dense_path, ReplanOptions
 from ompl_infograsp.seeding import generator, quiet_ompl, seed_ompl
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -12,10 +12,10 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from ompl_infograsp.collision import CollisionChecker
-from ompl_infograsp.robot import load_robot
-from ompl_infograsp.scene import default_scene
-from ompl_infograsp.space import arm_state, make_space_information
+from ompl_infograsp.model.collision import CollisionChecker
+from ompl_infograsp.model.robot import load_robot
+from ompl_infograsp.model.scene import default_scene
+from ompl_infograsp.planning.space import arm_state, make_space_information
 
 
 def main() -> None:

@@ -2,7 +2,7 @@
 
     .venv/bin/python examples/plan_in_python.py      (from the repository root)
 
-The steps are the pipeline's own (``ompl_infograsp.pipeline.run`` does the same in one call):
+The steps are the pipeline's own (``ompl_infograsp.run.pipeline.run`` does the same in one call):
 belief p^1..p^k, pre-grasp goal by IK, the OMPL problem with the information objective (c2-bar,
 Eq. 2), OMPL's PRM* on its deadlock-free route.
 """
@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ompl_infograsp import pipeline
-from ompl_infograsp.config import load_config
-from ompl_infograsp.grasp import find_pregrasp
-from ompl_infograsp.objective import make_objective
-from ompl_infograsp.planner import PlannerSpec, solve
+from ompl_infograsp.run import pipeline
+from ompl_infograsp.run.config import load_config
+from ompl_infograsp.grasp.pregrasp import find_pregrasp
+from ompl_infograsp.planning.objective import make_objective
+from ompl_infograsp.planning.planner import PlannerSpec, solve
 from ompl_infograsp.seeding import generator, seed_ompl
 from ompl_infograsp.seeding import quiet_ompl
 

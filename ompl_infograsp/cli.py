@@ -26,10 +26,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _plan(args: argparse.Namespace) -> int:
-    from . import pipeline
-    from .config import load_config
-    from .outputs import claim
-    from .results import write_outputs
+    from .run import pipeline
+    from .run.config import load_config
+    from .storage.folders import claim
+    from .run.results import write_outputs
     from .seeding import quiet_ompl, seed_ompl
 
     cfg = load_config(args.config, seed=args.seed, planner=args.planner, objective=args.objective, time=args.time, out=args.out)
@@ -49,16 +49,16 @@ def _plan(args: argparse.Namespace) -> int:
 
 
 def _trials(args: argparse.Namespace) -> int:
-    from .trials import parse_objectives, run_trials
+    from .experiments.trials import parse_objectives, run_trials
 
     return run_trials(args.config, args.trials, args.out, parse_objectives(args.objectives),
                       replans=args.replans, workers=args.workers)
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from .bench import BACKENDS, load_bench, run_bench
+    from .experiments.bench import BACKENDS, load_bench, run_bench
     from .errors import ConfigError
-    from .sweep import SweepOptions
+    from .experiments.sweep import SweepOptions
 
     bench = load_bench(args.config)
     backend = args.backend or ("dask" if args.address else bench.backend)

@@ -10,7 +10,7 @@ separate so that each can be replaced on its own:
    (waypoint, sensor)) that some particle could be in range of (exact culling).
 2. the distance step, sensor sphere -> object at every particle pose: :func:`cylinder_distances`,
    :func:`box_distances`, :func:`sphere_distances` (closed forms, the same formulas as
-   :mod:`ompl_infograsp.distances`). Any other shape (a mesh) plugs in here: the next step only
+   :mod:`ompl_infograsp.geometry.distances`). Any other shape (a mesh) plugs in here: the next step only
    needs a (rows, K) array of signed distances.
 3. :func:`information_factors` -- ``h`` (Sec. II.A), ``Phi_i`` and ``J`` (Eq. 3) from distances,
    for one or many edges (contiguous row segments).
@@ -362,7 +362,7 @@ def unpack_chain_f(chain_f, chain_i):
 @_jit
 def cylinder_distances(pts, prad, n, a, b, radius, height, d):
     """Signed distances ``d[r, k]`` (Sec. II.A's ``|x - p^i|``, read as in
-    :mod:`ompl_infograsp.observation`) from sensor sphere r (centre ``pts[r]``, radius
+    :mod:`ompl_infograsp.belief.observation`) from sensor sphere r (centre ``pts[r]``, radius
     ``prad[r]``, rows < n) to a cylinder (axis local z, centred) at every particle pose k.
 
     Object frame: ``local_i = sum_j p_j a[i, j, k] - b[i, k]`` (:class:`distances.ParticleFrames`:

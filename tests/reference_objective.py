@@ -14,11 +14,11 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ompl_infograsp.distances import (_cylinder_sd_inplace, point_box_signed_distance,
+from ompl_infograsp.geometry.distances import (_cylinder_sd_inplace, point_box_signed_distance,
                                       point_sphere_signed_distance, shape_kind)
-from ompl_infograsp.metrics import d_bound, hand_travel, joint_limit_penalty, se3_distance
-from ompl_infograsp.objective import EdgeTerms, InformationGainObjective
-from ompl_infograsp.observation import J_MIN, ObservationModel
+from ompl_infograsp.geometry.metrics import d_bound, hand_travel, joint_limit_penalty, se3_distance
+from ompl_infograsp.planning.objective import EdgeTerms, InformationGainObjective
+from ompl_infograsp.belief.observation import J_MIN, ObservationModel
 
 
 class NumpyParticleFrames:

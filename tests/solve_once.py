@@ -23,8 +23,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int)
     a = ap.parse_args()
 
-    from ompl_infograsp import pipeline
-    from ompl_infograsp.config import apply_overrides, load_yaml, parse_config
+    from ompl_infograsp.run import pipeline
+    from ompl_infograsp.run.config import apply_overrides, load_yaml, parse_config
     from ompl_infograsp.seeding import quiet_ompl, seed_ompl
 
     raw = apply_overrides(load_yaml(a.config), seed=a.seed, planner=a.planner, objective=a.objective, time=a.time)

@@ -117,7 +117,7 @@ def test_a_directory_and_a_missing_file(tmp_path):
 
 def test_empty_mapping_still_means_every_default(tmp_path):
     """``{}`` is the way to ask for all defaults (only an empty file is refused)."""
-    from ompl_infograsp.config import load_config, parse_config
+    from ompl_infograsp.run.config import load_config, parse_config
 
     cfg = tmp_path / "c.yaml"
     cfg.write_text("{}\n")

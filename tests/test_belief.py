@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ompl_infograsp.belief import BeliefOptions, PoseBelief, rot_z
+from ompl_infograsp.belief.particles import BeliefOptions, PoseBelief, rot_z
 from ompl_infograsp.errors import ConfigError
 
 

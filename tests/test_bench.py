@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from ompl_infograsp import bench as B
+from ompl_infograsp.experiments import bench as B
 from ompl_infograsp import cli
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.sweep import SweepOptions
+from ompl_infograsp.experiments.sweep import SweepOptions
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "configs" / "bench_tiny.yaml"

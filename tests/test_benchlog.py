@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from ompl_infograsp import benchlog as bl
+from ompl_infograsp.experiments import ompl_log as bl
 from ompl_infograsp.errors import ConfigError
 
 COLUMNS = [

@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ompl_infograsp.distances import (
+from ompl_infograsp.geometry.distances import (
     ParticleFrames,
     bounding_radius,
     sensor_object_distances,
@@ -17,7 +17,7 @@ from ompl_infograsp.distances import (
 )
 
 try:  # the colleague's scene module, once it lands
-    from ompl_infograsp.scene import Cylinder  # type: ignore[attr-defined]
+    from ompl_infograsp.model.scene import Cylinder  # type: ignore[attr-defined]
 except Exception:  # pragma: no cover - until scene.py exists
     @dataclass(frozen=True)
     class Cylinder:  # type: ignore[no-redef]
@@ -197,7 +197,7 @@ def test_bad_inputs_are_rejected():
 
 def test_batched_fast_path_equals_pointwise_formula():
     """The in-place per-axis fast path equals the generic (..., 3) formula."""
-    from ompl_infograsp.distances import point_cylinder_signed_distance, to_object_frame
+    from ompl_infograsp.geometry.distances import point_cylinder_signed_distance, to_object_frame
 
     rng = np.random.default_rng(5)
     cyl = Cylinder(0.03, 0.15)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ompl_infograsp.belief import BeliefOptions, PoseBelief
-from ompl_infograsp.distances import sensor_object_distances, sensor_object_distances_coal
-from ompl_infograsp.robot import load_robot
-from ompl_infograsp.scene import default_scene
+from ompl_infograsp.belief.particles import BeliefOptions, PoseBelief
+from ompl_infograsp.geometry.distances import sensor_object_distances, sensor_object_distances_coal
+from ompl_infograsp.model.robot import load_robot
+from ompl_infograsp.model.scene import default_scene
 
 
 def test_batched_distances_match_coal_on_robot_configurations():

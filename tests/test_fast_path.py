@@ -15,14 +15,14 @@ import pinocchio as pin
 import pytest
 
 from ompl_infograsp import kernels
-from ompl_infograsp.belief import BeliefOptions, PoseBelief
-from ompl_infograsp.collision import CollisionChecker
-from ompl_infograsp.objective import InformationGainObjective
-from ompl_infograsp.observation import ObservationModel
-from ompl_infograsp.problem import PlanningProblem
-from ompl_infograsp.robot import load_robot
-from ompl_infograsp.scene import Box, Scene, Sphere, default_scene
-from ompl_infograsp.space import make_space_information
+from ompl_infograsp.belief.particles import BeliefOptions, PoseBelief
+from ompl_infograsp.model.collision import CollisionChecker
+from ompl_infograsp.planning.objective import InformationGainObjective
+from ompl_infograsp.belief.observation import ObservationModel
+from ompl_infograsp.planning.problem import PlanningProblem
+from ompl_infograsp.model.robot import load_robot
+from ompl_infograsp.model.scene import Box, Scene, Sphere, default_scene
+from ompl_infograsp.planning.space import make_space_information
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from reference_objective import NumpyParticleFrames, ReferenceObjective  # noqa: E402
@@ -174,8 +174,8 @@ def test_pluggable_distance_step_gives_the_same_costs(world):
 
 
 def test_box_and_sphere_distance_kernels_equal_numpy():
-    from ompl_infograsp.distances import ParticleFrames
-    from ompl_infograsp.scene import Cylinder
+    from ompl_infograsp.geometry.distances import ParticleFrames
+    from ompl_infograsp.model.scene import Cylinder
 
     rng = np.random.default_rng(2)
     rot = np.array([pin.utils.rpyToMatrix(*rng.uniform(-3, 3, 3)) for _ in range(9)])

@@ -1,4 +1,4 @@
-"""Tests of the tactile particle filter (ompl_infograsp.filter) on the real belief, observation
+"""Tests of the tactile particle filter (ompl_infograsp.belief.filter) on the real belief, observation
 and distance modules."""
 
 from __future__ import annotations
@@ -9,10 +9,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ompl_infograsp.belief import PoseBelief, rot_z
-from ompl_infograsp.distances import sensor_object_distances
+from ompl_infograsp.belief.particles import PoseBelief, rot_z
+from ompl_infograsp.geometry.distances import sensor_object_distances
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.filter import (
+from ompl_infograsp.belief.filter import (
     FilterOptions,
     contact_likelihood,
     contact_probability,
@@ -24,8 +24,8 @@ from ompl_infograsp.filter import (
     update_with_report,
     yaw_of,
 )
-from ompl_infograsp.observation import ObservationModel
-from ompl_infograsp.scene import Cylinder
+from ompl_infograsp.belief.observation import ObservationModel
+from ompl_infograsp.model.scene import Cylinder
 
 CYL = Cylinder(radius=0.03, height=0.10)
 RHO = 0.01                       # sensor-sphere radius

@@ -10,10 +10,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ompl_infograsp.collision import CollisionChecker
-from ompl_infograsp.distances import sensor_object_distances
+from ompl_infograsp.model.collision import CollisionChecker
+from ompl_infograsp.geometry.distances import sensor_object_distances
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.grasp import (
+from ompl_infograsp.grasp.pregrasp import (
     GraspOptions,
     close_fingers,
     find_pregrasp,
@@ -21,8 +21,8 @@ from ompl_infograsp.grasp import (
     pregrasp_pose,
     solve_ik,
 )
-from ompl_infograsp.robot import load_robot
-from ompl_infograsp.scene import Scene, default_scene
+from ompl_infograsp.model.robot import load_robot
+from ompl_infograsp.model.scene import Scene, default_scene
 
 
 @pytest.fixture(scope="module")
@@ -200,7 +200,7 @@ def test_close_fingers_wraps_distal_joints(robot, candidates):
     palm = robot.frame_placement(robot.full_q(c.q_arm), robot.palm_frame)
     pose = pin.SE3(palm.rotation @ pin.rpy.rpyToMatrix(math.pi / 2, 0.0, 0.0),
                    palm.translation + palm.rotation @ np.array([0.065, 0.0, 0.035]))
-    from ompl_infograsp.scene import Cylinder
+    from ompl_infograsp.model.scene import Cylinder
     cyl = Cylinder(0.02, 0.2)
     fc = close_fingers(robot, pose, cyl, c.q_arm, GraspOptions())
     # the fingers' own re-flexing (the thumb always makes >= 2 searches: CMC swing, then flexion)
@@ -215,7 +215,7 @@ def test_close_fingers_wraps_distal_joints(robot, candidates):
 def test_default_grasp_thumb_opposes_fingers(robot, scene, candidates):
     """Default scene: pre-grasp -> close_fingers -> the grasp criterion succeeds, the opposed thumb
     pressing on the lateral surface opposite the finger tips (>= 120 deg about the axis)."""
-    from ompl_infograsp.grasp_quality import judge_grasp
+    from ompl_infograsp.grasp.quality import judge_grasp
 
     c = candidates[0]
     # the open thumb is out of the way at the pre-grasp (abducted along the cylinder, not in front)

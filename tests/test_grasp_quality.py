@@ -1,4 +1,4 @@
-"""Tests of the geometric grasp criterion (ompl_infograsp.grasp_quality) on the real
+"""Tests of the geometric grasp criterion (ompl_infograsp.grasp.quality) on the real
 scene.Cylinder and distances modules."""
 
 from __future__ import annotations
@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from ompl_infograsp.belief import rot_z
+from ompl_infograsp.belief.particles import rot_z
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.grasp_quality import GraspCriterion, GraspVerdict, judge_grasp
-from ompl_infograsp.scene import Cylinder
+from ompl_infograsp.grasp.quality import GraspCriterion, GraspVerdict, judge_grasp
+from ompl_infograsp.model.scene import Cylinder
 
 CYL = Cylinder(radius=0.03, height=0.12)
 RHO = 0.008

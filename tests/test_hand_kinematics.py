@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ompl_infograsp.hand_kinematics import RigidHand
-from ompl_infograsp.robot import load_robot
+from ompl_infograsp.model.hand_kinematics import RigidHand
+from ompl_infograsp.model.robot import load_robot
 
 
 def test_rigid_hand_matches_full_model():

@@ -14,9 +14,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 TRIAL = """
 import dataclasses
-from ompl_infograsp.config import load_config
-from ompl_infograsp.sweep import SweepOptions, run_sweep
-from ompl_infograsp.trials import run_trial, run_trial_job, trial_seed
+from ompl_infograsp.run.config import load_config
+from ompl_infograsp.experiments.sweep import SweepOptions, run_sweep
+from ompl_infograsp.experiments.trials import run_trial, run_trial_job, trial_seed
 cfg = load_config("benchmarks/trials_x_uncertainty/config.yaml")
 cfg = dataclasses.replace(cfg, planner=dataclasses.replace(cfg.planner, max_milestones=120),
                           trials=dataclasses.replace(cfg.trials, max_replans=1))

@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ompl_infograsp.metrics import (
+from ompl_infograsp.geometry.metrics import (
     GoalDistance,
     d_bound,
     hand_travel,

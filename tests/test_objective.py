@@ -6,18 +6,18 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ompl_infograsp.belief import BeliefOptions, PoseBelief
-from ompl_infograsp.collision import CollisionChecker
+from ompl_infograsp.belief.particles import BeliefOptions, PoseBelief
+from ompl_infograsp.model.collision import CollisionChecker
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.distances import sensor_object_distances
-from ompl_infograsp.objective import InformationGainObjective, ObjectiveWeights, make_objective
-from ompl_infograsp.observation import ObservationModel
-from ompl_infograsp.pipeline import problem_definition
-from ompl_infograsp.planner import PlannerSpec, solve
-from ompl_infograsp.problem import PlanningProblem
-from ompl_infograsp.robot import load_robot
-from ompl_infograsp.scene import default_scene
-from ompl_infograsp.space import make_space_information
+from ompl_infograsp.geometry.distances import sensor_object_distances
+from ompl_infograsp.planning.objective import InformationGainObjective, ObjectiveWeights, make_objective
+from ompl_infograsp.belief.observation import ObservationModel
+from ompl_infograsp.run.pipeline import problem_definition
+from ompl_infograsp.planning.planner import PlannerSpec, solve
+from ompl_infograsp.planning.problem import PlanningProblem
+from ompl_infograsp.model.robot import load_robot
+from ompl_infograsp.model.scene import default_scene
+from ompl_infograsp.planning.space import make_space_information
 
 
 @pytest.fixture(scope="module")

@@ -8,12 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from ompl_infograsp.distances import sensor_object_distances
+from ompl_infograsp.geometry.distances import sensor_object_distances
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.observation import J_MIN, ObservationModel, may_touch
+from ompl_infograsp.belief.observation import J_MIN, ObservationModel, may_touch
 
 try:
-    from ompl_infograsp.scene import Cylinder  # type: ignore[attr-defined]
+    from ompl_infograsp.model.scene import Cylinder  # type: ignore[attr-defined]
 except Exception:  # pragma: no cover - until scene.py exists
     @dataclass(frozen=True)
     class Cylinder:  # type: ignore[no-redef]
@@ -230,7 +230,7 @@ def test_distances_shape_checked():
 def test_far_particles_left_out_give_the_same_j():
     import numpy as np
 
-    from ompl_infograsp.observation import ObservationModel
+    from ompl_infograsp.belief.observation import ObservationModel
 
     m = ObservationModel(eta=1.0, lam=80.0, d_max=0.03, noise_std=0.2)
     rng = np.random.default_rng(3)
@@ -247,7 +247,7 @@ def test_compiled_information_factors_equal_information_factor():
     edge) gives the (W, S, K) reference's J, including J = 1, contacts (d <= 0) and distances
     just beyond d_max."""
     from ompl_infograsp import kernels
-    from ompl_infograsp.observation import J_MIN
+    from ompl_infograsp.belief.observation import J_MIN
 
     rng = np.random.default_rng(4)
     informative = 1.0

@@ -17,9 +17,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from ompl_infograsp.config import folder_name, load_config
+from ompl_infograsp.run.config import folder_name, load_config
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.outputs import MARKER, atomic_file, claim, publish, staging
+from ompl_infograsp.storage.folders import MARKER, atomic_file, claim, publish, staging
 
 ROOT = Path(__file__).resolve().parents[1]
 

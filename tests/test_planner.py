@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.planner import PLANNER_TYPES, PlannerSpec, planner_parameters
+from ompl_infograsp.planning.planner import PLANNER_TYPES, PlannerSpec, planner_parameters
 
 ROOT = Path(__file__).resolve().parents[1]
 X_CONFIG = ROOT / "configs" / "x_uncertainty.yaml"

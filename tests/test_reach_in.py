@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ompl_infograsp.collision import CollisionChecker
+from ompl_infograsp.model.collision import CollisionChecker
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.grasp import GraspOptions, close_fingers, find_pregrasp, reach_in
-from ompl_infograsp.grasp_quality import judge_grasp
-from ompl_infograsp.robot import load_robot
-from ompl_infograsp.scene import default_scene
+from ompl_infograsp.grasp.pregrasp import GraspOptions, close_fingers, find_pregrasp, reach_in
+from ompl_infograsp.grasp.quality import judge_grasp
+from ompl_infograsp.model.robot import load_robot
+from ompl_infograsp.model.scene import default_scene
 
 
 def test_reach_in_moves_the_palm_along_its_normal_then_the_grasp_holds():

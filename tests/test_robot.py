@@ -11,8 +11,8 @@ import pytest
 import yaml
 
 from ompl_infograsp.errors import ModelError
-from ompl_infograsp.paths import ROBOTS_DIR, resolve
-from ompl_infograsp.robot import load_robot
+from ompl_infograsp.model.resources import ROBOTS_DIR, resolve
+from ompl_infograsp.model.robot import load_robot
 
 TIPS = ("thumb_tip", "index_tip", "middle_tip", "ring_tip", "little_tip")
 

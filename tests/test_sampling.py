@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from ompl import base as ob
 
-from ompl_infograsp import pipeline
-from ompl_infograsp.config import load_config
+from ompl_infograsp.run import pipeline
+from ompl_infograsp.run.config import load_config
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.grasp import find_pregrasp
-from ompl_infograsp.objective import make_objective
-from ompl_infograsp.planner import RoadmapSession
-from ompl_infograsp.sampling import HypothesisValidStateSampler, SamplerOptions, damped_pinv, install_hypothesis_sampler
+from ompl_infograsp.grasp.pregrasp import find_pregrasp
+from ompl_infograsp.planning.objective import make_objective
+from ompl_infograsp.planning.planner import RoadmapSession
+from ompl_infograsp.planning.sampler import HypothesisValidStateSampler, SamplerOptions, damped_pinv, install_hypothesis_sampler
 from ompl_infograsp.seeding import generator
 
 X = Path(__file__).resolve().parents[1] / "configs" / "x_uncertainty.yaml"

@@ -8,11 +8,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ompl_infograsp.collision import CollisionChecker
+from ompl_infograsp.model.collision import CollisionChecker
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.robot import load_robot
-from ompl_infograsp.scene import Box, Cylinder, Scene, Sphere, default_scene
-from ompl_infograsp.space import arm_state, make_space_information, state_to_array
+from ompl_infograsp.model.robot import load_robot
+from ompl_infograsp.model.scene import Box, Cylinder, Scene, Sphere, default_scene
+from ompl_infograsp.planning.space import arm_state, make_space_information, state_to_array
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from ompl_infograsp import sweep as sw
+from ompl_infograsp.experiments import sweep as sw
 from ompl_infograsp.errors import ConfigError
 
 SEEDS = [11, 12, 11, 13, 12]

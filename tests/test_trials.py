@@ -11,18 +11,19 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from ompl_infograsp import jsonlog, pipeline
-from ompl_infograsp.collision import CollisionChecker
-from ompl_infograsp.config import load_config
+from ompl_infograsp.storage import jsonlog
+from ompl_infograsp.run import pipeline
+from ompl_infograsp.model.collision import CollisionChecker
+from ompl_infograsp.run.config import load_config
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.grasp import find_pregrasp
-from ompl_infograsp.objective import make_objective
-from ompl_infograsp.planner import RoadmapSession
-from ompl_infograsp.replan import Roadmap, dense_path
+from ompl_infograsp.grasp.pregrasp import find_pregrasp
+from ompl_infograsp.planning.objective import make_objective
+from ompl_infograsp.planning.planner import RoadmapSession
+from ompl_infograsp.planning.roadmap import Roadmap, dense_path
 from ompl_infograsp.seeding import generator, quiet_ompl, seed_ompl
-from ompl_infograsp.sweep import SweepOptions, run_sweep
-from ompl_infograsp.trial_summary import read_trials, sign_test, wilson_interval
-from ompl_infograsp.trials import parse_objectives, run_trial_job, run_trials, trial_seed
+from ompl_infograsp.experiments.sweep import SweepOptions, run_sweep
+from ompl_infograsp.experiments.trial_summary import read_trials, sign_test, wilson_interval
+from ompl_infograsp.experiments.trials import parse_objectives, run_trial_job, run_trials, trial_seed
 
 CONFIG = "benchmarks/trials_x_uncertainty/config.yaml"  # frozen copy of the trial config
 OBJECTIVES = ("information", "nominal", "path_length")

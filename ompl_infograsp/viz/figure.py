@@ -20,7 +20,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from ..outputs import atomic_path
+from ..storage.folders import atomic_path
 
 # Colours of Fig. 1 (white traces and most likely cylinder, blue particles) on a dark ground so
 # that white reads. Public so that tests and other views can use the same palette.
@@ -199,7 +199,7 @@ def cylinder_grid(radius: float, height: float, n_theta: int = 24) -> tuple[np.n
 
 def atomic_write(path: Path, write: Callable[[Path], None]) -> Path:
     """Call ``write(tmp)`` on a temporary file next to ``path``, then put it in place
-    (:func:`ompl_infograsp.outputs.atomic_path`): readers never see a half-written file; on
+    (:func:`ompl_infograsp.storage.folders.atomic_path`): readers never see a half-written file; on
     failure ``path`` is untouched."""
     with atomic_path(path, suffix=".tmp" + Path(path).suffix) as tmp:
         write(tmp)

@@ -1,0 +1,195 @@
+"""The tactile observation model of Sec. II.A and the information factor J of Eq. 3.
+
+Sec. II.A models the likelihood of reading a contact on a sensor at configuration ``x`` if the
+object is at pose ``p^i`` as
+
+    h(x, p^i) = eta * exp(-lambda * |x - p^i|)   if 0 < |x - p^i| <= d_max,   0 otherwise.
+
+Reading used here: the paper's ``|x - p^i|`` (a Euclidean norm, always > 0 in practice) is
+taken to be ``d``, the signed distance from the sensor sphere to the object surface
+(:mod:`ompl_infograsp.geometry.distances`). For ``d <= 0`` (touching or penetrating) the contact is
+certain and ``h = eta``; so ``h(d) = eta * exp(-lambda * max(d, 0))`` for ``d <= d_max`` and
+``h(d) = 0`` for ``d > d_max``.
+
+The expected observation sequence ``h_t(x, u_{1:t-1}, p^i)`` stacks ``h`` over the waypoints of
+an edge and over the sensors. ``Phi_i = ||h_t(p^i) - h_t(p^1)||^2_Q`` with ``Q`` the block
+diagonal of measurement noise covariances, here ``noise_std^2 * I``, so
+``Phi_i = sum_{waypoints, sensors} (h_i - h_1)^2 / noise_std^2``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from numbers import Real
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..geometry.distances import bounding_radius, particle_sphere, sensor_object_distances
+from ..errors import ConfigError
+
+__all__ = ["ObservationModel", "may_touch", "J_MIN"]
+
+#: Smallest value :meth:`ObservationModel.information_factor` returns (J stays in (0, 1] even
+#: when every ``exp(-Phi_i)`` underflows to 0.0).
+J_MIN: float = float(np.finfo(float).tiny)
+
+
+def _positive(key: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise ConfigError(key, f"must be a number > 0, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v) or v <= 0.0:
+        raise ConfigError(key, f"must be finite and > 0, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class ObservationModel:
+    """Parameters of ``h`` (Sec. II.A) and of the noise covariance in ``Phi`` (Eq. 3).
+
+    Attributes:
+        eta: normaliser ``eta`` > 0 (``h`` at contact).
+        lam: decay rate ``lambda`` > 0 [1/m] (config key ``observation.lambda``).
+        d_max: range ``d_max`` > 0 [m] beyond which ``h`` is 0.
+        noise_std: measurement noise standard deviation > 0; ``Q = noise_std^2 I``.
+    """
+
+    eta: float = 1.0
+    lam: float = 50.0
+    d_max: float = 0.05
+    noise_std: float = 0.1
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "eta", _positive("observation.eta", self.eta))
+        object.__setattr__(self, "lam", _positive("observation.lambda", self.lam))
+        object.__setattr__(self, "d_max", _positive("observation.d_max", self.d_max))
+        object.__setattr__(self, "noise_std",
+                           _positive("observation.noise_std", self.noise_std))
+
+    # ---------------------------------------------------------------- Sec. II.A
+    def likelihood(self, d: ArrayLike) -> NDArray[np.float64] | float:
+        """``h`` of Sec. II.A on signed distances ``d`` [m] (any shape; a scalar gives a float).
+
+        ``eta * exp(-lambda * max(d, 0))`` for ``d <= d_max`` (so ``h = eta`` when touching or
+        penetrating, our reading of the paper's ``0 < |x - p|``), 0 for ``d > d_max``.
+        """
+        a = np.asarray(d, dtype=float)
+        h = self.eta * np.exp(-self.lam * np.maximum(a, 0.0))
+        h = np.where(a <= self.d_max, h, 0.0)
+        if h.ndim == 0:
+            return float(h)
+        return h
+
+    def expected_observations(self, distances: ArrayLike) -> NDArray[np.float64]:
+        """``h_t`` for every particle: (W, S, K) distances -> (K, W*S).
+
+        Row ``i`` is ``h_t(x, u, p^{i+1})``: waypoint-major (all sensors of waypoint 1, then of
+        waypoint 2, ...), as in the stacked vector of Sec. II.A.
+        """
+        d = _as_wsk(distances)
+        w, s, k = d.shape
+        return np.asarray(self.likelihood(d)).transpose(2, 0, 1).reshape(k, w * s)
+
+    # ---------------------------------------------------------------- Eq. 3
+    def phi(self, distances: ArrayLike) -> NDArray[np.float64]:
+        """``Phi_i = ||h_t(p^i) - h_t(p^1)||^2_Q`` for ``i = 2..k`` (Eq. 3): (W, S, K) -> (K-1,).
+
+        ``Q = noise_std^2 I`` (block diagonal of the per-sensor measurement noise), so
+        ``Phi_i = sum_{w, s} (h(d[w,s,i]) - h(d[w,s,0]))^2 / noise_std^2``. Index 0 of the result
+        is ``Phi_2``. Empty for k = 1.
+        """
+        d = _as_wsk(distances)
+        h = np.asarray(self.likelihood(d))
+        diff = h[:, :, 1:] - h[:, :, :1]
+        return np.einsum("wsk,wsk->k", diff, diff) / (self.noise_std ** 2)
+
+    def information_factor(self, distances: ArrayLike, n_far: int = 0) -> float:
+        """``J`` of Eq. 3 from the (W, S, K) sensor-object distances along one edge.
+
+        Eq. 3 prints ``J = 1/k * sum_{i=2..k} exp(-Phi_i)``, which is at most ``(k-1)/k`` and so
+        can never be 1, yet the text says ``J = 1`` when no contact can be observed (all
+        distances beyond ``d_max``). We normalise by the number of terms instead:
+
+            J = 1/(k-1) * sum_{i=2..k} exp(-Phi_i),     J = 1 for k = 1,
+
+        so ``J = 1`` exactly when every ``Phi_i = 0`` (no sensor distinguishes any particle from
+        ``p^1``) and ``J`` falls towards 0 as expected observations differ. ``J`` is in (0, 1]:
+        if every ``exp(-Phi_i)`` underflows to 0.0 the result is clamped to :data:`J_MIN`
+        (the smallest positive double). The objective's ``j_floor`` is applied there, not here.
+
+        ``n_far`` further particles may be left out of ``distances`` when they are known to be
+        beyond ``d_max`` of every sensor at every waypoint: their h is 0 throughout, so each has
+        ``Phi = sum h(p^1)^2 / noise_std^2`` and the result is the same as with them included.
+        """
+        d = _as_wsk(distances)
+        k = d.shape[2] + n_far
+        if k <= 1:
+            return 1.0
+        total = float(np.sum(np.exp(-self.phi(d))))
+        if n_far:
+            h1 = np.asarray(self.likelihood(d[:, :, 0]))
+            total += n_far * math.exp(-float(np.sum(h1 * h1)) / self.noise_std**2)
+        j = total / (k - 1)
+        return max(min(j, 1.0), J_MIN)
+
+    def information_factor_from_centers(self, centers: ArrayLike, radii: ArrayLike,
+                                        rotations: ArrayLike, translations: ArrayLike,
+                                        shape: Any) -> float:
+        """``J`` (Eq. 3) straight from the sensor-sphere centres (W, S, 3) along an edge.
+
+        Broad phase first (:func:`may_touch`): if no sensor can come within ``d_max`` of any
+        particle, every ``h`` is 0, every ``Phi_i`` is 0 and ``J = 1`` without distance work.
+        Otherwise the exact distances (:func:`~ompl_infograsp.geometry.distances.sensor_object_distances`)
+        feed :meth:`information_factor`.
+        """
+        tr = np.asarray(translations, dtype=float)
+        if tr.shape[0] <= 1:
+            return 1.0
+        if not may_touch(centers, radii, tr, shape, self.d_max):
+            return 1.0
+        d = sensor_object_distances(centers, radii, rotations, tr, shape)
+        return self.information_factor(d)
+
+
+def _as_wsk(distances: ArrayLike) -> NDArray[np.float64]:
+    d = np.asarray(distances, dtype=float)
+    if d.ndim != 3 or d.shape[2] < 1:
+        raise ValueError(f"distances must have shape (W, S, K) with K >= 1, got {d.shape}")
+    return d
+
+
+def may_touch(centers: ArrayLike, radii: ArrayLike, translations: ArrayLike, shape: Any,
+              d_max: float) -> bool:
+    """Conservative broad phase: False only if no sensor sphere comes within ``d_max`` of the
+    object at any particle pose (then ``h = 0`` everywhere and ``J = 1``).
+
+    Uses the object's bounding sphere about its origin (cylinder: ``sqrt(r^2 + (h/2)^2)``),
+    so it ignores rotations: the true signed distance is at least
+    ``|c - t_k| - r_sensor - R_bound``. Two levels: one sphere around all particle positions
+    (O(W*S)), then, if that cannot decide, every particle (O(W*S*K), squared norms only).
+    May return True when no sensor actually comes that close; never returns False when one does.
+    """
+    c = np.asarray(centers, dtype=float)
+    r = np.asarray(radii, dtype=float)
+    t = np.asarray(translations, dtype=float)
+    if c.ndim != 3 or c.shape[2] != 3 or r.shape != (c.shape[1],):
+        raise ValueError(f"centers (W, S, 3) and radii (S,) expected, got {c.shape}, {r.shape}")
+    if t.ndim != 2 or t.shape[1] != 3:
+        raise ValueError(f"translations must have shape (K, 3), got {t.shape}")
+    # reach[s]: a sensor centre farther than this from a particle origin cannot be in range
+    # (small relative slack keeps rounding on the conservative side)
+    reach = (float(d_max) + bounding_radius(shape) + r) * (1.0 + 1e-9) + 1e-12   # (S,)
+    pts = c.reshape(-1, 3)
+    reach_p = np.broadcast_to(reach, c.shape[:2]).reshape(-1)                    # (W*S,)
+    m, rho = particle_sphere(t)
+    dm = np.sqrt(np.sum((pts - m) ** 2, axis=1))
+    if np.all(dm > reach_p + rho):
+        return False
+    # per particle: |c - t|^2 = |c - m|^2 + |t - m|^2 - 2 (c - m).(t - m), centred for accuracy
+    pc = pts - m
+    tc = t - m
+    d2 = (pc * pc).sum(1)[:, None] + (tc * tc).sum(1)[None, :] - 2.0 * (pc @ tc.T)
+    return bool(np.any(d2 <= (reach_p * reach_p)[:, None] + 1e-12))

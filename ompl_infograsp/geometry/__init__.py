@@ -1,0 +1,1 @@
+"""Geometry of the observation model: signed distances from the sensor spheres to the object at every particle (``distances``) and the SE(3) / Mahalanobis / joint-limit metrics of Eqs. 1-2 (``metrics``)."""

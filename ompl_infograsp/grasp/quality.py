@@ -1,0 +1,246 @@
+"""A geometric (kinematic) grasp criterion, judged on the TRUE object pose.
+
+The paper (Sec. I, III) plans a reach to a "pre-shaped side grasp" of a cylinder at the most
+likely pose ``p^1`` and closes the fingers by inverse kinematics at the end; whether the grasp
+succeeds depends on where the object *really* is. This module is the success test of a trial:
+after the fingers are closed, the tactile sensor spheres are checked against the true cylinder.
+
+Criterion (all thresholds are :class:`GraspCriterion` options):
+
+1. **Contacts.** A sensor *touches* the cylinder if its signed distance ``d`` (sensor-sphere
+   surface to cylinder surface, :func:`~ompl_infograsp.geometry.distances.sensor_object_distances`) is
+   ``<= contact_tol`` (default 5 mm: the tolerance of a kinematic closing, about half a
+   fingertip radius). A touch is a *lateral* contact if the sensor centre lies within the
+   cylinder's height, ``|z_local| <= height/2 - cap_margin``; otherwise it is on an end cap or
+   the rim, which a side grasp must not rely on (a cap contact gives no squeezing force about
+   the axis, a rim contact is unstable).
+2. **Thumb + fingers.** The thumb tip and at least ``min_fingers`` (default 2) other fingertips
+   have lateral contacts.
+3. **No deep penetration.** No sensor (fingertips, palm, phalanges: every sensor passed in) is
+   deeper than ``penetration_tol`` inside the cylinder. This is a *kinematic* check: there is no
+   contact dynamics, the object never moves. A small penetration stands for what a kinematic
+   closing cannot resolve -- the IK closing tolerance and the compression of a soft fingertip
+   pad -- and is allowed up to the same band as the contact test (default 5 mm = ``contact_tol``,
+   so a sensor counted as touching at ``d = -contact_tol`` is not also rejected). Deeper
+   than that, a real hand would have pushed or tipped the object before reaching this posture,
+   so the kinematic verdict would be meaningless: the grasp fails.
+4. **Opposition.** Seen along the cylinder axis, the thumb contact and the mean direction of
+   the finger contacts are on opposite sides: the angle about the axis between the thumb's
+   radial direction and the (normalised) mean of the fingers' radial unit vectors is
+   ``>= min_opposition`` (default 120 deg; 180 deg is perfect opposition). On a circle, the
+   chord between two contacts ``theta`` apart makes ``(180 deg - theta) / 2`` with each inward
+   normal: at 120 deg that is 30 deg, inside the friction cone for ``mu >= tan 30 deg ~ 0.58``
+   (skin on a rigid object), so the thumb can squeeze against the fingers without slipping.
+   If the finger directions cancel (no mean direction) opposition is undefined and the test
+   fails.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from numbers import Integral, Real
+from typing import Any, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..geometry.distances import sensor_object_distances
+from ..errors import ConfigError
+
+__all__ = ["GraspCriterion", "GraspVerdict", "judge_grasp"]
+
+
+def _real(key: str, value: object, lo: float, hi: float | None = None) -> float:
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise ConfigError(key, f"must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v) or v < lo or (hi is not None and v > hi):
+        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        raise ConfigError(key, f"must be finite and {rng}, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class GraspCriterion:
+    """Thresholds of the grasp criterion (config section ``grasp_quality``); see the module doc.
+
+    Attributes:
+        contact_tol: [m] >= 0, a sensor with signed distance ``<= contact_tol`` touches.
+        penetration_tol: [m] >= 0, deepest allowed penetration of any sensor.
+        min_fingers: int >= 1, fingertips other than the thumb that must touch laterally.
+        min_opposition: [rad] in [0, pi], smallest thumb-vs-fingers angle about the axis.
+        cap_margin: [m] >= 0, a lateral contact's centre must be this far inside the height
+            band ``|z| <= height/2`` (0: anywhere on the lateral surface).
+        thumb_sensor: name of the thumb-tip sensor.
+        finger_sensors: names of the other fingertip sensors; None: every sensor whose name
+            ends with ``"_tip"`` except the thumb.
+    """
+
+    contact_tol: float = 0.005
+    penetration_tol: float = 0.005
+    min_fingers: int = 2
+    min_opposition: float = math.radians(120.0)
+    cap_margin: float = 0.0
+    thumb_sensor: str = "thumb_tip"
+    finger_sensors: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "contact_tol",
+                           _real("grasp_quality.contact_tol", self.contact_tol, 0.0))
+        object.__setattr__(self, "penetration_tol",
+                           _real("grasp_quality.penetration_tol", self.penetration_tol, 0.0))
+        if isinstance(self.min_fingers, bool) or not isinstance(self.min_fingers, Integral) \
+                or int(self.min_fingers) < 1:
+            raise ConfigError("grasp_quality.min_fingers",
+                              f"must be an integer >= 1, got {self.min_fingers!r}")
+        object.__setattr__(self, "min_fingers", int(self.min_fingers))
+        object.__setattr__(self, "min_opposition",
+                           _real("grasp_quality.min_opposition", self.min_opposition,
+                                 0.0, math.pi))
+        object.__setattr__(self, "cap_margin",
+                           _real("grasp_quality.cap_margin", self.cap_margin, 0.0))
+        if not isinstance(self.thumb_sensor, str) or not self.thumb_sensor:
+            raise ConfigError("grasp_quality.thumb_sensor",
+                              f"must be a sensor name, got {self.thumb_sensor!r}")
+        if self.finger_sensors is not None:
+            if isinstance(self.finger_sensors, str) or \
+                    not all(isinstance(n, str) for n in self.finger_sensors):
+                raise ConfigError("grasp_quality.finger_sensors",
+                                  f"must be a list of sensor names, got {self.finger_sensors!r}")
+            names = tuple(self.finger_sensors)
+            if self.thumb_sensor in names:
+                raise ConfigError("grasp_quality.finger_sensors",
+                                  f"must not contain the thumb sensor {self.thumb_sensor!r}")
+            object.__setattr__(self, "finger_sensors", names)
+
+
+@dataclass(frozen=True)
+class GraspVerdict:
+    """The grasp criterion's result.
+
+    Attributes:
+        success: every condition of the criterion holds.
+        reason: ``"ok"`` or the failed conditions, ``"; "``-separated.
+        touching: names of all sensors with ``d <= contact_tol`` (lateral or not).
+        lateral_contacts: the touching sensors within the cylinder's height band.
+        cap_contacts: the touching sensors outside it (end caps / rim).
+        max_penetration: [m] >= 0, depth of the deepest sensor (0 if none penetrates).
+        deepest_sensor: its name (None if none penetrates).
+        opposition_angle: [rad] in [0, pi] between the thumb and the mean finger direction
+            about the axis; NaN when undefined (thumb or fingers not in lateral contact, or the
+            finger directions cancel).
+    """
+
+    success: bool
+    reason: str
+    touching: tuple[str, ...]
+    lateral_contacts: tuple[str, ...]
+    cap_contacts: tuple[str, ...]
+    max_penetration: float
+    deepest_sensor: str | None
+    opposition_angle: float
+
+
+def judge_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str],
+                sensor_radii: ArrayLike, true_rotation: ArrayLike, true_translation: ArrayLike,
+                cylinder: Any, options: GraspCriterion | None = None) -> GraspVerdict:
+    """Judge a closed-hand posture against the TRUE cylinder pose (criterion: module doc).
+
+    Args:
+        sensor_positions: (S, 3) world sensor-sphere centres (``RobotModel.sensor_positions``).
+        sensor_names: (S,) their names (``TactileSensor.name``).
+        sensor_radii: (S,) sensor-sphere radii [m].
+        true_rotation: (3, 3) world-from-object rotation of the true object.
+        true_translation: (3,) true object position.
+        cylinder: ``scene.Cylinder(radius, height)``, axis local z, centred.
+        options: thresholds; default :class:`GraspCriterion`.
+
+    Raises:
+        ValueError: on inconsistent shapes or a cylinder-less shape.
+        ConfigError: if the thumb or a configured finger sensor is not among ``sensor_names``.
+    """
+    opts = GraspCriterion() if options is None else options
+    pos = np.asarray(sensor_positions, dtype=float)
+    names = tuple(str(n) for n in sensor_names)
+    radii = np.asarray(sensor_radii, dtype=float)
+    rot = np.asarray(true_rotation, dtype=float)
+    tr = np.asarray(true_translation, dtype=float).reshape(-1)
+    if pos.ndim != 2 or pos.shape[1] != 3:
+        raise ValueError(f"sensor_positions must have shape (S, 3), got {pos.shape}")
+    s = pos.shape[0]
+    if len(names) != s or radii.shape != (s,):
+        raise ValueError(f"sensor_names and sensor_radii must have {s} entries, got "
+                         f"{len(names)} and {radii.shape}")
+    if rot.shape != (3, 3) or tr.shape != (3,):
+        raise ValueError("true_rotation must be (3, 3) and true_translation (3,)")
+    if not (hasattr(cylinder, "radius") and hasattr(cylinder, "height")):
+        raise ValueError(f"judge_grasp needs a Cylinder(radius, height), got {cylinder!r}")
+
+    thumb = opts.thumb_sensor
+    if thumb not in names:
+        raise ConfigError("grasp_quality.thumb_sensor",
+                          f"no sensor named {thumb!r}; sensors: {list(names)}")
+    if opts.finger_sensors is None:
+        fingers = tuple(n for n in names if n.endswith("_tip") and n != thumb)
+    else:
+        missing = [n for n in opts.finger_sensors if n not in names]
+        if missing:
+            raise ConfigError("grasp_quality.finger_sensors",
+                              f"no sensors named {missing}; sensors: {list(names)}")
+        fingers = opts.finger_sensors
+
+    d = sensor_object_distances(pos[None], radii, rot[None], tr[None], cylinder)[0, :, 0]
+    local = (pos - tr) @ rot                      # R^T (p - t), row-wise
+    half_h = 0.5 * float(cylinder.height)
+    lateral_band = np.abs(local[:, 2]) <= half_h - opts.cap_margin
+    touch = d <= opts.contact_tol
+    lateral = touch & lateral_band
+
+    touching = tuple(n for n, t in zip(names, touch) if t)
+    lateral_names = tuple(n for n, t in zip(names, lateral) if t)
+    cap_names = tuple(n for n, t, b in zip(names, touch, lateral_band) if t and not b)
+    i_deep = int(np.argmin(d))
+    max_pen = float(max(0.0, -d[i_deep]))
+    deepest = names[i_deep] if max_pen > 0.0 else None
+
+    idx = {n: i for i, n in enumerate(names)}
+    thumb_ok = bool(lateral[idx[thumb]])
+    finger_contacts = [n for n in fingers if lateral[idx[n]]]
+
+    radial = local[:, :2] / np.maximum(np.linalg.norm(local[:, :2], axis=1), 1e-12)[:, None]
+    angle = float("nan")
+    if thumb_ok and finger_contacts:
+        mean_f = radial[[idx[n] for n in finger_contacts]].mean(axis=0)
+        norm_f = float(np.linalg.norm(mean_f))
+        if norm_f > 1e-9:
+            c = float(np.dot(radial[idx[thumb]], mean_f / norm_f))
+            angle = float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+    failures: list[str] = []
+    if max_pen > opts.penetration_tol:
+        failures.append(f"penetration {max_pen * 1e3:.1f} mm by {deepest} > "
+                        f"{opts.penetration_tol * 1e3:.1f} mm")
+    if not thumb_ok:
+        where = " (on the cap/rim)" if thumb in cap_names else ""
+        failures.append(f"thumb {thumb} not in lateral contact{where}")
+    if len(finger_contacts) < opts.min_fingers:
+        on_cap = [n for n in fingers if n in cap_names]
+        extra = f" ({', '.join(on_cap)} on the cap/rim)" if on_cap else ""
+        failures.append(f"{len(finger_contacts)} finger(s) in lateral contact < "
+                        f"{opts.min_fingers}{extra}")
+    if thumb_ok and finger_contacts:
+        if not angle >= opts.min_opposition:   # NaN fails too
+            shown = "undefined" if math.isnan(angle) else f"{math.degrees(angle):.0f} deg"
+            failures.append(f"no opposition: thumb-fingers angle {shown} < "
+                            f"{math.degrees(opts.min_opposition):.0f} deg")
+    return GraspVerdict(
+        success=not failures,
+        reason="ok" if not failures else "; ".join(failures),
+        touching=touching,
+        lateral_contacts=lateral_names,
+        cap_contacts=cap_names,
+        max_penetration=max_pen,
+        deepest_sensor=deepest,
+        opposition_angle=angle,
+    )

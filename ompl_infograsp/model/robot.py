@@ -1,0 +1,292 @@
+"""RobotModel: the arm + hand pinocchio model (21 DOF), primitive collision geometry, SRDF-filtered
+self-collision pairs, tactile sensors and the hand-open posture.
+
+Everything robot-specific comes from a description YAML (``robots/<spec>.yaml``): the arm URDF
+(kinematics only; its meshes are replaced by a collision overlay of coal primitives), the hand URDF
+and its overlay, the mount of the hand on the arm, the open-hand posture, the start configuration,
+the palm frame, the tactile sensors and an SRDF of disabled collision pairs.
+
+Collision overlay YAML (``geometries:`` list), one entry per primitive, in the named link's frame::
+
+    - {link: forearm_link, shape: capsule, radius: 0.042, length: 0.39, xyz: [..], rpy: [..]}
+
+shapes: ``capsule`` {radius, length} and ``cylinder`` {radius, length} (axis = local z, centred),
+``box`` {size: [x, y, z]}, ``sphere`` {radius}.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import coal
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from ..errors import ModelError
+from .resources import ROBOTS_DIR, resolve
+
+
+@dataclass(frozen=True)
+class TactileSensor:
+    """A tactile sensor sphere attached to a pinocchio frame."""
+
+    name: str          # e.g. "index_tip", "palm"
+    frame: str         # pinocchio frame name the sensor sphere is attached to
+    frame_id: int
+    radius: float      # sensor sphere radius [m]
+
+
+def _shape_from_spec(spec: dict[str, Any], where: str) -> coal.CollisionGeometry:
+    """A coal primitive from one overlay entry."""
+    kind = spec.get("shape")
+    try:
+        if kind == "capsule":
+            return coal.Capsule(float(spec["radius"]), float(spec["length"]))
+        if kind == "cylinder":
+            return coal.Cylinder(float(spec["radius"]), float(spec["length"]))
+        if kind == "box":
+            sx, sy, sz = (float(v) for v in spec["size"])
+            return coal.Box(sx, sy, sz)
+        if kind == "sphere":
+            return coal.Sphere(float(spec["radius"]))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ModelError(f"{where}: bad {kind} entry {spec}: {exc}") from None
+    raise ModelError(f"{where}: unknown shape {kind!r} (capsule, cylinder, box, sphere)")
+
+
+def _placement(xyz: Any, rpy: Any) -> pin.SE3:
+    return pin.SE3(pin.rpy.rpyToMatrix(*(float(v) for v in (rpy or (0.0, 0.0, 0.0)))),
+                   np.asarray(xyz if xyz is not None else (0.0, 0.0, 0.0), dtype=float))
+
+
+def add_overlay_geometry(model: pin.Model, geom_model: pin.GeometryModel, overlay_path: Path) -> None:
+    """Add the primitives of a collision overlay YAML to ``geom_model`` (named ``<link>_<i>``)."""
+    data = yaml.safe_load(overlay_path.read_text()) or {}
+    entries = data.get("geometries")
+    if not isinstance(entries, list):
+        raise ModelError(f"{overlay_path}: expected a 'geometries' list")
+    count: dict[str, int] = {}
+    for entry in entries:
+        link = entry.get("link")
+        if not model.existFrame(link):
+            raise ModelError(f"{overlay_path}: unknown link frame {link!r}")
+        fid = model.getFrameId(link)
+        frame = model.frames[fid]
+        shape = _shape_from_spec(entry, str(overlay_path))
+        i = count.get(link, 0)
+        count[link] = i + 1
+        placement = frame.placement * _placement(entry.get("xyz"), entry.get("rpy"))
+        obj = pin.GeometryObject(f"{link}_{i}", frame.parentJoint, fid, placement, shape)
+        geom_model.addGeometryObject(obj)
+
+
+class RobotModel:
+    """Arm + hand pinocchio model with primitive collision geometry and tactile sensors.
+
+    Attributes follow docs/architecture.md. ``geometry_link`` maps each collision geometry index to
+    the link (frame) name it is attached to; ``arm_links``/``hand_links`` name the links that carry
+    collision geometry.
+    """
+
+    def __init__(self, spec_path: Path) -> None:
+        self.spec_path = spec_path
+        try:
+            spec = yaml.safe_load(spec_path.read_text()) or {}
+        except yaml.YAMLError as exc:
+            raise ModelError(f"{spec_path}: not valid YAML: {exc}") from None
+        self.spec: dict[str, Any] = spec
+        self.name: str = str(spec.get("name", spec_path.stem))
+        here = spec_path.parent
+
+        def need(d: dict, key: str, where: str) -> Any:
+            if not isinstance(d, dict) or key not in d:
+                raise ModelError(f"{spec_path}: missing {where}{key}")
+            return d[key]
+
+        arm, hand, mount = need(spec, "arm", ""), need(spec, "hand", ""), need(spec, "mount", "")
+        arm_urdf = resolve(need(arm, "urdf", "arm."), here)
+        hand_urdf = resolve(need(hand, "urdf", "hand."), here)
+        arm_model = pin.buildModelFromUrdf(str(arm_urdf))
+        hand_model = pin.buildModelFromUrdf(str(hand_urdf))
+        mount_frame = str(need(mount, "frame", "mount."))
+        self.mount_frame: str = mount_frame
+        if not arm_model.existFrame(mount_frame):
+            raise ModelError(f"{spec_path}: mount frame {mount_frame!r} not in {arm_urdf.name}")
+        arm_joint_names = tuple(arm_model.names[1:])
+        hand_joint_names = tuple(hand_model.names[1:])
+        self.model: pin.Model = pin.appendModel(
+            arm_model, hand_model, arm_model.getFrameId(mount_frame),
+            _placement(mount.get("xyz"), mount.get("rpy")))
+        self.model.name = self.name
+        self.data: pin.Data = self.model.createData()
+        self.arm_joint_names: tuple[str, ...] = arm_joint_names
+        self.hand_joint_names: tuple[str, ...] = hand_joint_names
+        self.arm_idx_q = np.array([self.model.joints[self.model.getJointId(n)].idx_q
+                                   for n in arm_joint_names], dtype=int)
+        self.hand_idx_q = np.array([self.model.joints[self.model.getJointId(n)].idx_q
+                                    for n in hand_joint_names], dtype=int)
+        self.lower = np.array(self.model.lowerPositionLimit, dtype=float)
+        self.upper = np.array(self.model.upperPositionLimit, dtype=float)
+        self.arm_lower = self.lower[self.arm_idx_q].copy()
+        self.arm_upper = self.upper[self.arm_idx_q].copy()
+
+        # Collision model: primitives only.
+        self.collision_model = pin.GeometryModel()
+        for overlay in (arm.get("collision"), hand.get("collision")):
+            if overlay is None:
+                raise ModelError(f"{spec_path}: arm.collision and hand.collision overlays are required")
+            add_overlay_geometry(self.model, self.collision_model, resolve(overlay, here))
+        self.geometry_link: tuple[str, ...] = tuple(
+            self.model.frames[g.parentFrame].name for g in self.collision_model.geometryObjects)
+        arm_frames = {f.name for f in arm_model.frames}
+        self.arm_links = tuple(dict.fromkeys(l for l in self.geometry_link if l in arm_frames))
+        self.hand_links = tuple(dict.fromkeys(l for l in self.geometry_link if l not in self.arm_links))
+        self.collision_model.addAllCollisionPairs()
+        srdfs = [resolve(arm["srdf"], here)] if arm.get("srdf") else []
+        if spec.get("srdf"):
+            srdfs.append(resolve(spec["srdf"], here))
+        for srdf in srdfs:
+            pin.removeCollisionPairs(self.model, self.collision_model, str(srdf))
+        # Pairs between geometries on the same link never move relative to each other.
+        same = [i for i, cp in enumerate(self.collision_model.collisionPairs)
+                if self.geometry_link[cp.first] == self.geometry_link[cp.second]]
+        for i in reversed(same):
+            self.collision_model.removeCollisionPair(self.collision_model.collisionPairs[i])
+
+        # Postures.
+        q_open = np.zeros(len(hand_joint_names))
+        hand_open = spec.get("hand_open", {}) or {}
+        if isinstance(hand_open, dict):
+            for jn, v in hand_open.items():
+                if jn not in hand_joint_names:
+                    raise ModelError(f"{spec_path}: hand_open: unknown hand joint {jn!r}")
+                q_open[hand_joint_names.index(jn)] = float(v)
+        else:
+            if len(hand_open) != len(hand_joint_names):
+                raise ModelError(f"{spec_path}: hand_open needs {len(hand_joint_names)} values")
+            q_open = np.asarray(hand_open, dtype=float)
+        self.q_hand_open: np.ndarray = q_open
+        start_arm = np.asarray(need(spec, "start_arm", ""), dtype=float)
+        if start_arm.shape != (len(arm_joint_names),):
+            raise ModelError(f"{spec_path}: start_arm needs {len(arm_joint_names)} values")
+        self.q_start: np.ndarray = self.full_q(start_arm)
+
+        # Frames and sensors.
+        self.palm_frame: str = str(need(spec, "palm_frame", ""))
+        self.palm_frame_id: int = self.frame_id(self.palm_frame)
+        sensors = []
+        for s in need(spec, "sensors", ""):
+            frame = str(s["frame"])
+            sensors.append(TactileSensor(str(s["name"]), frame, self.frame_id(frame), float(s["radius"])))
+        self.sensors: tuple[TactileSensor, ...] = tuple(sensors)
+        self._sensor_frame_ids = np.array([s.frame_id for s in self.sensors], dtype=int)
+        self._sensor_radii = np.array([s.radius for s in self.sensors], dtype=float)
+
+    # ------------------------------------------------------------------ lookups
+    @property
+    def nq(self) -> int:
+        """Number of configuration variables of the full model (21)."""
+        return int(self.model.nq)
+
+    def frame_id(self, frame: str) -> int:
+        """The pinocchio frame id of ``frame``; ModelError naming it if unknown."""
+        if not self.model.existFrame(frame):
+            raise ModelError(f"unknown frame {frame!r} in robot {self.name}")
+        return int(self.model.getFrameId(frame))
+
+    def joint_q_index(self, joint: str) -> int:
+        """Index in q of a 1-DOF joint; ModelError naming it if unknown."""
+        if not self.model.existJointName(joint):
+            raise ModelError(f"unknown joint {joint!r} in robot {self.name}")
+        return int(self.model.joints[self.model.getJointId(joint)].idx_q)
+
+    def sensor(self, name: str) -> TactileSensor:
+        """The sensor called ``name``; ModelError naming it if unknown."""
+        for s in self.sensors:
+            if s.name == name:
+                return s
+        raise ModelError(f"unknown sensor {name!r} in robot {self.name} "
+                         f"(sensors: {', '.join(s.name for s in self.sensors)})")
+
+    def sensor_indices(self, names: list[str] | tuple[str, ...]) -> np.ndarray:
+        """Indices into ``sensors`` of the named sensors (ModelError naming an unknown one)."""
+        order = [s.name for s in self.sensors]
+        for n in names:
+            self.sensor(n)
+        return np.array([order.index(n) for n in names], dtype=int)
+
+    @property
+    def sensor_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.sensors)
+
+    @property
+    def sensor_radii(self) -> np.ndarray:
+        """(S,) sensor sphere radii [m]."""
+        return self._sensor_radii.copy()
+
+    # ------------------------------------------------------------------ configurations
+    def full_q(self, q_arm: np.ndarray, q_hand: np.ndarray | None = None) -> np.ndarray:
+        """The (21,) full configuration from 6 arm values and 15 hand values (default: open)."""
+        q = np.zeros(self.model.nq)
+        q[self.arm_idx_q] = np.asarray(q_arm, dtype=float)
+        q[self.hand_idx_q] = self.q_hand_open if q_hand is None else np.asarray(q_hand, dtype=float)
+        return q
+
+    def within_limits(self, q: np.ndarray) -> bool:
+        """True if every joint of q is inside the model limits (inclusive)."""
+        return bool(np.all(q >= self.lower) and np.all(q <= self.upper))
+
+    # ------------------------------------------------------------------ kinematics
+    def _check_q(self, q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.model.nq,):
+            raise ValueError(f"q must have shape ({self.model.nq},), got {q.shape}")
+        return q
+
+    def frame_placement(self, q: np.ndarray, frame: str) -> pin.SE3:
+        """World placement of ``frame`` at configuration q (21,)."""
+        fid = self.frame_id(frame)
+        pin.forwardKinematics(self.model, self.data, self._check_q(q))
+        return pin.SE3(pin.updateFramePlacement(self.model, self.data, fid))
+
+    def sensor_positions(self, q: np.ndarray) -> np.ndarray:
+        """(S, 3) world positions of the sensor sphere centres at q (21,)."""
+        pin.forwardKinematics(self.model, self.data, self._check_q(q))
+        out = np.empty((len(self.sensors), 3))
+        for k, fid in enumerate(self._sensor_frame_ids):
+            out[k] = pin.updateFramePlacement(self.model, self.data, int(fid)).translation
+        return out
+
+    def sensor_positions_batch(self, qs: np.ndarray) -> np.ndarray:
+        """(W, 21) configurations -> (W, S, 3) world sensor centres."""
+        qs = np.asarray(qs, dtype=float)
+        if qs.ndim != 2 or qs.shape[1] != self.model.nq:
+            raise ValueError(f"qs must have shape (W, {self.model.nq}), got {qs.shape}")
+        out = np.empty((qs.shape[0], len(self.sensors), 3))
+        model, data = self.model, self.data
+        fids = [int(f) for f in self._sensor_frame_ids]
+        for w in range(qs.shape[0]):
+            pin.forwardKinematics(model, data, qs[w])
+            for k, fid in enumerate(fids):
+                out[w, k] = pin.updateFramePlacement(model, data, fid).translation
+        return out
+
+    def __repr__(self) -> str:
+        return (f"RobotModel({self.name!r}, nq={self.model.nq}, geometries="
+                f"{self.collision_model.ngeoms}, self_pairs={len(self.collision_model.collisionPairs)}, "
+                f"sensors={list(self.sensor_names)})")
+
+
+def load_robot(spec: str | Path = "ur5_fivefinger") -> RobotModel:
+    """Load a robot description: a bundled name (``robots/<spec>.yaml``) or a path to a YAML."""
+    p = Path(spec)
+    if p.suffix in (".yaml", ".yml") or p.is_absolute() or len(p.parts) > 1:
+        path = p
+    else:
+        path = ROBOTS_DIR / f"{spec}.yaml"
+    if not path.is_file():
+        raise ModelError(f"robot description not found: {spec} (looked at {path})")
+    return RobotModel(path.resolve())

@@ -1,0 +1,1 @@
+"""Planning with OMPL: the problem, the SpaceInformation, the objective c2-bar of Eq. 2 (``objective``, compiled ``kernels``), the roadmap sampler, OMPL's planners on a deadlock-free route (``planner``) and the cached-roadmap re-plan (``roadmap``)."""

@@ -1,0 +1,280 @@
+"""Planning with OMPL's own planners on a route that cannot deadlock.
+
+**PRM and PRM\\*.** In ompl 2.0.1 ``PRM::solve`` starts a C++ thread (``checkForSolution``) that
+calls the objective; with a Python objective that thread needs the GIL, which the calling thread
+holds while it waits for it: ``solve(t)`` hangs (measured 30 of 30 runs,
+``shared/notes/ompl_python_pitfalls.md``). We therefore never let that thread do any work:
+
+1. ``solve(0.0)`` once, before construction: PRM adds the root and goal milestones on the calling
+   thread; the solution thread sees an expired termination condition and exits at once.
+2. Grow the roadmap on the calling thread with PRM's own single-threaded ``growRoadmap`` /
+   ``expandRoadmap`` (2:1, as ``constructRoadmap`` does), stopped by a milestone count and/or a
+   time budget through a termination condition evaluated on the calling thread.
+3. ``solve(0.0)`` again: the solution thread exits at once and PRM answers the query on the
+   calling thread with its own A\\* (``constructApproximateSolution``), guided by the objective's
+   admissible ``motionCostHeuristic``; a path ending at the goal with difference 0 is exact.
+
+Adding root and goal first means the roadmap after n2 > n1 milestones contains the one after n1
+(same seed), so PRM\\*'s cost cannot increase with the budget. Growth and expansion alternate by
+milestone counts, not by wall-clock slices, so a ``max_milestones`` run is repeatable bit for bit.
+
+**Other planners** (RRT\\*, Informed RRT\\*, SORRT\\*, BIT\\*, FMT\\*, BFMT\\*, RRT, RRTConnect ...) run
+their ordinary ``solve`` on the calling thread; they have no helper thread calling Python.
+
+Planner settings come as a MoveIt-like spec (``type: geometric::PRMstar`` plus flat parameters),
+mapped to the planners' explicit setters (``params()`` is not bound in ompl 2.0.1).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+
+from .. import validate
+from ..errors import ConfigError
+
+#: Planners the entry point accepts (``geometric::<name>``); PRM-family use the safe route.
+PLANNER_TYPES: tuple[str, ...] = (
+    "PRM",
+    "PRMstar",
+    "RRTstar",
+    "InformedRRTstar",
+    "SORRTstar",
+    "BITstar",
+    "FMT",
+    "BFMT",
+    "RRT",
+    "RRTConnect",
+)
+ROADMAP_PLANNERS = ("PRM", "PRMstar")
+_NOT_PARAMETERS = {"setup", "setDefaultConnectionStrategy", "setProjectionEvaluator", "setName"}
+#: Milestones grown per growth slice (expansion slices are half of it), as PRM's 2:1 ratio.
+GROW_CHUNK = 64
+#: Termination checks (about one per sampling attempt) after which a growth slice ends.
+SLICE_CHECKS = 4000
+
+
+def _snake(name: str) -> str:
+    return re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower()
+
+
+def planner_parameters(type_name: str) -> dict[str, str]:
+    """Flat parameter names of a planner -> the OMPL setter they map to (``range`` -> setRange)."""
+    cls = getattr(og, type_name)
+    return {
+        _snake(m[3:]): m
+        for m in dir(cls)
+        if m.startswith("set") and m not in _NOT_PARAMETERS and callable(getattr(cls, m))
+    }
+
+
+def _check_positive(key: str, value: Any, what: str, upper: float = math.inf) -> None:
+    """``value`` must be a finite real number in (0, upper]; else a ConfigError naming ``key``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or not 0 < value <= upper:
+        raise ConfigError(key, f"must be {what}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """A MoveIt-like planner spec (config section ``planner``).
+
+    ``type``: ``geometric::<name>`` with name in :data:`PLANNER_TYPES`. ``time`` [s]: budget.
+    ``max_milestones``: PRM/PRM* stop growing the roadmap at this many milestones (the repeatable
+    budget). ``collision_step`` [rad]: the largest joint step between collision checks along a
+    motion (OMPL's validity checking resolution). ``max_edge`` [rad]: the longest motion (joint
+    distance) the roadmap may connect -- the paper's "neighbouring nodes within a given
+    threshold"; ``None``: no limit. ``bounds_margin`` [rad]: sample the roadmap only in the box
+    spanned by root and goal, widened by this margin (``None``: the whole joint range). ``simplify``: OMPL path simplification after planning (off by default: shortcutting
+    would erase the exploratory sweep). ``params``: flat planner parameters.
+    """
+
+    type: str = "geometric::PRMstar"
+    time: float = 5.0
+    max_milestones: int | None = None
+    simplify: bool = False
+    params: Mapping[str, Any] = field(default_factory=dict)
+    collision_step: float = 0.03
+    max_edge: float | None = None
+    bounds_margin: float | None = None
+
+    def __post_init__(self) -> None:
+        name = self.name
+        if name not in PLANNER_TYPES:
+            valid = ", ".join(f"geometric::{p}" for p in PLANNER_TYPES)
+            raise ConfigError("planner.type", f"unknown planner {self.type!r}; valid: {valid}")
+        _check_positive("planner.time", self.time, "a positive number of seconds")
+        if self.max_milestones is not None:
+            validate.integer("planner.max_milestones", self.max_milestones, lo=1)
+        _check_positive("planner.collision_step", self.collision_step, "a joint step in (0, 0.5] rad", upper=0.5)
+        if self.max_edge is not None:
+            _check_positive("planner.max_edge", self.max_edge, "a positive joint distance [rad] or null")
+        if self.bounds_margin is not None:
+            _check_positive("planner.bounds_margin", self.bounds_margin, "a positive joint margin [rad] or null")
+        if not isinstance(self.simplify, bool):
+            raise ConfigError("planner.simplify", f"must be true or false, got {self.simplify!r}")
+        valid_params = planner_parameters(name)
+        for key, value in dict(self.params).items():
+            if key not in valid_params:
+                raise ConfigError(
+                    f"planner.{key}",
+                    f"unknown parameter for {name}; valid: {', '.join(sorted(valid_params))}",
+                )
+            if not isinstance(value, (bool, int, float)) or (
+                isinstance(value, float) and not math.isfinite(value)
+            ):
+                raise ConfigError(f"planner.{key}", f"must be a finite number or boolean, got {value!r}")
+        object.__setattr__(self, "params", dict(self.params))
+
+    @property
+    def name(self) -> str:
+        return self.type.split("::", 1)[1] if self.type.startswith("geometric::") else self.type
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """What a planning query returned.
+
+    ``path`` (N, n_arm): the planner's waypoints (roadmap vertices for PRM), root first. ``status``
+    is ``exact`` (ends at the goal), ``approximate`` (ends elsewhere) or ``failed`` (no path).
+    """
+
+    status: str
+    path: np.ndarray
+    cost: float
+    planning_time: float
+    milestones: int
+    edges: int
+    planner: str
+    objective: str
+    ompl_status: str
+
+
+def make_planner(si: ob.SpaceInformation, spec: PlannerSpec):
+    """An OMPL planner of ``spec.type`` with ``spec.params`` applied through its setters."""
+    planner = getattr(og, spec.name)(si)
+    setters = planner_parameters(spec.name)
+    for key, value in spec.params.items():
+        try:
+            getattr(planner, setters[key])(value)
+        except TypeError as exc:
+            raise ConfigError(f"planner.{key}", f"rejected by {spec.name}: {exc}") from None
+    return planner
+
+
+class RoadmapSession:
+    """A PRM/PRM* roadmap that can be grown, queried and re-queried (anytime, re-planning).
+
+    All work happens on the calling thread (see the module docstring).
+    """
+
+    def __init__(self, si: ob.SpaceInformation, pdef: ob.ProblemDefinition, spec: PlannerSpec) -> None:
+        if spec.name not in ROADMAP_PLANNERS:
+            raise ConfigError("planner.type", f"{spec.type} is not a roadmap planner")
+        self.si, self.pdef, self.spec = si, pdef, spec
+        self.planner = make_planner(si, spec)
+        self.planner.setProblemDefinition(pdef)
+        self.planner.setup()
+        self.build_time = 0.0
+        self._grow = True
+        self.planner.solve(0.0)  # adds root and goal milestones on this thread; finds nothing yet
+
+    def grow(self, max_milestones: int | None, seconds: float) -> None:
+        """Add milestones until ``max_milestones`` or ``seconds`` have passed, PRM's 2:1 ratio."""
+        planner = self.planner
+        deadline = time.perf_counter() + seconds
+        t0 = time.perf_counter()
+        cap = max_milestones if max_milestones is not None else 2**62
+        while planner.milestoneCount() < cap and time.perf_counter() < deadline:
+            chunk = GROW_CHUNK if self._grow else GROW_CHUNK // 2
+            target = min(cap, planner.milestoneCount() + chunk)
+            # A slice also ends after a fixed number of termination checks (one per attempt), so
+            # an expansion that cannot add milestones (every bounce motion rejected) cannot stall,
+            # and the sequence of slices stays independent of the clock.
+            checks = [0]
+
+            def done() -> bool:
+                checks[0] += 1
+                return (
+                    planner.milestoneCount() >= target
+                    or checks[0] > SLICE_CHECKS
+                    or time.perf_counter() >= deadline
+                )
+
+            ptc = ob.PlannerTerminationCondition(done)
+            if self._grow:
+                planner.growRoadmapPtc(ptc)
+            else:
+                planner.expandRoadmapPtc(ptc)
+            self._grow = not self._grow
+        self.build_time += time.perf_counter() - t0
+
+    def query(self) -> tuple[str, og.PathGeometric | None, str]:
+        """PRM's own A* over the current roadmap: (status, path, OMPL status text)."""
+        self.pdef.clearSolutionPaths()
+        status = self.planner.solve(0.0)
+        text = str(status)
+        if not self.pdef.hasSolution():
+            return "failed", None, text
+        path = self.pdef.getSolutionPath()
+        exact = self.pdef.hasExactSolution() or self.pdef.getSolutionDifference() <= 1e-12
+        return ("exact" if exact else "approximate"), path, text
+
+
+def path_to_array(path: og.PathGeometric, n: int) -> np.ndarray:
+    return np.array([[path.getState(i)[j] for j in range(n)] for i in range(path.getStateCount())])
+
+
+def solve(
+    si: ob.SpaceInformation,
+    pdef: ob.ProblemDefinition,
+    spec: PlannerSpec,
+    objective_name: str,
+) -> PlanResult:
+    """Run ``spec`` on ``pdef`` (objective already set) and return the path; never hangs."""
+    n = si.getStateDimension()
+    obj = pdef.getOptimizationObjective()
+    t0 = time.perf_counter()
+    if spec.name in ROADMAP_PLANNERS:
+        session = RoadmapSession(si, pdef, spec)
+        session.grow(spec.max_milestones, spec.time)
+        status, path, text = session.query()
+        planner = session.planner
+        milestones, edges = planner.milestoneCount(), planner.edgeCount()
+    else:
+        planner = make_planner(si, spec)
+        planner.setProblemDefinition(pdef)
+        planner.setup()
+        result = planner.solve(ob.timedPlannerTerminationCondition(spec.time))
+        text = str(result)
+        if pdef.hasSolution():
+            path = pdef.getSolutionPath()
+            status = "exact" if pdef.hasExactSolution() else "approximate"
+        else:
+            path, status = None, "failed"
+        pd = ob.PlannerData(si)
+        planner.getPlannerData(pd)
+        milestones, edges = pd.numVertices(), pd.numEdges()
+    if path is not None and spec.simplify:
+        og.PathSimplifier(si, pdef.getGoal(), obj).simplify(path, 1.0)
+    elapsed = time.perf_counter() - t0
+    if path is None:
+        return PlanResult("failed", np.zeros((0, n)), math.inf, elapsed, milestones, edges, spec.name, objective_name, text)
+    return PlanResult(
+        status,
+        path_to_array(path, n),
+        float(path.cost(obj).value()),
+        elapsed,
+        int(milestones),
+        int(edges),
+        spec.name,
+        objective_name,
+        text,
+    )

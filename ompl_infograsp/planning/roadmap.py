@@ -1,0 +1,280 @@
+"""Re-planning on a cached roadmap: a belief update never rebuilds the collision-checked graph.
+
+OMPL 2.0.1's Python bindings do not bind PRM's ``PlannerData`` constructor, so a PRM cannot be
+re-seeded with an old graph. Instead :class:`Roadmap` keeps, from the first build
+(``planner.getPlannerData``):
+
+* the vertices (V, n) and the undirected, collision-checked edges (E, 2);
+* per vertex: the palm placement (FK) and ``d_cfg`` (belief-independent);
+* per edge: the palm placements of its waypoints (``objective.waypoints``, i.e. the FK of every
+  ``edge_step`` point), ``d_bound`` and the joint-space length (belief-independent).
+
+:meth:`Roadmap.query` then recomputes only what depends on the belief and the goal -- ``J`` per
+edge (numpy over the cached palm placements, broad phase first) and ``d_Q`` per vertex -- and
+searches the graph with Dijkstra (``heapq``). The new root and goal are joined to their
+``connect_k`` nearest vertices by edges checked at ``check_step`` against the *current* checker.
+
+**Collision checking after the belief moved p^1.** The roadmap's edges were checked with the
+object at the first p^1. Robot-self and table collisions do not change; only the (assumed)
+object moved. The edges of a found path are therefore re-validated lazily (LazyPRM style) at
+``check_step`` joint resolution against a checker with the object at the new p^1; an invalid
+edge is removed for this query and the search is repeated. Edges that were rejected at the first
+build because of the old p^1 are not recovered (conservative, the graph only loses edges).
+
+The edge weights are exactly those of :class:`~ompl_infograsp.planning.objective.InformationGainObjective`
+(``information`` / ``nominal``: the symmetric trapezoidal c2-bar) or the joint-space length
+(``path_length``), so the reported cost equals the objective's own cost of the path.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from ompl import base as ob
+
+from .. import validate
+from ..model.collision import CollisionChecker
+from ..geometry.metrics import GoalDistance, hand_travel, joint_limit_penalty, rotation_angle
+from .objective import InformationGainObjective, ObjectiveWeights
+from .problem import PlanningProblem
+
+__all__ = ["ReplanOptions", "Roadmap", "ReplanResult", "dense_path", "motion_valid"]
+
+
+@dataclass(frozen=True)
+class ReplanOptions:
+    """Options of a roadmap re-plan (config section ``replan``; ``max_edge`` comes from the planner).
+
+    connect_k: nearest roadmap vertices the new root / goal are joined to (collision-checked).
+    check_step: [rad] largest joint step at which edges are collision-checked (fine resolution).
+    max_lazy_rounds: searches allowed while invalid edges are being removed.
+    max_edge: [rad] the roadmap's neighbour threshold (``planner.max_edge``): root and goal are
+        joined only to vertices (and to each other) within it, as the roadmap's own edges are.
+    """
+
+    connect_k: int = 12
+    check_step: float = 0.01
+    max_lazy_rounds: int = 200
+    max_edge: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "connect_k", validate.integer("replan.connect_k", self.connect_k, lo=1, hi=10_000))
+        object.__setattr__(self, "check_step", validate.number("replan.check_step", self.check_step, lo=0.0, lo_open=True))
+        object.__setattr__(self, "max_lazy_rounds",
+                           validate.integer("replan.max_lazy_rounds", self.max_lazy_rounds, lo=1, hi=1_000_000))
+        if self.max_edge is not None:
+            object.__setattr__(self, "max_edge", validate.number("planner.max_edge", self.max_edge, lo=0.0, lo_open=True))
+
+
+@dataclass(frozen=True)
+class ReplanResult:
+    """A path found on the cached roadmap: status ``exact`` or ``failed``; cost under the
+    objective; ``seconds`` of wall time; ``lazy_rejected`` roadmap edges found invalid."""
+
+    status: str
+    path: np.ndarray
+    cost: float
+    seconds: float
+    lazy_rejected: int
+    edge_costs: np.ndarray
+
+
+def dense_path(path: np.ndarray, step: float) -> np.ndarray:
+    """``path`` (N, n) interpolated so that no joint moves more than ``step`` between points."""
+    if len(path) < 2:
+        return np.asarray(path, dtype=float).copy()
+    out = [path[:1]]
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(1, int(math.ceil(float(np.max(np.abs(b - a))) / step)))
+        out.append(a + np.linspace(0.0, 1.0, n + 1)[1:, None] * (b - a))
+    return np.concatenate(out)
+
+
+def motion_valid(checker: CollisionChecker, a: np.ndarray, b: np.ndarray, step: float) -> bool:
+    """The straight joint motion a -> b is valid at every ``step`` point (ends included)."""
+    for q in dense_path(np.stack([a, b]), step):
+        if not checker.is_valid_arm(q):
+            return False
+    return True
+
+
+class Roadmap:
+    """A collision-checked roadmap with cached FK, re-weighted per belief (module docstring)."""
+
+    def __init__(self, vertices: np.ndarray, edges: np.ndarray, hand, weights: ObjectiveWeights,
+                 lower: np.ndarray, upper: np.ndarray) -> None:
+        self.vertices = np.asarray(vertices, dtype=float)
+        self.edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+        self.hand = hand
+        self.weights = w = weights
+        self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
+        t0 = time.perf_counter()
+        self.v_pos, self.v_rot = hand.palm_batch(self.vertices)
+        self.v_cfg = np.array([joint_limit_penalty(q, self.lower, self.upper, w.cfg_margin)
+                               for q in self.vertices])
+        pos_chunks, rot_chunks, offsets, travel = [], [], [0], []
+        for a, b in self.edges:
+            qs = self._waypoints(self.vertices[a], self.vertices[b])
+            p, r = hand.palm_batch(qs)
+            pos_chunks.append(p)
+            rot_chunks.append(r)
+            offsets.append(offsets[-1] + len(qs))
+            travel.append(hand_travel(p, r, w.rotation_weight))
+        self.e_pos = np.concatenate(pos_chunks) if pos_chunks else np.zeros((0, 3))
+        self.e_rot = np.concatenate(rot_chunks) if rot_chunks else np.zeros((0, 3, 3))
+        self.e_off = np.asarray(offsets, dtype=np.int64)
+        qa, qb = self.vertices[self.edges[:, 0]], self.vertices[self.edges[:, 1]]
+        self.e_len = np.linalg.norm(qb - qa, axis=1)
+        self.e_bound = np.asarray(travel) + w.joint_weight * self.e_len  # d_bound, as metrics.d_bound
+        self.cache_seconds = time.perf_counter() - t0
+        self.build_seconds = 0.0
+
+    # -- construction --------------------------------------------------------------------------
+    @classmethod
+    def from_planner(cls, planner, si: ob.SpaceInformation, hand, weights: ObjectiveWeights,
+                     lower: np.ndarray, upper: np.ndarray) -> "Roadmap":
+        """The vertices and undirected edges of an OMPL planner's graph (``getPlannerData``)."""
+        pd = ob.PlannerData(si)
+        planner.getPlannerData(pd)
+        n = si.getStateDimension()
+        nv = pd.numVertices()
+        verts = np.array([[pd.getVertex(i).getState()[j] for j in range(n)] for i in range(nv)])
+        edges = {(min(i, j), max(i, j)) for i in range(nv) for j in pd.getEdges(i) if i != j}
+        return cls(verts, np.array(sorted(edges), dtype=np.int64).reshape(-1, 2), hand, weights,
+                   lower, upper)
+
+    def _waypoints(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        steps = max(1, int(math.ceil(float(np.max(np.abs(b - a))) / self.weights.edge_step)))
+        return a + np.linspace(0.0, 1.0, steps + 1)[:, None] * (b - a)
+
+    # -- belief-dependent weights ---------------------------------------------------------------
+    def edge_J(self, objective: InformationGainObjective) -> np.ndarray:
+        """J per roadmap edge under ``objective``'s belief (1 where nothing can be touched)."""
+        e = len(self.edges)
+        J = np.ones(e)
+        if not objective.information or len(objective._translations) < 2 or e == 0:
+            return J
+        # broad phase per waypoint, then per edge (the objective's own criterion)
+        near_wp = objective.palm_in_reach(self.e_pos)
+        is_cand = np.add.reduceat(near_wp.astype(np.int64), self.e_off[:-1]) > 0
+        cand = np.flatnonzero(is_cand)
+        if len(cand):
+            lengths = np.diff(self.e_off)
+            rows = np.repeat(is_cand, lengths)
+            offsets = np.concatenate([[0], np.cumsum(lengths[cand])])
+            J[cand] = objective.information_factors(self.e_pos[rows], self.e_rot[rows], offsets)
+        return J
+
+    def vertex_dq(self, goal: GoalDistance, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
+        """d_Q of palm placements (vectorised :class:`GoalDistance`)."""
+        ang = rotation_angle(rot, goal.goal_rotation[None])
+        return goal.position_part(pos) + goal.rotation_weight * ang
+
+    # -- query ------------------------------------------------------------------------------------
+    def query(self, objective_name: str, problem: PlanningProblem, objective: InformationGainObjective | None,
+              checker: CollisionChecker, options: ReplanOptions = ReplanOptions()) -> ReplanResult:
+        """Shortest root -> goal path under ``objective_name`` on the cached roadmap.
+
+        ``objective``: the :class:`InformationGainObjective` of ``problem`` (information or
+        nominal); None for ``path_length``. ``checker``: the collision checker of the current
+        scene (object at the current p^1), for the root/goal connections and lazy re-validation.
+        """
+        t0 = time.perf_counter()
+        w = self.weights
+        V, n = len(self.vertices), self.vertices.shape[1]
+        root, goal = np.asarray(problem.q_root, float), np.asarray(problem.q_goal, float)
+        iroot, igoal = V, V + 1
+        allv = np.vstack([self.vertices, root, goal])
+        # vertex terms
+        if objective is not None:
+            rp, rr, _, _ = objective.node(root)
+            gp, gr, _, _ = objective.node(goal)
+            pos = np.vstack([self.v_pos, rp[None], gp[None]])
+            rot = np.concatenate([self.v_rot, rr[None], gr[None]])
+            dq = self.vertex_dq(objective.goal_distance, pos, rot)
+            dq[iroot] = objective.node(root)[2]
+            dq[igoal] = objective.node(goal)[2]
+            cfg = np.concatenate([self.v_cfg, [objective.node(root)[3], objective.node(goal)[3]]])
+            J = self.edge_J(objective)
+            jeff = w.j_floor + (1.0 - w.j_floor) * J if objective.information else np.ones_like(J)
+            a, b = self.edges[:, 0], self.edges[:, 1]
+            wts = w.delta * jeff * self.e_bound + 0.5 * w.beta * (dq[a] + dq[b]) + 0.5 * w.gamma * (cfg[a] + cfg[b])
+        else:
+            wts = self.e_len.copy()
+        adj: list[dict[int, float]] = [dict() for _ in range(V + 2)]
+        for (a, b), c in zip(self.edges, wts):
+            adj[a][b] = c
+            adj[b][a] = c
+        checked: set[tuple[int, int]] = set()
+        # connect root and goal (collision-checked now, against the current checker)
+
+        def edge_cost(qa: np.ndarray, qb: np.ndarray) -> float:
+            if objective is None:
+                return float(np.linalg.norm(qb - qa))
+            return objective.edge_cost(qa, qb)
+
+        reach = math.inf if options.max_edge is None else options.max_edge
+        for iv, q in ((iroot, root), (igoal, goal)):
+            d = np.linalg.norm(self.vertices - q, axis=1)
+            for j in np.argsort(d)[: options.connect_k]:
+                if d[j] <= reach and motion_valid(checker, q, self.vertices[j], options.check_step):
+                    c = edge_cost(q, self.vertices[j]) if iv == iroot else edge_cost(self.vertices[j], q)
+                    adj[iv][int(j)] = c
+                    adj[int(j)][iv] = c
+        if np.linalg.norm(goal - root) <= reach and motion_valid(checker, root, goal, options.check_step):
+            c = edge_cost(root, goal)
+            adj[iroot][igoal] = c
+            adj[igoal][iroot] = c
+        for iv in (iroot, igoal):
+            for j in adj[iv]:
+                checked.add((min(iv, j), max(iv, j)))
+        rejected = 0
+        for _ in range(options.max_lazy_rounds):
+            seq = _dijkstra(adj, iroot, igoal)
+            if seq is None:
+                break
+            bad = False
+            for u, v in zip(seq[:-1], seq[1:]):
+                key = (min(u, v), max(u, v))
+                if key in checked:
+                    continue
+                checked.add(key)
+                if not motion_valid(checker, allv[u], allv[v], options.check_step):
+                    adj[u].pop(v, None)
+                    adj[v].pop(u, None)
+                    rejected += 1
+                    bad = True
+                    break
+            if not bad:
+                path = allv[seq]
+                costs = np.array([adj[u][v] for u, v in zip(seq[:-1], seq[1:])])
+                return ReplanResult("exact", path, float(costs.sum()), time.perf_counter() - t0, rejected, costs)
+        return ReplanResult("failed", np.zeros((0, n)), math.inf, time.perf_counter() - t0, rejected, np.zeros(0))
+
+
+def _dijkstra(adj: list[dict[int, float]], s: int, g: int) -> list[int] | None:
+    dist = {s: 0.0}
+    prev: dict[int, int] = {}
+    heap = [(0.0, s)]
+    done: set[int] = set()
+    while heap:
+        d, u = heapq.heappop(heap)
+        if u in done:
+            continue
+        if u == g:
+            seq = [g]
+            while seq[-1] != s:
+                seq.append(prev[seq[-1]])
+            return seq[::-1]
+        done.add(u)
+        for v, c in adj[u].items():
+            nd = d + c
+            if nd < dist.get(v, math.inf):
+                dist[v] = nd
+                prev[v] = u
+                heapq.heappush(heap, (nd, v))
+    return None

@@ -1,0 +1,342 @@
+"""The YAML run config: parsed, validated and turned into the modules' own option objects.
+
+Structure (unknown keys, types, missing sections) is checked here; value constraints are checked
+by the option dataclasses themselves (``BeliefOptions``, ``ObservationModel``,
+``ObjectiveWeights``, ``PlannerSpec``, ``GraspOptions``), whose ``ConfigError`` keys are the same
+dotted config keys. Every key is documented in the README ("Configuration").
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from ..belief.particles import BeliefOptions
+from .. import validate
+from ..errors import ConfigError
+from ..belief.filter import FilterOptions
+from ..grasp.pregrasp import GraspOptions
+from ..grasp.quality import GraspCriterion
+from ..planning.objective import OBJECTIVE_NAMES, ObjectiveWeights
+from ..belief.observation import ObservationModel
+from ..planning.planner import PLANNER_TYPES, PlannerSpec, planner_parameters
+from ..planning.roadmap import ReplanOptions
+from ..planning.sampler import SamplerOptions
+from ..model.scene import Box, Cylinder, Scene, pose_from_xyz_rpy
+from .trial_options import TrialOptions
+
+SECTIONS = ("name", "seed", "robot", "scene", "belief", "observation", "objective", "planner", "sampler", "grasp",
+            "trials", "replan", "filter", "grasp_quality", "output")
+#: ReplanOptions fields set from the config's ``replan`` section (``max_edge`` is the planner's).
+REPLAN_KEYS = ("connect_k", "check_step", "max_lazy_rounds")
+
+
+# -- small typed readers ---------------------------------------------------------------------
+def _mapping(raw: Any, key: str, allowed: tuple[str, ...]) -> dict[str, Any]:
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        raise ConfigError(key, f"must be a mapping, got {type(raw).__name__}")
+    for k in raw:
+        if k not in allowed:
+            raise ConfigError(f"{key}.{k}" if key else str(k), f"unknown key; valid: {', '.join(allowed)}")
+    return raw
+
+
+# -- sections ----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RobotSection:
+    """``robot``: which description (bundled name or path) and an optional arm start [rad]."""
+
+    description: str = "ur5_fivefinger"
+    start: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True)
+class SceneSection:
+    """``scene``: table box and the object (cylinder) at its most likely pose."""
+
+    table_size: tuple[float, float, float] = (1.0, 1.2, 0.05)
+    table_position: tuple[float, float, float] = (0.7, 0.0, -0.025)
+    object_shape: str = "cylinder"
+    object_radius: float = 0.04
+    object_height: float = 0.2
+    object_position: tuple[float, float, float] = (0.5, 0.1, 0.1)
+    object_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def build(self) -> Scene:
+        if self.object_shape != "cylinder":
+            raise ConfigError("scene.object.shape", f"unknown shape {self.object_shape!r}; valid: cylinder")
+        try:
+            table = Box(self.table_size)
+        except ConfigError as e:
+            raise ConfigError("scene.table.size", e.problem) from None
+        try:
+            obj = Cylinder(self.object_radius, self.object_height)
+        except ConfigError as e:
+            raise ConfigError(f"scene.object.{e.key.split('.')[-1]}", e.problem) from None
+        return Scene(
+            table,
+            pin.SE3(np.eye(3), np.array(self.table_position)),
+            obj,
+            pose_from_xyz_rpy(self.object_position, self.object_rpy),
+        )
+
+
+@dataclass(frozen=True)
+class OutputSection:
+    """``output``: the folder and which pictures to make."""
+
+    dir: str = "out/default"
+    figure: bool = True
+    html: bool = True
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """A validated run: every section as the option object its module takes."""
+
+    name: str = "default"
+    seed: int = 1
+    robot: RobotSection = field(default_factory=RobotSection)
+    scene: SceneSection = field(default_factory=SceneSection)
+    belief: BeliefOptions = field(default_factory=BeliefOptions)
+    observation: ObservationModel = field(default_factory=ObservationModel)
+    objective: str = "information"
+    weights: ObjectiveWeights = field(default_factory=ObjectiveWeights)
+    planner: PlannerSpec = field(default_factory=lambda: PlannerSpec(max_milestones=1000))
+    sampler: SamplerOptions = field(default_factory=SamplerOptions)
+    grasp: GraspOptions = field(default_factory=GraspOptions)
+    trials: TrialOptions = field(default_factory=TrialOptions)
+    replan: ReplanOptions = field(default_factory=ReplanOptions)
+    filter: FilterOptions = field(default_factory=FilterOptions)
+    grasp_quality: GraspCriterion = field(default_factory=GraspCriterion)
+    output: OutputSection = field(default_factory=OutputSection)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The validated config, defaults filled in, in the YAML's own shape (for result.json)."""
+        s = self.scene
+        return {
+            "name": self.name,
+            "seed": self.seed,
+            "robot": {"description": self.robot.description, "start": list(self.robot.start) if self.robot.start else None},
+            "scene": {
+                "table": {"size": list(s.table_size), "position": list(s.table_position)},
+                "object": {
+                    "shape": s.object_shape,
+                    "radius": s.object_radius,
+                    "height": s.object_height,
+                    "position": list(s.object_position),
+                    "rpy": list(s.object_rpy),
+                },
+            },
+            "belief": {
+                "k": self.belief.k,
+                "std": list(self.belief.std),
+                "axes_yaw": self.belief.axes_yaw,
+                "yaw_std": self.belief.yaw_std,
+            },
+            "observation": {
+                "eta": self.observation.eta,
+                "lambda": self.observation.lam,
+                "d_max": self.observation.d_max,
+                "noise_std": self.observation.noise_std,
+            },
+            "objective": {"name": self.objective, **self.weights.as_dict()},
+            "planner": {
+                "type": self.planner.type,
+                "time": self.planner.time,
+                "max_milestones": self.planner.max_milestones,
+                "simplify": self.planner.simplify,
+                "collision_step": self.planner.collision_step,
+                "max_edge": self.planner.max_edge,
+                "bounds_margin": self.planner.bounds_margin,
+                **self.planner.params,
+            },
+            "sampler": dataclass_dict(self.sampler),
+            "grasp": dataclass_dict(self.grasp),
+            "trials": dataclass_dict(self.trials),
+            "replan": {k: getattr(self.replan, k) for k in REPLAN_KEYS},
+            "filter": dataclass_dict(self.filter),
+            "grasp_quality": dataclass_dict(self.grasp_quality),
+            "output": {"dir": self.output.dir, "figure": self.output.figure, "html": self.output.html},
+        }
+
+
+def dataclass_dict(obj: Any) -> dict[str, Any]:
+    """A dataclass's fields as JSON-ready values (tuples and numpy arrays become lists)."""
+    out = {}
+    for f in fields(obj):
+        v = getattr(obj, f.name)
+        out[f.name] = v.tolist() if isinstance(v, np.ndarray) else list(v) if isinstance(v, tuple) else v
+    return out
+
+
+def _options(cls: type, raw: dict[str, Any], key: str, rename: dict[str, str] | None = None) -> Any:
+    """Build an option dataclass from a mapping, rejecting keys it does not have."""
+    rename = rename or {}
+    names = tuple(rename.get(f.name, f.name) for f in fields(cls))
+    _mapping(raw, key, names)
+    inverse = {v: k for k, v in rename.items()}
+    kwargs = {inverse.get(k, k): (tuple(v) if isinstance(v, list) else v) for k, v in raw.items()}
+    try:
+        return cls(**kwargs)
+    except TypeError as exc:  # a dataclass check on a wrong type that slipped through
+        raise ConfigError(key, str(exc)) from None
+
+
+def parse_config(raw: Any) -> RunConfig:
+    """Validate a loaded YAML document; raise ``ConfigError`` naming the first bad key."""
+    raw = _mapping(raw, "", SECTIONS)
+    name = validate.string("name", raw.get("name", "default"))
+    if any(not c.isprintable() for c in name):
+        raise ConfigError("name", f"must be a one-line printable label, got {name!r}")
+    seed = validate.integer("seed", raw.get("seed", 1), lo=0, hi=2**32 - 1)
+
+    r = _mapping(raw.get("robot"), "robot", ("description", "start"))
+    robot = RobotSection(
+        description=validate.string("robot.description", r.get("description", "ur5_fivefinger")),
+        start=validate.vector("robot.start", r["start"], 6) if r.get("start") is not None else None,
+    )
+
+    sc = _mapping(raw.get("scene"), "scene", ("table", "object"))
+    t = _mapping(sc.get("table"), "scene.table", ("size", "position"))
+    o = _mapping(sc.get("object"), "scene.object", ("shape", "radius", "height", "position", "rpy"))
+    d = SceneSection()
+    scene = SceneSection(
+        table_size=validate.vector("scene.table.size", t.get("size", list(d.table_size)), 3),
+        table_position=validate.vector("scene.table.position", t.get("position", list(d.table_position)), 3),
+        object_shape=validate.string("scene.object.shape", o.get("shape", d.object_shape)),
+        object_radius=validate.number("scene.object.radius", o.get("radius", d.object_radius)),
+        object_height=validate.number("scene.object.height", o.get("height", d.object_height)),
+        object_position=validate.vector("scene.object.position", o.get("position", list(d.object_position)), 3),
+        object_rpy=validate.vector("scene.object.rpy", o.get("rpy", list(d.object_rpy)), 3),
+    )
+    scene.build()  # value checks (positive sizes, known shape) with the scene's own rules
+
+    b = _mapping(raw.get("belief"), "belief", ("k", "std", "axes_yaw", "yaw_std"))
+    if "std" in b:
+        validate.vector("belief.std", b["std"], 3)
+    belief = _options(BeliefOptions, {**b, "seed": seed}, "belief")
+
+    observation = _options(ObservationModel, _mapping(raw.get("observation"), "observation", ("eta", "lambda", "d_max", "noise_std")), "observation", {"lam": "lambda"})
+
+    obj_raw = dict(_mapping(raw.get("objective"), "objective", ("name",) + tuple(f.name for f in fields(ObjectiveWeights))))
+    objective = obj_raw.pop("name", "information")
+    if objective not in OBJECTIVE_NAMES:
+        raise ConfigError("objective.name", f"unknown objective {objective!r}; valid: {', '.join(OBJECTIVE_NAMES)}")
+    weights = _options(ObjectiveWeights, obj_raw, "objective")
+
+    p_raw = raw.get("planner") or {}
+    if not isinstance(p_raw, dict):
+        raise ConfigError("planner", f"must be a mapping, got {type(p_raw).__name__}")
+    p_raw = dict(p_raw)
+    ptype = p_raw.pop("type", "geometric::PRMstar")
+    if not isinstance(ptype, str):
+        raise ConfigError("planner.type", f"must be a string like geometric::PRMstar, got {ptype!r}")
+    spec_kwargs = {k: p_raw.pop(k) for k in ("time", "max_milestones", "simplify", "collision_step", "max_edge", "bounds_margin") if k in p_raw}
+    if "max_milestones" not in spec_kwargs:
+        spec_kwargs["max_milestones"] = 1000
+    planner = PlannerSpec(type=ptype, params=p_raw, **spec_kwargs)
+
+    sampler = _options(SamplerOptions, _mapping(raw.get("sampler"), "sampler", tuple(f.name for f in fields(SamplerOptions))), "sampler")
+
+    grasp = _options(GraspOptions, _mapping(raw.get("grasp"), "grasp", tuple(f.name for f in fields(GraspOptions))), "grasp")
+
+    trials = _options(TrialOptions, _mapping(raw.get("trials"), "trials", tuple(f.name for f in fields(TrialOptions))), "trials")
+    replan = _options(ReplanOptions, _mapping(raw.get("replan"), "replan", REPLAN_KEYS), "replan")
+    filter_options = _options(FilterOptions, _mapping(raw.get("filter"), "filter", tuple(f.name for f in fields(FilterOptions))), "filter")
+    quality = _options(GraspCriterion, _mapping(raw.get("grasp_quality"), "grasp_quality",
+                                                tuple(f.name for f in fields(GraspCriterion))), "grasp_quality")
+
+    out = _mapping(raw.get("output"), "output", ("dir", "figure", "html"))
+    output = OutputSection(
+        dir=validate.string("output.dir", out.get("dir", "out/" + folder_name(name))),
+        figure=validate.boolean("output.figure", out.get("figure", True)),
+        html=validate.boolean("output.html", out.get("html", True)),
+    )
+    return RunConfig(name, seed, robot, scene, belief, observation, objective, weights, planner, sampler, grasp,
+                     trials, replan, filter_options, quality, output)
+
+
+def folder_name(name: str) -> str:
+    """The default output folder's name for the label ``name``: one path component, never ``..``
+    or hidden (``"../../tmp/x"`` -> ``"tmp_x"``), so ``out/<name>`` stays inside ``out/``."""
+    safe = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._")
+    return safe or "run"
+
+
+def apply_overrides(
+    raw: dict[str, Any],
+    seed: int | None = None,
+    planner: str | None = None,
+    objective: str | None = None,
+    time: float | None = None,
+    out: str | None = None,
+) -> dict[str, Any]:
+    """The command line's ``--seed/--planner/--objective/--time/--out`` applied to a raw config.
+
+    ``--planner NAME`` (``PRMstar`` or ``geometric::PRMstar``) keeps only the flat parameters
+    the new planner has.
+    """
+    raw = {k: (dict(v) if isinstance(v, dict) else v) for k, v in (raw or {}).items()}
+    if seed is not None:
+        raw["seed"] = seed
+    if planner is not None:
+        ptype = planner if planner.startswith("geometric::") else f"geometric::{planner}"
+        p = dict(raw.get("planner") or {})
+        p["type"] = ptype
+        name = ptype.split("::", 1)[1]
+        if name in PLANNER_TYPES:
+            valid = set(planner_parameters(name)) | {"type", "time", "max_milestones", "simplify", "collision_step", "max_edge", "bounds_margin"}
+            p = {k: v for k, v in p.items() if k in valid}
+        raw["planner"] = p
+    if objective is not None:
+        raw["objective"] = {**(raw.get("objective") or {}), "name": objective}
+    if time is not None:
+        raw["planner"] = {**(raw.get("planner") or {}), "time": time}
+    if out is not None:
+        raw["output"] = {**(raw.get("output") or {}), "dir": out}
+    return raw
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML config file; a missing file or bad YAML is a ConfigError naming it."""
+    p = Path(path)
+    if p.is_dir():
+        raise ConfigError("config", f"{p} is a folder, not a config file")
+    if not p.is_file():
+        raise ConfigError("config", f"file not found: {p}")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ConfigError("config", f"not a text (UTF-8) file: {p}") from None
+    except OSError as exc:
+        raise ConfigError("config", f"cannot read {p}: {exc.strerror}") from None
+    if "\x00" in text:
+        raise ConfigError("config", f"not a text file (NUL bytes): {p}")
+    try:
+        data = yaml.safe_load(text)
+    except RecursionError:
+        raise ConfigError("config", f"nested too deeply: {p}") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError("config", f"not valid YAML{where}: {p}") from None
+    if data is None:  # 0 bytes, or only comments: almost always the wrong file; `{}` means defaults
+        raise ConfigError("config", f"config file is empty: {p} (write {{}} to run every default)")
+    if not isinstance(data, dict):
+        raise ConfigError("config", f"must be a mapping of sections, got {type(data).__name__}")
+    return data
+
+
+def load_config(path: str | Path, **overrides: Any) -> RunConfig:
+    """Load, override (see :func:`apply_overrides`) and validate a run config."""
+    return parse_config(apply_overrides(load_yaml(path), **overrides))

@@ -1,0 +1,174 @@
+"""The output folder of a run: ``result.json`` (self-describing), ``trajectory.csv``, pictures.
+
+The whole folder is written into a temporary sibling and renamed into place at the end
+(:mod:`.outputs`), so a crash, an interrupt or a bad input never leaves a half-written folder
+(or one that claims success), and nothing the program did not write is replaced.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from .config import dataclass_dict
+from ..storage.folders import Claim, atomic_file, publish, staging
+from .pipeline import RunOutcome
+from ..model.robot import RobotModel
+
+SCHEMA = "ompl_infograsp/result/1"
+
+
+def _xyzquat(m: pin.SE3) -> list[float]:
+    return [float(v) for v in pin.SE3ToXYZQUAT(m)]
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def _primitive(geom: Any) -> dict[str, Any] | None:
+    g = geom.geometry
+    if isinstance(g, coal.Capsule):
+        return {"type": "capsule", "radius": float(g.radius), "length": float(2 * g.halfLength)}
+    if isinstance(g, coal.Cylinder):
+        return {"type": "cylinder", "radius": float(g.radius), "length": float(2 * g.halfLength)}
+    if isinstance(g, coal.Sphere):
+        return {"type": "sphere", "radius": float(g.radius)}
+    if isinstance(g, coal.Box):
+        return {"type": "box", "size": [float(2 * h) for h in g.halfSide]}
+    return None
+
+
+def geometry_along(robot: RobotModel, qs: np.ndarray) -> list[dict[str, Any]]:
+    """The robot's collision primitives and their world poses at each full configuration."""
+    model, gmodel = robot.model, robot.collision_model
+    data, gdata = model.createData(), pin.GeometryData(gmodel)
+    out = []
+    for go in gmodel.geometryObjects:
+        prim = _primitive(go)
+        if prim is not None:
+            out.append({"name": go.name, "link": model.frames[go.parentFrame].name, **prim, "poses": []})
+    for q in qs:
+        pin.updateGeometryPlacements(model, data, gmodel, gdata, q)
+        i = 0
+        for k, go in enumerate(gmodel.geometryObjects):
+            if _primitive(go) is not None:
+                out[i]["poses"].append(_xyzquat(gdata.oMg[k]))
+                i += 1
+    return out
+
+
+def result_dict(o: RunOutcome, model_files: dict[str, str]) -> dict[str, Any]:
+    """``result.json``'s content (see the README's "Outputs" for every key)."""
+    cfg, robot, plan = o.config, o.setup.robot, o.plan
+    ev = o.evaluation
+    dense_arm = ev.dense if ev is not None else np.zeros((0, 6))
+    path_q = np.array([robot.full_q(q, robot.q_hand_open) for q in dense_arm]) if len(dense_arm) else np.zeros((0, robot.model.nq))
+    grasp_q = np.asarray(o.closure.q) if o.closure is not None else None
+    display_q = np.vstack([path_q, grasp_q[None]]) if grasp_q is not None else path_q
+    sensor_pos = [robot.sensor_positions(q).tolist() for q in display_q]
+    palm_pos = [robot.frame_placement(q, robot.palm_frame).translation.tolist() for q in display_q]
+    scene = o.setup.scene
+    closure = dataclass_dict(o.closure) if o.closure is not None else None
+    return {
+        "schema": SCHEMA,
+        "status": plan.status,
+        "config": cfg.to_dict(),
+        "robot": {"name": robot.name, "files": model_files, "nq": int(robot.model.nq)},
+        "joint_names": [robot.model.names[j] for j in range(1, robot.model.njoints)],
+        "arm_joint_names": list(robot.arm_joint_names),
+        "path": {
+            "q": path_q.tolist(),
+            "milestones_arm": plan.path.tolist(),
+            "root_arm": o.q_root.tolist(),
+            "goal_arm": o.q_goal.tolist(),
+        },
+        "grasp": {"q": grasp_q.tolist() if grasp_q is not None else None, "closure": closure},
+        "planner": {
+            "type": cfg.planner.type,
+            "name": plan.planner,
+            "ompl_status": plan.ompl_status,
+            "milestones": plan.milestones,
+            "edges": plan.edges,
+            "time": cfg.planner.time,
+            "max_milestones": cfg.planner.max_milestones,
+        },
+        "objective": {
+            "name": cfg.objective,
+            "weights": cfg.weights.as_dict(),
+            "cost": _finite(plan.cost),
+            "terms": o.objective_terms,
+        },
+        "metrics": {
+            "particle_coverage": ev.coverage if ev else None,
+            "joint_path_length": ev.joint_length if ev else None,
+            "palm_path_length": ev.palm_length if ev else None,
+        },
+        "timing": o.timing,
+        "J_along_path": ev.J_edges.tolist() if ev else [],
+        "particles": o.belief.as_xyzquat().tolist(),
+        "particle_weights": o.belief.weights.tolist(),
+        "particles_touched": ev.touched.tolist() if ev else [],
+        "object": {
+            "shape": "cylinder",
+            "radius": scene.object_shape.radius,
+            "height": scene.object_shape.height,
+            "pose": _xyzquat(scene.object_pose),
+        },
+        "scene": {
+            "table": {
+                "size": list(scene.table_shape.size),
+                "position": scene.table_pose.translation.tolist(),
+            }
+        },
+        "observation": {
+            "eta": cfg.observation.eta,
+            "lambda": cfg.observation.lam,
+            "d_max": cfg.observation.d_max,
+            "noise_std": cfg.observation.noise_std,
+        },
+        "sensors": [{"name": s.name, "frame": s.frame, "radius": s.radius} for s in robot.sensors],
+        "sensor_positions": sensor_pos,
+        "palm_positions": palm_pos,
+        "grasp_candidates": [
+            {"q_arm": np.asarray(c.q_arm).tolist(), "approach_yaw": float(c.approach_yaw), "score": float(c.score)}
+            for c in o.grasp_candidates
+        ],
+        "geometry": geometry_along(robot, display_q),
+    }
+
+
+def write_trajectory_csv(path: Path, joint_names: list[str], qs: list[list[float]]) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["index", *joint_names])
+        for i, q in enumerate(qs):
+            w.writerow([i, *[f"{v:.9g}" for v in q]])
+
+
+def write_outputs(o: RunOutcome, target: Claim, model_files: dict[str, str]) -> dict[str, Any]:
+    """Write the run's folder into a temporary sibling, then put it in place (:mod:`.outputs`:
+    only a new or empty folder, or this program's own earlier result, is replaced).
+    Returns the result dict."""
+    from ..viz import render_figure, render_html
+
+    res = result_dict(o, model_files)
+    with staging(target) as tmp:
+        with atomic_file(tmp / "result.json") as f:
+            json.dump(res, f, indent=1)
+        qs = res["path"]["q"] + ([res["grasp"]["q"]] if res["grasp"]["q"] is not None else [])
+        write_trajectory_csv(tmp / "trajectory.csv", res["joint_names"], qs)
+        if res["status"] != "failed":
+            if o.config.output.figure:
+                render_figure(res, tmp / "figure.png")
+            if o.config.output.html:
+                render_html(res, tmp / "view.html")
+        publish(tmp, target)
+    return res
