@@ -29,7 +29,7 @@ from .scene import Scene
 
 
 class CollisionChecker:
-    """Validity of full (21,) and arm (6,) configurations: joint limits and collisions."""
+    """Validity of full (nq,) and arm (n_arm,) configurations: joint limits and collisions."""
 
     def __init__(self, robot: RobotModel, scene: Scene, include_object: bool = True) -> None:
         self.robot = robot
@@ -76,7 +76,8 @@ class CollisionChecker:
         idx = robot.arm_idx_q
         self._arm_slice = (slice(int(idx[0]), int(idx[-1]) + 1)
                            if np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))) else idx)
-        if not robot.within_limits(self._q):
+        hq = robot.hand_idx_q
+        if ((self._q[hq] < self._lower[hq]) | (self._q[hq] > self._upper[hq])).any():
             raise ModelError(f"{robot.name}: hand_open posture is outside the hand joint limits")
         bad = self.colliding_pairs(self._q, hand_only=True)
         if bad:

@@ -1,10 +1,13 @@
-"""RobotModel: the arm + hand pinocchio model (21 DOF), primitive collision geometry, SRDF-filtered
+"""RobotModel: the arm + hand pinocchio model (any number of joints), collision geometry, SRDF-filtered
 self-collision pairs, tactile sensors and the hand-open posture.
 
-Everything robot-specific comes from a description YAML (``robots/<spec>.yaml``): the arm URDF
-(kinematics only; its meshes are replaced by a collision overlay of coal primitives), the hand URDF
-and its overlay, the mount of the hand on the arm, the open-hand posture, the start configuration,
-the palm frame, the tactile sensors and an SRDF of disabled collision pairs.
+Everything robot-specific comes from a description YAML (``robots/<spec>.yaml``): the arm URDF,
+optionally a separate hand URDF and its mount on an arm frame (else one URDF holds both and
+``hand.joints`` names the hand's joints), per part either a collision overlay of coal primitives or
+(no overlay) the URDF's own collision geometry (meshes through coal), extra ``frames`` (a palm
+frame, sensor frames), the open (and closed) hand posture, the start configuration, the palm
+frame, the tactile sensors and an SRDF of disabled collision pairs. ``ompl-infograsp robot init``
+(:mod:`ompl_infograsp.robot_init`) writes such a description from URDFs alone.
 
 Collision overlay YAML (``geometries:`` list), one entry per primitive, in the named link's frame::
 
@@ -27,6 +30,7 @@ import yaml
 
 from .errors import ModelError
 from .paths import ROBOTS_DIR, resolve
+from .paths import example_robot_data_share as _share
 
 
 @dataclass(frozen=True)
@@ -106,21 +110,54 @@ class RobotModel:
                 raise ModelError(f"{spec_path}: missing {where}{key}")
             return d[key]
 
-        arm, hand, mount = need(spec, "arm", ""), need(spec, "hand", ""), need(spec, "mount", "")
+        arm = need(spec, "arm", "")
+        hand = spec.get("hand") or {}
         arm_urdf = resolve(need(arm, "urdf", "arm."), here)
-        hand_urdf = resolve(need(hand, "urdf", "hand."), here)
+        share = str(_share())
         arm_model = pin.buildModelFromUrdf(str(arm_urdf))
-        hand_model = pin.buildModelFromUrdf(str(hand_urdf))
-        mount_frame = str(need(mount, "frame", "mount."))
+        self.arm_urdf = arm_urdf
+        if hand.get("urdf"):
+            # An arm URDF plus a hand URDF mounted on an arm frame (pinocchio.appendModel).
+            mount = need(spec, "mount", "")
+            hand_urdf = resolve(hand["urdf"], here)
+            hand_model = pin.buildModelFromUrdf(str(hand_urdf))
+            mount_frame = str(need(mount, "frame", "mount."))
+            if not arm_model.existFrame(mount_frame):
+                raise ModelError(f"{spec_path}: mount frame {mount_frame!r} not in {arm_urdf.name}")
+            arm_joint_names = tuple(arm.get("joints") or arm_model.names[1:])
+            hand_joint_names = tuple(hand.get("joints") or hand_model.names[1:])
+            self.model: pin.Model = pin.appendModel(
+                arm_model, hand_model, arm_model.getFrameId(mount_frame),
+                _placement(mount.get("xyz"), mount.get("rpy")))
+            sources = [(arm_urdf, arm.get("collision")), (hand_urdf, hand.get("collision"))]
+        else:
+            # One URDF holds arm and hand: the joint groups split it (hand.joints; arm.joints
+            # defaults to the other joints).
+            hand_joint_names = tuple(hand.get("joints") or ())
+            arm_joint_names = tuple(arm.get("joints") or
+                                    [n for n in arm_model.names[1:] if n not in hand_joint_names])
+            self.model = arm_model
+            sources = [(arm_urdf, arm.get("collision") or spec.get("collision"))]
+            if hand_joint_names:
+                first = self.model.getJointId(hand_joint_names[0])
+                mount_frame = str(self.model.names[self.model.parents[first]])
+            else:
+                mount_frame = str(self.model.names[self.model.getJointId(arm_joint_names[-1])])
+        for jn in arm_joint_names + hand_joint_names:
+            if not self.model.existJointName(jn):
+                raise ModelError(f"{spec_path}: unknown joint {jn!r}")
         self.mount_frame: str = mount_frame
-        if not arm_model.existFrame(mount_frame):
-            raise ModelError(f"{spec_path}: mount frame {mount_frame!r} not in {arm_urdf.name}")
-        arm_joint_names = tuple(arm_model.names[1:])
-        hand_joint_names = tuple(hand_model.names[1:])
-        self.model: pin.Model = pin.appendModel(
-            arm_model, hand_model, arm_model.getFrameId(mount_frame),
-            _placement(mount.get("xyz"), mount.get("rpy")))
         self.model.name = self.name
+        # Extra frames (a palm frame, sensor frames) on existing ones: {name, parent, xyz, rpy}.
+        for fr in spec.get("frames") or []:
+            parent = str(need(fr, "parent", "frames[]."))
+            if not self.model.existFrame(parent):
+                raise ModelError(f"{spec_path}: frames: unknown parent frame {parent!r}")
+            pf = self.model.frames[self.model.getFrameId(parent)]
+            self.model.addFrame(pin.Frame(str(need(fr, "name", "frames[].")), pf.parentJoint,
+                                          self.model.getFrameId(parent),
+                                          pf.placement * _placement(fr.get("xyz"), fr.get("rpy")),
+                                          pin.FrameType.OP_FRAME))
         self.data: pin.Data = self.model.createData()
         self.arm_joint_names: tuple[str, ...] = arm_joint_names
         self.hand_joint_names: tuple[str, ...] = hand_joint_names
@@ -133,16 +170,29 @@ class RobotModel:
         self.arm_lower = self.lower[self.arm_idx_q].copy()
         self.arm_upper = self.upper[self.arm_idx_q].copy()
 
-        # Collision model: primitives only.
+        # Collision model: a primitive overlay per part, or else the URDF's own collision
+        # geometry (meshes through coal, primitives as given).
         self.collision_model = pin.GeometryModel()
-        for overlay in (arm.get("collision"), hand.get("collision")):
-            if overlay is None:
-                raise ModelError(f"{spec_path}: arm.collision and hand.collision overlays are required")
-            add_overlay_geometry(self.model, self.collision_model, resolve(overlay, here))
+        self.collision_sources: tuple[str, ...] = tuple(
+            "overlay" if overlay else "urdf" for _, overlay in sources)
+        for urdf, overlay in sources:
+            if overlay:
+                add_overlay_geometry(self.model, self.collision_model, resolve(overlay, here))
+            else:
+                part = pin.buildGeomFromUrdf(self.model, str(urdf), pin.GeometryType.COLLISION,
+                                             package_dirs=[share])
+                for g in part.geometryObjects:
+                    self.collision_model.addGeometryObject(g)
         self.geometry_link: tuple[str, ...] = tuple(
             self.model.frames[g.parentFrame].name for g in self.collision_model.geometryObjects)
-        arm_frames = {f.name for f in arm_model.frames}
-        self.arm_links = tuple(dict.fromkeys(l for l in self.geometry_link if l in arm_frames))
+        if hand.get("urdf"):
+            arm_frames = {f.name for f in arm_model.frames}
+            self.arm_links = tuple(dict.fromkeys(l for l in self.geometry_link if l in arm_frames))
+        else:  # one URDF: hand links are those moved by a hand joint
+            hand_jids = {int(self.model.getJointId(n)) for n in hand_joint_names}
+            self.arm_links = tuple(dict.fromkeys(
+                self.geometry_link[i] for i, g in enumerate(self.collision_model.geometryObjects)
+                if int(g.parentJoint) not in hand_jids))
         self.hand_links = tuple(dict.fromkeys(l for l in self.geometry_link if l not in self.arm_links))
         self.collision_model.addAllCollisionPairs()
         srdfs = [resolve(arm["srdf"], here)] if arm.get("srdf") else []
@@ -169,6 +219,14 @@ class RobotModel:
                 raise ModelError(f"{spec_path}: hand_open needs {len(hand_joint_names)} values")
             q_open = np.asarray(hand_open, dtype=float)
         self.q_hand_open: np.ndarray = q_open
+        #: the fully closed hand posture closing moves towards (``hand_closed``, by joint name;
+        #: joints not named: their upper limit, i.e. fully flexed)
+        q_closed = self.upper[self.hand_idx_q].copy()
+        for jn, v in (spec.get("hand_closed") or {}).items():
+            if jn not in hand_joint_names:
+                raise ModelError(f"{spec_path}: hand_closed: unknown hand joint {jn!r}")
+            q_closed[hand_joint_names.index(jn)] = float(v)
+        self.q_hand_closed: np.ndarray = q_closed
         start_arm = np.asarray(need(spec, "start_arm", ""), dtype=float)
         if start_arm.shape != (len(arm_joint_names),):
             raise ModelError(f"{spec_path}: start_arm needs {len(arm_joint_names)} values")

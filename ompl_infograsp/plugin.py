@@ -1,0 +1,195 @@
+"""The information objective as a plug-in for a user's own OMPL pipeline.
+
+A user who already has an ``ob.SpaceInformation`` over their arm's joints (any number of them)
+builds the paper's objective c2-bar (Eq. 2) from a pinocchio model, the tactile sensor frames with
+their radii, the palm frame, a belief ``p^1..p^k`` about the object's pose, an observation model
+and the goal configuration, and hands it to any OMPL planner::
+
+    from ompl_infograsp.plugin import information_objective
+    objective = information_objective(si, model, palm_frame="panda_hand",
+                                      sensors={"panda_leftfinger": 0.01, "panda_rightfinger": 0.01},
+                                      belief=belief, observation=ObservationModel(),
+                                      q_goal=q_goal, object_shape=Cylinder(0.03, 0.2))
+    pdef.setOptimizationObjective(objective)
+
+No description YAML, collision checker or CLI pipeline is involved: the objective needs only
+kinematics (the palm placement along edges and the sensors' offsets from the palm with the hand
+held at ``q_hand``), the object's shape and the particles. The state's values ``0..n-1`` are the
+arm joints named by ``arm_joints`` (default: the model's first ``n`` 1-DOF joints, ``n`` the
+state space's dimension).
+
+PRM and PRM* deadlock in ompl 2.0.1 with any Python objective; use :func:`solve_roadmap` (or
+:class:`~ompl_infograsp.planner.RoadmapSession` for anytime growth and re-queries), which grows
+the roadmap and answers the query on the calling thread. Tree planners (RRT*, BIT*, FMT*, ...)
+may be run as usual, e.g. through ``og.SimpleSetup``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+import pinocchio as pin
+from ompl import base as ob
+
+from .belief import PoseBelief
+from .errors import ConfigError, ModelError
+from .objective import InformationGainObjective, ObjectiveWeights
+from .observation import ObservationModel
+from .planner import PlannerSpec, PlanResult, solve
+from .problem import PlanningProblem
+from .robot import TactileSensor
+from .scene import Box, Cylinder, Sphere
+
+__all__ = ["KinematicRobot", "ObjectModel", "information_objective", "solve_roadmap", "path_information"]
+
+
+class KinematicRobot:
+    """The kinematic part of a robot the objective and the IK need, from a bare pinocchio model.
+
+    ``arm_joints``: the planned joints, in the order of the OMPL state's values; every other joint
+    of the model is a hand joint, held at ``q_hand`` (full-model joint values by name, or an
+    array over the hand joints; default: the model's neutral posture clipped to its limits).
+    ``sensors``: ``{frame: radius}`` or ``[(name, frame, radius), ...]``.
+    """
+
+    def __init__(self, model: pin.Model, arm_joints: Sequence[str], palm_frame: str,
+                 sensors: Mapping[str, float] | Sequence[tuple[str, str, float]],
+                 q_hand: Mapping[str, float] | Sequence[float] | None = None,
+                 q_start: Sequence[float] | None = None) -> None:
+        self.model = model
+        self.name = model.name or "robot"
+        self.data = model.createData()
+        for jn in arm_joints:
+            if not model.existJointName(jn) or model.joints[model.getJointId(jn)].nq != 1:
+                raise ConfigError("arm_joints", f"{jn!r} is not a 1-DOF joint of the model")
+        self.arm_joint_names = tuple(arm_joints)
+        self.hand_joint_names = tuple(n for n in model.names[1:] if n not in self.arm_joint_names)
+        jq = lambda n: int(model.joints[model.getJointId(n)].idx_q)  # noqa: E731
+        self.arm_idx_q = np.array([jq(n) for n in self.arm_joint_names], dtype=int)
+        self.hand_idx_q = np.array([jq(n) for n in self.hand_joint_names], dtype=int)
+        self.lower = np.array(model.lowerPositionLimit, dtype=float)
+        self.upper = np.array(model.upperPositionLimit, dtype=float)
+        self.arm_lower = self.lower[self.arm_idx_q].copy()
+        self.arm_upper = self.upper[self.arm_idx_q].copy()
+        neutral = np.clip(pin.neutral(model), self.lower, self.upper)
+        q_open = neutral[self.hand_idx_q].copy()
+        if isinstance(q_hand, Mapping):
+            for jn, v in q_hand.items():
+                if jn not in self.hand_joint_names:
+                    raise ConfigError("q_hand", f"unknown hand joint {jn!r}")
+                q_open[self.hand_joint_names.index(jn)] = float(v)
+        elif q_hand is not None:
+            q_open = np.asarray(q_hand, dtype=float)
+            if q_open.shape != (len(self.hand_idx_q),):
+                raise ConfigError("q_hand", f"needs {len(self.hand_idx_q)} values (hand joints "
+                                  f"{', '.join(self.hand_joint_names)})")
+        self.q_hand_open = q_open
+        self.palm_frame = palm_frame
+        self.palm_frame_id = self.frame_id(palm_frame)
+        items = sensors.items() if isinstance(sensors, Mapping) else None
+        triples = ([(f, f, r) for f, r in items] if items is not None else list(sensors))
+        if not triples:
+            raise ConfigError("sensors", "need at least one sensor frame")
+        self.sensors = tuple(TactileSensor(str(n), str(f), self.frame_id(f), float(r)) for n, f, r in triples)
+        for s in self.sensors:
+            if not s.radius > 0:
+                raise ConfigError("sensors", f"{s.name}: radius must be > 0, got {s.radius}")
+        start = neutral[self.arm_idx_q] if q_start is None else np.asarray(q_start, dtype=float)
+        self.q_start = self.full_q(start)
+
+    def frame_id(self, frame: str) -> int:
+        if not self.model.existFrame(frame):
+            raise ConfigError("frame", f"unknown frame {frame!r} in the model")
+        return int(self.model.getFrameId(frame))
+
+    @property
+    def sensor_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.sensors)
+
+    @property
+    def sensor_radii(self) -> np.ndarray:
+        return np.array([s.radius for s in self.sensors])
+
+    def full_q(self, q_arm: np.ndarray, q_hand: np.ndarray | None = None) -> np.ndarray:
+        """The full configuration from the arm values and the hand values (default: ``q_hand``)."""
+        q = np.clip(pin.neutral(self.model), self.lower, self.upper)
+        q[self.arm_idx_q] = np.asarray(q_arm, dtype=float)
+        q[self.hand_idx_q] = self.q_hand_open if q_hand is None else np.asarray(q_hand, dtype=float)
+        return q
+
+
+@dataclass(frozen=True)
+class ObjectModel:
+    """What the objective needs of the scene: the object's shape (``scene.object_shape``)."""
+
+    object_shape: Cylinder | Box | Sphere
+    object_pose: pin.SE3
+
+
+def information_objective(
+    si: ob.SpaceInformation,
+    model: pin.Model,
+    *,
+    palm_frame: str,
+    sensors: Mapping[str, float] | Sequence[tuple[str, str, float]],
+    belief: PoseBelief,
+    observation: ObservationModel,
+    q_goal: Sequence[float],
+    object_shape: Cylinder | Box | Sphere,
+    q_root: Sequence[float] | None = None,
+    arm_joints: Sequence[str] | None = None,
+    q_hand: Mapping[str, float] | Sequence[float] | None = None,
+    weights: ObjectiveWeights | None = None,
+    information: bool = True,
+) -> InformationGainObjective:
+    """The paper's edge cost c2-bar (Eq. 2) as an ``ob.OptimizationObjective`` on ``si``.
+
+    ``q_goal`` (and ``q_root``, used only by c1-bar reports; default ``q_goal``) are arm
+    configurations with as many values as ``si``'s state space has dimensions. ``belief``'s
+    particle 0 is the most likely pose p^1. ``information=False`` gives the nominal c2 (J = 1,
+    d in place of d_Q) for comparisons. The returned object also evaluates paths
+    (:func:`path_information`).
+    """
+    n = int(si.getStateDimension())
+    if arm_joints is None:
+        arm_joints = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nq == 1][:n]
+    if len(arm_joints) != n:
+        raise ConfigError("arm_joints", f"the state space has {n} dimensions but {len(arm_joints)} arm joints were named")
+    try:
+        robot = KinematicRobot(model, arm_joints, palm_frame, sensors, q_hand)
+    except ModelError as exc:  # pragma: no cover - KinematicRobot raises ConfigError itself
+        raise ConfigError("model", str(exc)) from None
+    q_goal = np.asarray(q_goal, dtype=float)
+    root = q_goal if q_root is None else np.asarray(q_root, dtype=float)
+    scene = ObjectModel(object_shape, belief.most_likely)
+    problem = PlanningProblem(robot, scene, belief, observation, root, q_goal, robot.q_hand_open)  # type: ignore[arg-type]
+    return InformationGainObjective(si, problem, weights, information=information)
+
+
+def solve_roadmap(si: ob.SpaceInformation, pdef: ob.ProblemDefinition, planner: str = "PRMstar",
+                  max_milestones: int = 1000, seconds: float = 60.0,
+                  max_edge: float | None = None) -> PlanResult:
+    """OMPL's PRM or PRM* on ``pdef`` (objective set), on the calling thread: no deadlock with a
+    Python objective. ``planner``: ``PRM`` or ``PRMstar``; growth stops at ``max_milestones`` or
+    after ``seconds``."""
+    spec = PlannerSpec(type=f"geometric::{planner}", time=seconds, max_milestones=max_milestones,
+                       max_edge=max_edge)
+    obj = pdef.getOptimizationObjective()
+    name = "information" if isinstance(obj, InformationGainObjective) else "custom"
+    return solve(si, pdef, spec, name)
+
+
+def path_information(objective: InformationGainObjective, path: np.ndarray) -> dict[str, float]:
+    """J along a path (W, n) and the share of particles p^2..p^k a sensor came within d_max of."""
+    from .pipeline import evaluate_path
+
+    ev = evaluate_path(objective, np.asarray(path, dtype=float))
+    return {
+        "information_cost": float(ev.edge_costs.sum()),
+        "J_mean": float(ev.J_edges.mean()) if len(ev.J_edges) else 1.0,
+        "J_min": float(ev.J_edges.min()) if len(ev.J_edges) else 1.0,
+        "coverage": ev.coverage,
+        "joint_length": ev.joint_length,
+    }
