@@ -188,7 +188,7 @@ def parse_config(raw: Any) -> RunConfig:
     r = _mapping(raw.get("robot"), "robot", ("description", "start"))
     robot = RobotSection(
         description=validate.string("robot.description", r.get("description", "ur5_fivefinger")),
-        start=validate.vector("robot.start", r["start"], 6) if r.get("start") is not None else None,
+        start=validate.vector("robot.start", r["start"], len(r["start"]) if isinstance(r["start"], (list, tuple)) and r["start"] else 6) if r.get("start") is not None else None,  # length: checked against the robot
     )
 
     sc = _mapping(raw.get("scene"), "scene", ("table", "object"))

@@ -146,7 +146,7 @@ class GraspOptions:
 class GraspCandidate:
     """One pre-grasp goal: arm joints reaching a side-grasp palm pose with the hand open."""
 
-    q_arm: np.ndarray            # (6,)
+    q_arm: np.ndarray            # (n_arm,)
     target: pin.SE3              # requested palm_center placement
     approach_yaw: float          # [rad]
     flip: bool
@@ -169,7 +169,7 @@ class FingerClosure:
     ``searches[i]`` counts finger i's 1-D searches (2+ when its distal joints kept flexing).
     """
 
-    q: np.ndarray                       # (21,) full configuration
+    q: np.ndarray                       # (nq,) full configuration
     fingers: tuple[str, ...]
     contact: tuple[bool, ...]
     link_contact: tuple[bool, ...]
@@ -456,22 +456,33 @@ class _FingerGeometry:
 
 def _finger_groups(robot: RobotModel) -> list[tuple[str, list[int], list[int], int]]:
     """Per finger: (name, q indices of its joints proximal -> distal, geometry indices, tip
-    sensor index). Fingers are the prefixes ``<finger>_joint<k>`` of the hand joint names."""
-    names: list[str] = []
-    for jn in robot.hand_joint_names:
-        f = jn.split("_joint")[0]
-        if f not in names:
-            names.append(f)
-    out = []
+    sensor index). A finger is a serial chain of hand joints starting at a hand joint whose parent
+    is not a hand joint (the five-finger hand's ``<finger>_joint<k>``, the Allegro's four chains,
+    each jaw of a parallel gripper). Its name is the ``<finger>`` of ``<finger>_joint<k>`` when
+    the chain's joints share it, else the chain's first joint's name; its tip sensor is the one
+    called ``<name>_tip``, else the sensor attached to the chain's distal joint (-1: none)."""
     model = robot.model
-    for f in names:
-        joints = [jn for jn in robot.hand_joint_names if jn.split("_joint")[0] == f]
-        jids = [int(model.getJointId(jn)) for jn in joints]
+    hand_ids = [int(model.getJointId(jn)) for jn in robot.hand_joint_names]
+    hand_set = set(hand_ids)
+    chains: dict[int, list[int]] = {}
+    for j in hand_ids:
+        root = j
+        while int(model.parents[root]) in hand_set:
+            root = int(model.parents[root])
+        chains.setdefault(root, []).append(j)
+    out = []
+    for root, jids in chains.items():
         jids.sort()  # a serial finger: ids increase from the palm outwards
+        names = [str(model.names[j]) for j in jids]
+        prefixes = {n.split("_joint")[0] for n in names if "_joint" in n}
+        f = prefixes.pop() if len(prefixes) == 1 and all("_joint" in n for n in names) else names[0]
         qidx = [int(model.joints[j].idx_q) for j in jids]
         geoms = [i for i, g in enumerate(robot.collision_model.geometryObjects)
                  if int(g.parentJoint) in jids]
         tip = [k for k, s in enumerate(robot.sensors) if s.name == f"{f}_tip"]
+        if not tip:
+            tip = [k for k, s in enumerate(robot.sensors)
+                   if int(model.frames[s.frame_id].parentJoint) == jids[-1]]
         out.append((f, qidx, geoms, tip[0] if tip else -1))
     return out
 
@@ -527,6 +538,8 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
     opt = options or GraspOptions()
     geo = _FingerGeometry(robot, scene_object_pose, cylinder)
     q = robot.full_q(np.asarray(q_arm, float))
+    if q_hand_closed is None:           # the description's closed posture (default: upper limits)
+        q_hand_closed = getattr(robot, "q_hand_closed", None)
     q_closed = (np.array(robot.upper) if q_hand_closed is None
                 else robot.full_q(np.asarray(q_arm, float), q_hand_closed))
     rot = np.asarray(scene_object_pose.rotation)[None]

@@ -39,7 +39,7 @@ STREAM_BELIEF, STREAM_GRASP, STREAM_SAMPLER = 1, 2, 3
 class PathEvaluation:
     """The path's terms under the information objective, whichever objective planned it."""
 
-    dense: np.ndarray  # (W, 6) arm waypoints at the objective's edge_step
+    dense: np.ndarray  # (W, n_arm) arm waypoints at the objective's edge_step
     J_edges: np.ndarray  # J per planner edge
     edge_costs: np.ndarray  # w(x, x') per edge under the information objective
     d_bound: np.ndarray
@@ -134,6 +134,8 @@ def build_setup(cfg: RunConfig) -> Setup:
 def start_configuration(cfg: RunConfig, setup: Setup) -> np.ndarray:
     robot = setup.robot
     q = np.array(cfg.robot.start) if cfg.robot.start is not None else robot.q_start[robot.arm_idx_q]
+    if q.shape != (len(robot.arm_idx_q),):
+        raise ConfigError("robot.start", f"must be a list of {len(robot.arm_idx_q)} numbers (the arm joints of {robot.name}), got {len(q)}")
     if not setup.checker.is_valid_arm(q):
         raise ConfigError("robot.start", "the start configuration is in collision or outside the joint limits")
     return q

@@ -69,7 +69,7 @@ def result_dict(o: RunOutcome, model_files: dict[str, str]) -> dict[str, Any]:
     """``result.json``'s content (see the README's "Outputs" for every key)."""
     cfg, robot, plan = o.config, o.setup.robot, o.plan
     ev = o.evaluation
-    dense_arm = ev.dense if ev is not None else np.zeros((0, 6))
+    dense_arm = ev.dense if ev is not None else np.zeros((0, len(robot.arm_idx_q)))
     path_q = np.array([robot.full_q(q, robot.q_hand_open) for q in dense_arm]) if len(dense_arm) else np.zeros((0, robot.model.nq))
     grasp_q = np.asarray(o.closure.q) if o.closure is not None else None
     display_q = np.vstack([path_q, grasp_q[None]]) if grasp_q is not None else path_q

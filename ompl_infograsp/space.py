@@ -1,4 +1,4 @@
-"""OMPL SpaceInformation over the 6 arm joints with the collision checker installed."""
+"""OMPL SpaceInformation over the arm joints (any number) with the collision checker installed."""
 
 from __future__ import annotations
 
@@ -103,6 +103,8 @@ def arm_state(si: ob.SpaceInformation, q_arm: np.ndarray):
     return s
 
 
-def state_to_array(state, n: int = 6) -> np.ndarray:
-    """The first ``n`` values of an OMPL RealVector state as an array."""
+def state_to_array(state, n: int | None = None) -> np.ndarray:
+    """The first ``n`` values of an OMPL RealVector state as an array (``None``: 6, the UR5's
+    joints; pass the arm's DOF for other arms)."""
+    n = 6 if n is None else n
     return np.array([state[i] for i in range(n)], dtype=float)
