@@ -60,6 +60,12 @@ def _bench(args: argparse.Namespace) -> int:
     return main_bench(args)
 
 
+def _robot_init(args: argparse.Namespace) -> int:
+    from .robot_init import main_init
+
+    return main_init(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="ompl-infograsp", description="Exploratory reach-to-grasp planning under object-pose uncertainty.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -88,6 +94,29 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--backend", default=None, help="sequential | processes | dask")
     be.add_argument("--address", default=None, help="Dask scheduler address for --backend dask")
     be.set_defaults(func=_bench)
+
+    rb = sub.add_parser("robot", help="robot descriptions").add_subparsers(dest="robot_command", required=True, parser_class=_Parser)
+    ri = rb.add_parser("init", help="write a robot description (YAML + fitted primitives + SRDF) from URDFs")
+    ri.add_argument("--arm-urdf", required=True, help="arm URDF (or one URDF holding arm and hand)")
+    ri.add_argument("--arm-srdf", help="an SRDF whose disabled pairs are kept too")
+    ri.add_argument("--hand-urdf", help="a separate hand URDF, mounted at --mount-frame")
+    ri.add_argument("--mount-frame", help="arm frame the hand's root is attached to")
+    ri.add_argument("--mount-xyz", default="0,0,0")
+    ri.add_argument("--mount-rpy", default="0,0,0")
+    ri.add_argument("--arm-joints", help="planned joints, comma-separated (default: all arm joints)")
+    ri.add_argument("--hand-joints", help="hand joints of a single URDF, comma-separated")
+    ri.add_argument("--palm-frame", required=True, help="NAME or NAME=PARENT:x,y,z[:r,p,y] (z: palm normal, x: along the fingers)")
+    ri.add_argument("--frame", action="append", help="extra frame NAME=PARENT:x,y,z[:r,p,y] (repeatable)")
+    ri.add_argument("--sensors", required=True, help="tactile sensors 'frame-regex:radius,...' [m]")
+    ri.add_argument("--hand-open", help="open posture joint=value,...")
+    ri.add_argument("--hand-closed", help="closed posture joint=value,... (default: upper limits)")
+    ri.add_argument("--start", help="start arm configuration, comma-separated [rad]")
+    ri.add_argument("--samples", type=int, default=10000, help="random configurations for the disabled pairs")
+    ri.add_argument("--no-fit", action="store_true", help="plan with the URDF's meshes (no fitted primitives)")
+    ri.add_argument("--seed", type=int, default=0)
+    ri.add_argument("--name", help="description name (default: the --out folder's name)")
+    ri.add_argument("--out", required=True, help="new or empty folder to write")
+    ri.set_defaults(func=_robot_init)
     return p
 
 

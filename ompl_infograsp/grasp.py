@@ -470,12 +470,17 @@ def _finger_groups(robot: RobotModel) -> list[tuple[str, list[int], list[int], i
         while int(model.parents[root]) in hand_set:
             root = int(model.parents[root])
         chains.setdefault(root, []).append(j)
-    out = []
+    out: list[tuple[str, list[int], list[int], int]] = []
+    chains_first: list[int] = []
     for root, jids in chains.items():
         jids.sort()  # a serial finger: ids increase from the palm outwards
         names = [str(model.names[j]) for j in jids]
         prefixes = {n.split("_joint")[0] for n in names if "_joint" in n}
         f = prefixes.pop() if len(prefixes) == 1 and all("_joint" in n for n in names) else names[0]
+        if any(f == o[0] for o in out):   # two chains with one prefix (a gripper's jaws)
+            f = names[0]
+            out[-1] = (str(model.names[chains_first[-1]]),) + out[-1][1:] if out[-1][0] != str(model.names[chains_first[-1]]) else out[-1]
+        chains_first.append(jids[0])
         qidx = [int(model.joints[j].idx_q) for j in jids]
         geoms = [i for i, g in enumerate(robot.collision_model.geometryObjects)
                  if int(g.parentJoint) in jids]

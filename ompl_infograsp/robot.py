@@ -95,7 +95,9 @@ class RobotModel:
     collision geometry.
     """
 
-    def __init__(self, spec_path: Path) -> None:
+    def __init__(self, spec_path: Path, use_overlay: bool = True) -> None:
+        """``use_overlay=False``: ignore the primitive overlays and use the URDFs' collision
+        geometry (the reference a fitted overlay is checked against)."""
         self.spec_path = spec_path
         try:
             spec = yaml.safe_load(spec_path.read_text()) or {}
@@ -143,6 +145,10 @@ class RobotModel:
                 mount_frame = str(self.model.names[self.model.parents[first]])
             else:
                 mount_frame = str(self.model.names[self.model.getJointId(arm_joint_names[-1])])
+        if spec.get("collision"):   # one overlay for the whole robot (``robot init`` writes it)
+            sources = [(arm_urdf, spec["collision"])]
+        if not use_overlay:         # the URDFs' own collision geometry (meshes), for reference checks
+            sources = [(arm_urdf, None)] + ([(resolve(hand["urdf"], here), None)] if hand.get("urdf") else [])
         for jn in arm_joint_names + hand_joint_names:
             if not self.model.existJointName(jn):
                 raise ModelError(f"{spec_path}: unknown joint {jn!r}")
@@ -338,13 +344,15 @@ class RobotModel:
                 f"sensors={list(self.sensor_names)})")
 
 
-def load_robot(spec: str | Path = "ur5_fivefinger") -> RobotModel:
+def load_robot(spec: str | Path = "ur5_fivefinger", use_overlay: bool = True) -> RobotModel:
     """Load a robot description: a bundled name (``robots/<spec>.yaml``) or a path to a YAML."""
     p = Path(spec)
     if p.suffix in (".yaml", ".yml") or p.is_absolute() or len(p.parts) > 1:
         path = p
     else:
         path = ROBOTS_DIR / f"{spec}.yaml"
+        if not path.is_file():      # a description written by `robot init`: robots/<name>/<name>.yaml
+            path = ROBOTS_DIR / str(spec) / f"{spec}.yaml"
     if not path.is_file():
         raise ModelError(f"robot description not found: {spec} (looked at {path})")
-    return RobotModel(path.resolve())
+    return RobotModel(path.resolve(), use_overlay)

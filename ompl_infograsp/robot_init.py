@@ -1,0 +1,442 @@
+"""``ompl-infograsp robot init``: a robot description from URDFs alone.
+
+Writes, into a new folder, ``<name>.yaml`` (the description :class:`~ompl_infograsp.robot.RobotModel`
+reads), ``<name>_collision.yaml`` (fitted primitives) and ``<name>.srdf`` (disabled pairs):
+
+* **Fitted primitives** (:func:`fit_link_geometry`). Each collision mesh of the URDF is enclosed by
+  a capsule or a box, whichever has the smaller volume: a capsule about the vertices' principal
+  axis, a box aligned with the principal axes or with the link frame. Every vertex lies inside the
+  shape (plus ``margin``), and the shape is convex, so it holds the whole mesh: a check against the
+  primitives never reports free where the mesh check reports a collision (tested on random
+  configurations). Primitives the URDF gives (boxes, spheres, cylinders) are kept as they are.
+* **Disabled self-collision pairs** (:func:`disabled_pairs`), as MoveIt's setup assistant finds
+  them: *Adjacent* (two links rigid to each other or joined by one joint), *Default* (colliding at
+  the start configuration with the hand open), *Always* (colliding in every sampled
+  configuration) and *Never* (colliding in none of ``samples`` random configurations within the
+  joint limits). Sampled with the geometry the description plans with (the fitted primitives, or
+  the meshes with ``--no-fit``): a pair never seen in collision with the enclosing primitives is
+  never in collision with the meshes either on those samples. As in MoveIt, *Never* is a
+  statistical verdict: more samples make it safer.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import coal
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from .errors import ConfigError, ModelError
+from .paths import example_robot_data_share
+
+__all__ = ["fit_vertices", "fit_link_geometry", "disabled_pairs", "InitOptions", "init_robot"]
+
+
+# ------------------------------------------------------------------------------ primitive fitting
+def _capsule_fit(v: np.ndarray, axes: np.ndarray) -> tuple[float, dict[str, Any]]:
+    """Smallest-radius capsule about the principal axis (axes[:, 0]) enclosing vertices v (N, 3)."""
+    a = axes[:, 0]
+    t = v @ a
+    perp = v - np.outer(t, a)
+    # centre the axis in the perpendicular plane: middle of the perpendicular bounding box
+    b1, b2 = axes[:, 1], axes[:, 2]
+    p1, p2 = perp @ b1, perp @ b2
+    c_perp = b1 * (p1.max() + p1.min()) / 2 + b2 * (p2.max() + p2.min()) / 2
+    rho = np.linalg.norm(perp - c_perp, axis=1)
+    r = float(rho.max())
+    s = np.sqrt(np.maximum(r * r - rho * rho, 0.0))
+    lo, hi = float(np.max(t - s)), float(np.min(t + s))  # segment [lo', hi'] needs lo' <= t+s, hi' >= t-s
+    seg_lo, seg_hi = (hi, lo) if hi <= lo else ((lo + hi) / 2, (lo + hi) / 2)
+    # seg_lo = min(t + s), seg_hi = max(t - s): every vertex within r of the segment
+    seg_lo, seg_hi = min(seg_lo, seg_hi), max(seg_lo, seg_hi)
+    length = seg_hi - seg_lo
+    centre = c_perp + a * (seg_lo + seg_hi) / 2
+    # rotation whose z is the axis
+    rot = np.column_stack([b1, np.cross(a, b1), a])
+    volume = math.pi * r * r * length + 4.0 / 3.0 * math.pi * r**3
+    return volume, {"shape": "capsule", "radius": r, "length": length, "centre": centre, "rotation": rot}
+
+
+def _box_fit(v: np.ndarray, axes: np.ndarray) -> tuple[float, dict[str, Any]]:
+    """The box aligned with ``axes`` (columns) enclosing vertices v."""
+    p = v @ axes
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    size = hi - lo
+    centre = axes @ ((lo + hi) / 2)
+    rot = axes if np.linalg.det(axes) > 0 else axes * np.array([1.0, 1.0, -1.0])
+    return float(np.prod(size)), {"shape": "box", "size": size, "centre": centre, "rotation": rot}
+
+
+def fit_vertices(vertices: np.ndarray, margin: float = 5e-4) -> dict[str, Any]:
+    """The capsule or box of smaller volume that encloses ``vertices`` (N, 3) grown by ``margin``
+    [m]: ``{shape, radius/length | size, centre, rotation}`` in the vertices' frame."""
+    v = np.asarray(vertices, dtype=float).reshape(-1, 3)
+    if len(v) == 0:
+        raise ModelError("fit_vertices: a mesh with no vertices")
+    c = v.mean(axis=0)
+    _, _, vt = np.linalg.svd(v - c, full_matrices=False)
+    axes = vt.T
+    if np.linalg.det(axes) < 0:
+        axes[:, 2] *= -1
+    cands = [_capsule_fit(v, axes), _box_fit(v, axes), _box_fit(v, np.eye(3))]
+    # the capsule about each link-frame axis too (CAD links are often built along one)
+    for k in range(3):
+        e = np.roll(np.eye(3), -k, axis=1)
+        cands.append(_capsule_fit(v, e))
+    _, best = min(cands, key=lambda c_: c_[0])
+    if best["shape"] == "capsule":
+        best["radius"] += margin
+    else:
+        best["size"] = best["size"] + 2 * margin
+    return best
+
+
+def _entry(link: str, fit: dict[str, Any], placement: pin.SE3) -> dict[str, Any]:
+    """An overlay entry (robot.py format) for a fit expressed in the geometry's frame."""
+    m = placement * pin.SE3(np.asarray(fit["rotation"], float), np.asarray(fit["centre"], float))
+    out: dict[str, Any] = {"link": link, "shape": fit["shape"]}
+    if fit["shape"] == "capsule":
+        out.update(radius=round(float(fit["radius"]), 6), length=round(float(fit["length"]), 6))
+    elif fit["shape"] == "box":
+        out["size"] = [round(float(x), 6) for x in fit["size"]]
+    elif fit["shape"] == "sphere":
+        out["radius"] = round(float(fit["radius"]), 6)
+    elif fit["shape"] == "cylinder":
+        out.update(radius=round(float(fit["radius"]), 6), length=round(float(fit["length"]), 6))
+    out["xyz"] = [round(float(x), 7) for x in m.translation]
+    out["rpy"] = [round(float(x), 7) for x in pin.rpy.matrixToRpy(m.rotation)]
+    return out
+
+
+def fit_link_geometry(model: pin.Model, geom_model: pin.GeometryModel, margin: float = 5e-4) -> list[dict[str, Any]]:
+    """Overlay entries for every collision geometry: meshes fitted, primitives copied."""
+    out = []
+    eye = {"centre": np.zeros(3), "rotation": np.eye(3)}
+    for g in geom_model.geometryObjects:
+        frame = model.frames[g.parentFrame]
+        in_link = frame.placement.inverse() * g.placement     # the geometry in its link frame
+        shape = g.geometry
+        if isinstance(shape, coal.Box):
+            fit = {**eye, "shape": "box", "size": 2 * np.asarray(shape.halfSide)}
+        elif isinstance(shape, coal.Sphere):
+            fit = {**eye, "shape": "sphere", "radius": float(shape.radius)}
+        elif isinstance(shape, coal.Capsule):
+            fit = {**eye, "shape": "capsule", "radius": float(shape.radius), "length": 2 * float(shape.halfLength)}
+        elif isinstance(shape, coal.Cylinder):
+            fit = {**eye, "shape": "cylinder", "radius": float(shape.radius), "length": 2 * float(shape.halfLength)}
+        elif hasattr(shape, "vertices"):
+            verts = np.asarray(shape.vertices(), dtype=float)
+            fit = fit_vertices(verts, margin)
+        else:
+            raise ModelError(f"{g.name}: cannot fit a primitive to {type(shape).__name__}")
+        out.append(_entry(frame.name, fit, in_link))
+    return out
+
+
+# ------------------------------------------------------------------------------ disabled pairs
+def _link_pairs(model: pin.Model, gm: pin.GeometryModel) -> dict[tuple[str, str], list[int]]:
+    """Collision pair indices of ``gm`` grouped by (link, link), names sorted."""
+    out: dict[tuple[str, str], list[int]] = {}
+    for k, cp in enumerate(gm.collisionPairs):
+        a = model.frames[gm.geometryObjects[cp.first].parentFrame].name
+        b = model.frames[gm.geometryObjects[cp.second].parentFrame].name
+        out.setdefault(tuple(sorted((a, b))), []).append(k)
+    return out
+
+
+def _adjacent(model: pin.Model, link_a: str, link_b: str) -> bool:
+    """Rigid to each other, or joined by one joint."""
+    ja = int(model.frames[model.getFrameId(link_a)].parentJoint)
+    jb = int(model.frames[model.getFrameId(link_b)].parentJoint)
+    return ja == jb or int(model.parents[jb]) == ja or int(model.parents[ja]) == jb
+
+
+def disabled_pairs(model: pin.Model, geom_model: pin.GeometryModel, q_default: np.ndarray,
+                   lower: np.ndarray, upper: np.ndarray, samples: int,
+                   rng: np.random.Generator) -> list[tuple[str, str, str]]:
+    """(link1, link2, reason) for every link pair to disable (module docstring); ``geom_model``
+    holds every self pair to consider. Random configurations are uniform in [lower, upper]."""
+    groups = _link_pairs(model, geom_model)
+    data, gd = model.createData(), pin.GeometryData(geom_model)
+    out: list[tuple[str, str, str]] = []
+    remaining: dict[tuple[str, str], list[int]] = {}
+    for pair, ks in groups.items():
+        if _adjacent(model, *pair):
+            out.append((*pair, "Adjacent"))
+        else:
+            remaining[pair] = ks
+    pin.computeCollisions(model, data, geom_model, gd, q_default, False)
+    hit = lambda ks: any(gd.collisionResults[k].isCollision() for k in ks)  # noqa: E731
+    for pair in [p for p, ks in remaining.items() if hit(ks)]:
+        out.append((*pair, "Default"))
+        del remaining[pair]
+    counts = {p: 0 for p in remaining}
+    for _ in range(samples):
+        q = rng.uniform(lower, upper)
+        pin.computeCollisions(model, data, geom_model, gd, q, False)
+        for p, ks in remaining.items():
+            if hit(ks):
+                counts[p] += 1
+    for p, c in counts.items():
+        if c == 0:
+            out.append((*p, "Never"))
+        elif c == samples:
+            out.append((*p, "Always"))
+    return out
+
+
+def srdf_text(name: str, pairs: Sequence[tuple[str, str, str]], samples: int) -> str:
+    lines = ['<?xml version="1.0"?>',
+             f"<!-- Disabled collision pairs of {name}, written by `ompl-infograsp robot init` "
+             f"({samples} random configurations; reasons as in MoveIt's setup assistant). -->",
+             f'<robot name="{name}">']
+    for a, b, why in pairs:
+        lines.append(f'  <disable_collisions link1="{a}" link2="{b}" reason="{why}"/>')
+    lines.append("</robot>")
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------------------ the command
+@dataclass(frozen=True)
+class InitOptions:
+    """What ``robot init`` needs (CLI flags of the same names)."""
+
+    name: str
+    arm_urdf: str
+    palm_frame: str
+    sensors: tuple[tuple[str, float], ...]            # (frame regex, radius)
+    hand_urdf: str | None = None
+    mount_frame: str | None = None
+    mount_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mount_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    arm_srdf: str | None = None
+    hand_joints: tuple[str, ...] = ()
+    arm_joints: tuple[str, ...] = ()
+    frames: tuple[dict, ...] = ()                     # {name, parent, xyz, rpy}
+    hand_open: tuple[tuple[str, float], ...] = ()
+    hand_closed: tuple[tuple[str, float], ...] = ()
+    start: tuple[float, ...] | None = None
+    samples: int = 10000
+    fit: bool = True
+    margin: float = 5e-4
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not re.fullmatch(r"[A-Za-z0-9_.-]+", self.name):
+            raise ConfigError("--name", f"must be letters, digits, _ . -, got {self.name!r}")
+        if (self.hand_urdf is None) != (self.mount_frame is None):
+            raise ConfigError("--mount-frame", "--hand-urdf and --mount-frame go together")
+        if not self.sensors:
+            raise ConfigError("--sensors", "need at least one 'regex:radius'")
+        if self.samples < 100:
+            raise ConfigError("--samples", f"must be >= 100, got {self.samples}")
+
+
+def _uri(path: str) -> str:
+    """``package://example-robot-data/...`` for a file inside example-robot-data, else absolute."""
+    p = Path(path).resolve()
+    if not p.is_file():
+        raise ConfigError("--arm-urdf" if "urdf" in path else "--urdf", f"no such file: {path}")
+    share = example_robot_data_share().resolve()
+    try:
+        return "package://" + str(p.relative_to(share))
+    except ValueError:
+        return str(p)
+
+
+def _spec(o: InitOptions) -> dict[str, Any]:
+    spec: dict[str, Any] = {"name": o.name, "arm": {"urdf": _uri(o.arm_urdf)}}
+    if o.arm_srdf:
+        spec["arm"]["srdf"] = _uri(o.arm_srdf)
+    if o.arm_joints:
+        spec["arm"]["joints"] = list(o.arm_joints)
+    if o.hand_urdf:
+        spec["hand"] = {"urdf": _uri(o.hand_urdf)}
+        spec["mount"] = {"frame": o.mount_frame, "xyz": list(o.mount_xyz), "rpy": list(o.mount_rpy)}
+    if o.hand_joints:
+        spec.setdefault("hand", {})["joints"] = list(o.hand_joints)
+    if o.frames:
+        spec["frames"] = [dict(f) for f in o.frames]
+    spec["hand_open"] = {j: float(v) for j, v in o.hand_open}
+    if o.hand_closed:
+        spec["hand_closed"] = {j: float(v) for j, v in o.hand_closed}
+    spec["palm_frame"] = o.palm_frame
+    return spec
+
+
+def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
+    """Write the description, fitted primitives and SRDF of ``o`` into ``out_dir`` (exists,
+    empty). Returns a summary (counts) for the command's one-line report."""
+    from .robot import RobotModel
+
+    spec = _spec(o)
+    with tempfile.TemporaryDirectory() as tmp:
+        probe = Path(tmp) / f"{o.name}.yaml"
+        # a provisional description: kinematics, frames and the URDF geometry, no sensors yet
+        first = dict(spec, start_arm=[0.0], sensors=[])
+        robot = _load(probe, first, lenient_start=True)
+        model = robot.model
+        n_arm = len(robot.arm_idx_q)
+        start = np.clip(np.zeros(n_arm), robot.arm_lower, robot.arm_upper) if o.start is None else np.asarray(o.start, float)
+        if start.shape != (n_arm,):
+            raise ConfigError("--start", f"needs {n_arm} values (arm joints {', '.join(robot.arm_joint_names)})")
+        sensors = []
+        for pattern, radius in o.sensors:
+            rx = re.compile(pattern)
+            hits = [f.name for f in model.frames if rx.fullmatch(f.name)]
+            if not hits:
+                raise ConfigError("--sensors", f"no frame matches {pattern!r}")
+            sensors += [{"name": h, "frame": h, "radius": float(radius)} for h in hits if h not in {s["name"] for s in sensors}]
+        spec["start_arm"] = [round(float(x), 6) for x in start]
+        spec["sensors"] = sensors
+        if o.fit:
+            entries = fit_link_geometry(model, robot.collision_model, o.margin)
+            (out_dir / f"{o.name}_collision.yaml").write_text(
+                f"# Fitted by `ompl-infograsp robot init`: one primitive per URDF collision geometry, "
+                f"enclosing every mesh vertex (+{o.margin * 1e3:.1f} mm); URDF primitives kept as given.\n"
+                + yaml.safe_dump({"description": f"{o.name} collision primitives", "geometries": entries},
+                                 default_flow_style=None, sort_keys=False, width=200))
+            spec["collision"] = f"{o.name}_collision.yaml"
+        probe2 = out_dir / f"{o.name}.yaml"
+        robot = _load(probe2, spec)                     # with the fitted geometry, every self pair
+        q_default = robot.q_start.copy()
+        lower = np.maximum(robot.lower, -np.pi)
+        upper = np.minimum(robot.upper, np.pi)
+        pairs = disabled_pairs(robot.model, robot.collision_model, q_default, lower, upper,
+                               o.samples, np.random.default_rng(o.seed))
+    srdf_file = out_dir / f"{o.name}.srdf"
+    srdf_file.write_text(srdf_text(o.name, pairs, o.samples))
+    spec["srdf"] = srdf_file.name
+    (out_dir / f"{o.name}.yaml").write_text(
+        f"# Robot description written by `ompl-infograsp robot init` ({o.name}).\n"
+        + yaml.safe_dump(spec, default_flow_style=None, sort_keys=False, width=200))
+    final = RobotModel((out_dir / f"{o.name}.yaml").resolve())   # loads, or the command fails
+    reasons: dict[str, int] = {}
+    for _, _, why in pairs:
+        reasons[why] = reasons.get(why, 0) + 1
+    return {"dof": final.nq, "arm_dof": len(final.arm_idx_q), "geometries": final.collision_model.ngeoms,
+            "self_pairs": len(final.collision_model.collisionPairs), "disabled": reasons,
+            "sensors": len(final.sensors)}
+
+
+def _load(path: Path, spec: dict[str, Any], lenient_start: bool = False):
+    from .robot import RobotModel
+
+    if lenient_start:
+        # the arm's DOF is not known before the model is built: load once to learn it
+        path.write_text(yaml.safe_dump({**spec, "start_arm": [0.0]}, sort_keys=False))
+        try:
+            RobotModel(path)
+        except ModelError as exc:
+            m = re.search(r"start_arm needs (\d+) values", str(exc))
+            if not m:
+                raise
+            n = int(m.group(1))
+            spec = {**spec, "start_arm": [0.0] * n}
+    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    if lenient_start:
+        # joint limits may exclude 0: any in-limit value will do for a kinematic probe
+        robot = RobotModel(path)
+        return robot
+    return RobotModel(path)
+
+
+# ------------------------------------------------------------------------------ CLI parsing
+def _floats(key: str, text: str, n: int | None = None) -> tuple[float, ...]:
+    try:
+        vals = tuple(float(v) for v in text.split(",") if v.strip() != "")
+    except ValueError:
+        raise ConfigError(key, f"must be comma-separated numbers, got {text!r}") from None
+    if n is not None and len(vals) != n:
+        raise ConfigError(key, f"needs {n} numbers, got {text!r}")
+    if not all(math.isfinite(v) for v in vals):
+        raise ConfigError(key, f"must be finite, got {text!r}")
+    return vals
+
+
+def _assignments(key: str, text: str | None) -> tuple[tuple[str, float], ...]:
+    if not text:
+        return ()
+    out = []
+    for item in text.split(","):
+        name, sep, val = item.partition("=")
+        if not sep or not name.strip():
+            raise ConfigError(key, f"expected joint=value[,joint=value...], got {item!r}")
+        out.append((name.strip(), _floats(key, val, 1)[0]))
+    return tuple(out)
+
+
+def _frame(key: str, text: str) -> dict[str, Any]:
+    """``NAME=PARENT:x,y,z[:r,p,y]`` -> a frames entry."""
+    name, sep, rest = text.partition("=")
+    parts = rest.split(":")
+    if not sep or not name or len(parts) not in (2, 3) or not parts[0]:
+        raise ConfigError(key, f"expected NAME=PARENT:x,y,z[:roll,pitch,yaw], got {text!r}")
+    xyz = _floats(key, parts[1], 3)
+    rpy = _floats(key, parts[2], 3) if len(parts) == 3 else (0.0, 0.0, 0.0)
+    return {"name": name, "parent": parts[0], "xyz": list(xyz), "rpy": list(rpy)}
+
+
+def options_from_args(args: Any) -> InitOptions:
+    """InitOptions from the ``robot init`` command line (ConfigError naming the flag)."""
+    sensors = []
+    for item in (args.sensors or "").split(","):
+        if not item.strip():
+            continue
+        pattern, sep, radius = item.rpartition(":")
+        if not sep or not pattern:
+            raise ConfigError("--sensors", f"expected 'regex:radius', got {item!r}")
+        r = _floats("--sensors", radius, 1)[0]
+        if r <= 0:
+            raise ConfigError("--sensors", f"radius must be > 0, got {item!r}")
+        try:
+            re.compile(pattern)
+        except re.error as exc:
+            raise ConfigError("--sensors", f"bad regex {pattern!r}: {exc}") from None
+        sensors.append((pattern, r))
+    frames = [_frame("--frame", f) for f in (args.frame or [])]
+    palm = args.palm_frame
+    if "=" in palm:
+        frames.append(_frame("--palm-frame", palm))
+        palm = palm.split("=", 1)[0]
+    for key, path in (("--arm-urdf", args.arm_urdf), ("--hand-urdf", args.hand_urdf), ("--arm-srdf", args.arm_srdf)):
+        if path is not None and not Path(path).is_file():
+            raise ConfigError(key, f"no such file: {path}")
+    name = args.name or Path(args.out).name
+    return InitOptions(
+        name=name, arm_urdf=args.arm_urdf, palm_frame=palm, sensors=tuple(sensors),
+        hand_urdf=args.hand_urdf, mount_frame=args.mount_frame,
+        mount_xyz=_floats("--mount-xyz", args.mount_xyz, 3), mount_rpy=_floats("--mount-rpy", args.mount_rpy, 3),
+        arm_srdf=args.arm_srdf,
+        hand_joints=tuple(j for j in (args.hand_joints or "").split(",") if j),
+        arm_joints=tuple(j for j in (args.arm_joints or "").split(",") if j),
+        frames=tuple(frames), hand_open=_assignments("--hand-open", args.hand_open),
+        hand_closed=_assignments("--hand-closed", args.hand_closed),
+        start=_floats("--start", args.start) if args.start else None,
+        samples=args.samples, fit=not args.no_fit, seed=args.seed)
+
+
+def main_init(args: Any) -> int:
+    """``ompl-infograsp robot init``: validate, claim ``--out``, write into a staging folder and
+    publish it whole (nothing is left behind on a failure)."""
+    from .outputs import claim, publish, staging
+
+    opts = options_from_args(args)
+    target = claim(args.out, "robot-init", "--out")
+    with staging(target) as tmp:
+        try:
+            summary = init_robot(opts, tmp)
+        except ModelError as exc:
+            raise ConfigError("--arm-urdf", str(exc)) from None
+        publish(tmp, target)
+    print(f"wrote {args.out}/{opts.name}.yaml: {summary['dof']} joints ({summary['arm_dof']} arm), "
+          f"{summary['geometries']} collision primitives, {summary['self_pairs']} self pairs checked, "
+          f"disabled {summary['disabled']}, {summary['sensors']} sensors")
+    return 0
