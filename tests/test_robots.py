@@ -1,0 +1,133 @@
+"""Shipped robots made by `robot init` (robots/panda, robots/ur5_allegro) and the command itself."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ompl_infograsp import pipeline
+from ompl_infograsp.collision import CollisionChecker
+from ompl_infograsp.config import load_config
+from ompl_infograsp.grasp import find_pregrasp, solve_ik
+from ompl_infograsp.paths import CONFIGS_DIR, example_robot_data_share
+from ompl_infograsp.robot import load_robot
+from ompl_infograsp.robot_init import fit_vertices
+from ompl_infograsp.seeding import generator
+
+ROBOTS = {"panda": "panda_x_uncertainty.yaml", "ur5_allegro": "ur5_allegro_x_uncertainty.yaml"}
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_validity_accepts_start_and_pregrasp_rejects_collisions(name: str) -> None:
+    cfg = load_config(CONFIGS_DIR / ROBOTS[name])
+    setup = pipeline.build_setup(cfg)
+    robot, checker = setup.robot, setup.checker
+    q_root = pipeline.start_configuration(cfg, setup)
+    assert len(q_root) == {"panda": 7, "ur5_allegro": 6}[name]
+    goal = find_pregrasp(robot, setup.scene, checker, cfg.grasp, generator(cfg.seed, pipeline.STREAM_GRASP), q_root)[0]
+    assert checker.is_valid_arm(q_root) and checker.is_valid_arm(goal.q_arm)
+    # the palm frame at the object's axis (hand inside the object), and 5 cm under the table top
+    for dz, at_axis in ((0.0, True), (-0.15, False)):
+        t = goal.target
+        p = np.array(setup.scene.object_pose.translation) if at_axis else t.translation + np.array([0, 0, dz])
+        q, _, _, ok = solve_ik(robot, pin.SE3(t.rotation, p), goal.q_arm, rng=np.random.default_rng(0))
+        assert ok
+        assert not checker.is_valid_arm(q), (name, at_axis)
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_fitted_primitives_are_conservative(name: str) -> None:
+    """Never free with the fitted primitives where the URDF's meshes collide (2,000 configurations)."""
+    cfg = load_config(CONFIGS_DIR / ROBOTS[name])
+    scene = cfg.scene.build()
+    fitted, mesh = load_robot(name), load_robot(name, use_overlay=False)
+    assert "urdf" in mesh.collision_sources and fitted.collision_sources == ("overlay",)
+    cf, cm = CollisionChecker(fitted, scene), CollisionChecker(mesh, scene)
+    rng = np.random.default_rng(7)
+    lo, hi = np.maximum(fitted.arm_lower, -np.pi), np.minimum(fitted.arm_upper, np.pi)
+    mesh_hits = 0
+    for _ in range(2000):
+        q = rng.uniform(lo, hi)
+        m = not cm.is_valid_arm(q)
+        mesh_hits += m
+        assert not (m and cf.is_valid_arm(q)), q
+    assert mesh_hits > 100  # the sample does contain collisions
+
+
+def test_fit_vertices_encloses_every_vertex() -> None:
+    rng = np.random.default_rng(0)
+    v = rng.normal(size=(500, 3)) * [0.1, 0.02, 0.03] + [0.3, 0.0, 0.1]
+    fit = fit_vertices(v, margin=0.0)
+    local = (v - fit["centre"]) @ fit["rotation"]
+    if fit["shape"] == "capsule":
+        h = fit["length"] / 2
+        z = np.clip(local[:, 2], -h, h)
+        d = np.linalg.norm(local - np.column_stack([0 * z, 0 * z, z]), axis=1)
+        assert d.max() <= fit["radius"] + 1e-9
+    else:
+        assert np.all(np.abs(local) <= np.asarray(fit["size"]) / 2 + 1e-9)
+
+
+def test_robot_init_refuses_a_foreign_folder(tmp_path: Path) -> None:
+    (tmp_path / "mine.txt").write_text("user file")
+    share = example_robot_data_share() / "example-robot-data" / "robots"
+    proc = subprocess.run([sys.executable, "-m", "ompl_infograsp", "robot", "init", "--arm-urdf",
+                           str(share / "panda_description/urdf/panda.urdf"), "--hand-joints",
+                           "panda_finger_joint1,panda_finger_joint2", "--palm-frame", "panda_hand",
+                           "--sensors", "panda_hand:0.01", "--out", str(tmp_path)],
+                          capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 2 and "--out" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.txt"]
+
+
+@pytest.mark.slow
+def test_robot_init_on_an_unseen_robot_plans(tmp_path: Path) -> None:
+    """UR10 + Allegro (not shipped): `robot init`, then the x-uncertainty scenario plans exact."""
+    share = example_robot_data_share() / "example-robot-data" / "robots"
+    out = tmp_path / "ur10_allegro"
+    start = "-1.0399,-1.8071,2.3061,-0.499,0.9671,3.1415"
+    cmd = [sys.executable, "-m", "ompl_infograsp", "robot", "init",
+           "--arm-urdf", str(share / "ur_description/urdf/ur10_robot.urdf"),
+           "--hand-urdf", str(share / "allegro_hand_description/urdf/allegro_right_hand.urdf"),
+           "--mount-frame", "tool0", "--mount-xyz", "0,0,0.095", "--mount-rpy", "0,0,3.141592653589793",
+           "--palm-frame", "palm_center=palm_link:0.0111,0,-0.03:3.141592653589793,-1.5707963267948966,0",
+           "--sensors", r"link_(3|7|11|15)\.0_tip:0.012,palm_center:0.02", "--hand-open", "joint_12.0=0.263",
+           "--hand-closed", "joint_0.0=0,joint_4.0=0,joint_8.0=0", f"--start={start}", "--samples", "3000",
+           "--out", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    assert {"ur10_allegro.yaml", "ur10_allegro.srdf", "ur10_allegro_collision.yaml"} <= {p.name for p in out.iterdir()}
+    robot = load_robot(out / "ur10_allegro.yaml")
+    assert robot.nq == 22 and robot.collision_sources == ("overlay",)
+    # a start for the UR10 by IK: the hand 25 cm behind and 12 cm above the pre-grasp
+    cfg_text = (CONFIGS_DIR / "ur5_allegro_x_uncertainty.yaml").read_text()
+    cfg_text = cfg_text.replace("description: ur5_allegro", f"description: {out / 'ur10_allegro.yaml'}")
+    cfg_text = cfg_text.replace("max_milestones: 2000", "max_milestones: 800")
+    cfg_path = tmp_path / "ur10.yaml"
+    lines = [l for l in cfg_text.splitlines() if not l.strip().startswith("start:")]
+    cfg_path.write_text("\n".join(lines) + "\n")
+    cfg = load_config(cfg_path)
+    setup = pipeline.build_setup(cfg)
+    from ompl_infograsp.grasp import pregrasp_pose
+    t = pregrasp_pose(setup.scene.object_pose, setup.scene.object_shape, cfg.grasp.approach_yaw, cfg.grasp.standoff)
+    q_goal, _, _, ok = solve_ik(robot, t, np.array([float(v) for v in start.split(",")]), rng=np.random.default_rng(0))
+    assert ok and setup.checker.is_valid_arm(q_goal)
+    yaw = cfg.grasp.approach_yaw
+    q_start = None
+    for back, up in ((0.25, 0.12), (0.15, 0.10), (0.10, 0.08), (0.05, 0.05)):
+        b = pin.SE3(t.rotation, t.translation - back * np.array([np.cos(yaw), np.sin(yaw), 0.0]) + [0, 0, up])
+        q, _, _, ok2 = solve_ik(robot, b, q_goal, rng=np.random.default_rng(0), n_seeds=1)
+        if ok2 and setup.checker.is_valid_arm(q):
+            q_start = q
+            break
+    assert q_start is not None
+    cfg_path.write_text(cfg_path.read_text().replace("robot:\n", f"robot:\n  start: {np.round(q_start, 5).tolist()}\n"))
+    proc = subprocess.run([sys.executable, "-m", "ompl_infograsp", "plan", str(cfg_path), "--out", str(tmp_path / "run")],
+                          capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert proc.returncode == 0 and proc.stdout.startswith("exact:"), proc.stdout + proc.stderr
