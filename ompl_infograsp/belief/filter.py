@@ -7,7 +7,7 @@ Eq. 3 rewards paths whose expected observations ``h_t`` (Sec. II.A) differ betwe
 executed, the belief is updated with what the tactile sensors actually reported, and the planner
 re-plans toward the new ``p^1``.
 
-Observation model (Sec. II.A's ``h``, :class:`~ompl_infograsp.belief.particles.observation.ObservationModel`):
+Observation model (Sec. II.A's ``h``, :class:`~ompl_infograsp.belief.observation.ObservationModel`):
 
 * per reading, the probability that a sensor at signed distance ``d`` from the object would
   report a contact is
@@ -209,7 +209,7 @@ def contact_likelihood(distances_at_contact: ArrayLike, touched: ArrayLike, mode
         distances_at_contact: (S, K) signed distances [m] sensor sphere -> object at particle
             ``i`` (``distances.sensor_object_distances(...)[w_contact]``).
         touched: (S,) bool, the sensors that reported the contact.
-        model: the :class:`~ompl_infograsp.belief.particles.observation.ObservationModel` (Sec. II.A).
+        model: the :class:`~ompl_infograsp.belief.observation.ObservationModel` (Sec. II.A).
         options: ``contact_std`` and ``miss_scale``.
 
     ``L_i = prod_{s touched} exp(-d_si^2 / (2 contact_std^2)) * prod_{s untouched} (1 - P_c(d_si))``

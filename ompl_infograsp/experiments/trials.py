@@ -12,22 +12,22 @@ One **trial** (:func:`run_trial`):
    the objectives of one trial are compared on the same roadmap, the same true pose and the same
    filter random stream (paired trials).
 3. For each objective: search the roadmap toward the pre-grasp of ``p^1``
-   (:func:`~ompl_infograsp.grasp.pregrasp.pregrasp.find_pregrasp` on the scene with the object at ``p^1``); execute
+   (:func:`~ompl_infograsp.grasp.pregrasp.find_pregrasp` on the scene with the object at ``p^1``); execute
    the path in a kinematic simulation at ``exec_step`` joint steps; stop at the first contact
    between the hand and the TRUE object (a tactile sensor sphere at signed distance <= 0, by
    :func:`~ompl_infograsp.geometry.distances.sensor_object_distances`, or any robot geometry in collision
    with the true object, by coal). **Guarded motion: the object does not move when touched**;
    there is no contact dynamics.
 4. At a contact: the sensors at distance <= 0 are the ones that touched; the belief is updated
-   with :func:`~ompl_infograsp.belief.particles.filter.observation_likelihood` (the contact and the absence of
-   contact along the segment executed so far) and :func:`~ompl_infograsp.belief.particles.filter.update`. A
+   with :func:`~ompl_infograsp.belief.filter.observation_likelihood` (the contact and the absence of
+   contact along the segment executed so far) and :func:`~ompl_infograsp.belief.filter.update`. A
    contact of a non-sensor link (no tactile reading) uses only the free path before it. The hand
    retreats ``retreat`` [rad of joint travel] back along the executed path (further if that
    configuration is in collision with the new ``p^1``), and re-plans on the cached roadmap to
    the pre-grasp of the new ``p^1``.
 5. At the pre-grasp without contact: the fingers close on the TRUE object
-   (:func:`~ompl_infograsp.grasp.pregrasp.pregrasp.close_fingers`: the real hand closes on the real object) and the
-   grasp is judged on the true pose (:func:`~ompl_infograsp.grasp.pregrasp.quality.judge_grasp`). A failed
+   (:func:`~ompl_infograsp.grasp.pregrasp.close_fingers`: the real hand closes on the real object) and the
+   grasp is judged on the true pose (:func:`~ompl_infograsp.grasp.quality.judge_grasp`). A failed
    closing is itself an observation (the closed hand's sensors that touch, and those that do not)
    and, within the re-plan limit, the hand re-opens, retreats and re-plans.
 
