@@ -26,7 +26,8 @@ from .objective import OBJECTIVE_NAMES, ObjectiveWeights
 from .observation import ObservationModel
 from .planner import PLANNER_TYPES, PlannerSpec, planner_parameters
 from .sampling import SamplerOptions
-from .scene import Box, Cylinder, Scene, pose_from_xyz_rpy
+from .scene import Box, Scene, pose_from_xyz_rpy
+from .shapes import COMMON_KEYS, object_record, object_shape
 
 SECTIONS = ("name", "seed", "robot", "scene", "belief", "observation", "objective", "planner", "sampler", "grasp", "output")
 
@@ -54,7 +55,12 @@ class RobotSection:
 
 @dataclass(frozen=True)
 class SceneSection:
-    """``scene``: table box and the object (cylinder) at its most likely pose."""
+    """``scene``: table box and the object at its most likely pose.
+
+    ``object_spec`` is the ``scene.object`` mapping without position/rpy (shape and its keys,
+    :func:`ompl_infograsp.shapes.object_shape`); ``base_dir`` the folder a mesh ``file`` is
+    relative to (the config file's). The shape is built once and kept (a mesh is read once).
+    """
 
     table_size: tuple[float, float, float] = (1.0, 1.2, 0.05)
     table_position: tuple[float, float, float] = (0.7, 0.0, -0.025)
@@ -63,18 +69,28 @@ class SceneSection:
     object_height: float = 0.2
     object_position: tuple[float, float, float] = (0.5, 0.1, 0.1)
     object_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    object_spec: dict[str, Any] | None = field(default=None, compare=False)
+    base_dir: str | None = field(default=None, compare=False)
+    _built: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    def shape(self) -> Any:
+        """The object's shape (built and validated on first use)."""
+        if "shape" not in self._built:
+            spec = self.object_spec if self.object_spec is not None else {
+                "shape": self.object_shape, "radius": self.object_radius, "height": self.object_height}
+            try:
+                self._built["shape"] = object_shape(spec, Path(self.base_dir) if self.base_dir else None)
+            except ConfigError as e:
+                key = e.key if e.key.startswith("scene.") else f"scene.object.{e.key.split('.')[-1]}"
+                raise ConfigError(key, e.problem) from None
+        return self._built["shape"]
 
     def build(self) -> Scene:
-        if self.object_shape != "cylinder":
-            raise ConfigError("scene.object.shape", f"unknown shape {self.object_shape!r}; valid: cylinder")
         try:
             table = Box(self.table_size)
         except ConfigError as e:
             raise ConfigError("scene.table.size", e.problem) from None
-        try:
-            obj = Cylinder(self.object_radius, self.object_height)
-        except ConfigError as e:
-            raise ConfigError(f"scene.object.{e.key.split('.')[-1]}", e.problem) from None
+        obj = self.shape()
         return Scene(
             table,
             pin.SE3(np.eye(3), np.array(self.table_position)),
@@ -119,9 +135,7 @@ class RunConfig:
             "scene": {
                 "table": {"size": list(s.table_size), "position": list(s.table_position)},
                 "object": {
-                    "shape": s.object_shape,
-                    "radius": s.object_radius,
-                    "height": s.object_height,
+                    **{k: v for k, v in object_record(s.shape()).items() if k not in ("vertices", "faces")},
                     "position": list(s.object_position),
                     "rpy": list(s.object_rpy),
                 },
@@ -177,8 +191,10 @@ def _options(cls: type, raw: dict[str, Any], key: str, rename: dict[str, str] | 
         raise ConfigError(key, str(exc)) from None
 
 
-def parse_config(raw: Any) -> RunConfig:
-    """Validate a loaded YAML document; raise ``ConfigError`` naming the first bad key."""
+def parse_config(raw: Any, base_dir: str | Path | None = None) -> RunConfig:
+    """Validate a loaded YAML document; raise ``ConfigError`` naming the first bad key.
+    ``base_dir``: the folder relative mesh files are read from (the config file's; default the
+    working directory)."""
     raw = _mapping(raw, "", SECTIONS)
     name = validate.string("name", raw.get("name", "default"))
     if any(not c.isprintable() for c in name):
@@ -193,8 +209,10 @@ def parse_config(raw: Any) -> RunConfig:
 
     sc = _mapping(raw.get("scene"), "scene", ("table", "object"))
     t = _mapping(sc.get("table"), "scene.table", ("size", "position"))
-    o = _mapping(sc.get("object"), "scene.object", ("shape", "radius", "height", "position", "rpy"))
+    o = _mapping(sc.get("object"), "scene.object",
+                 tuple(dict.fromkeys(("radius", "height", "size", "file", "scale", "origin") + COMMON_KEYS)))
     d = SceneSection()
+    spec = {k: v for k, v in o.items() if k not in ("position", "rpy")}
     scene = SceneSection(
         table_size=validate.vector("scene.table.size", t.get("size", list(d.table_size)), 3),
         table_position=validate.vector("scene.table.position", t.get("position", list(d.table_position)), 3),
@@ -203,8 +221,10 @@ def parse_config(raw: Any) -> RunConfig:
         object_height=validate.number("scene.object.height", o.get("height", d.object_height)),
         object_position=validate.vector("scene.object.position", o.get("position", list(d.object_position)), 3),
         object_rpy=validate.vector("scene.object.rpy", o.get("rpy", list(d.object_rpy)), 3),
+        object_spec=spec,
+        base_dir=str(base_dir) if base_dir is not None else None,
     )
-    scene.build()  # value checks (positive sizes, known shape) with the scene's own rules
+    scene.build()  # value checks (positive sizes, known shape, a readable closed mesh)
 
     b = _mapping(raw.get("belief"), "belief", ("k", "std", "axes_yaw", "yaw_std"))
     if "std" in b:
@@ -317,4 +337,4 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
 
 def load_config(path: str | Path, **overrides: Any) -> RunConfig:
     """Load, override (see :func:`apply_overrides`) and validate a run config."""
-    return parse_config(apply_overrides(load_yaml(path), **overrides))
+    return parse_config(apply_overrides(load_yaml(path), **overrides), Path(path).resolve().parent)

@@ -12,8 +12,10 @@ Conventions (docs/architecture.md):
 * ``rotations`` (K, 3, 3), ``translations`` (K, 3): object poses, a world point of the object is
   ``R_k @ local + t_k``;
 * ``shape``: a ``scene.Cylinder(radius, height)`` (axis = local z, centred at the local origin).
-  A ``scene.Box(size)`` (full extents, centred) and a sphere (``radius`` only) are also handled;
-  dispatch is by duck typing so this module does not import ``scene``.
+  A ``scene.Box(size)`` (full extents, centred), a sphere (``radius`` only), a
+  ``shapes.Capsule(radius, height)`` (closed forms) and a ``shapes.Mesh`` (its signed-distance
+  grid, ``mesh_sdf.MeshSDF``: trilinear, error documented there) are also handled; dispatch is by
+  duck typing so this module does not import ``scene``.
 * result (W, S, K): signed distance [m] from the sensor-sphere *surface* to the object surface,
   negative inside (minus the penetration depth). For a sphere against a convex body the exact
   signed distance is ``sd_object(centre) - r_sphere``, both when separated and when penetrating.
@@ -38,11 +40,12 @@ __all__ = [
     "point_cylinder_signed_distance",
     "point_box_signed_distance",
     "point_sphere_signed_distance",
+    "point_capsule_signed_distance",
     "sensor_object_distances",
     "sensor_object_distances_coal",
 ]
 
-ShapeKind = Literal["cylinder", "box", "sphere"]
+ShapeKind = Literal["cylinder", "box", "sphere", "capsule", "mesh"]
 
 
 def shape_kind(shape: Any) -> ShapeKind:
@@ -53,6 +56,13 @@ def shape_kind(shape: Any) -> ShapeKind:
     non-finite dimensions.
     """
     name = type(shape).__name__.lower()
+    if name == "mesh" or hasattr(shape, "sdf"):
+        return "mesh"             # a closed triangle mesh: its signed-distance grid (mesh_sdf.py)
+    if name == "capsule":
+        dims = (float(shape.radius),)
+        if not (np.isfinite(dims[0]) and dims[0] > 0.0 and float(shape.height) >= 0.0):
+            raise ValueError(f"capsule dimensions must be finite, radius > 0, got {shape!r}")
+        return "capsule"
     if name == "cylinder" or (hasattr(shape, "radius") and hasattr(shape, "height")):
         kind: ShapeKind = "cylinder"
         dims = (float(shape.radius), float(shape.height))
@@ -85,6 +95,10 @@ def bounding_radius(shape: Any) -> float:
         return float(np.hypot(float(shape.radius), 0.5 * float(shape.height)))
     if kind == "box":
         return float(0.5 * np.linalg.norm(np.asarray(shape.size, dtype=float)))
+    if kind == "capsule":
+        return float(shape.radius + 0.5 * shape.height)
+    if kind == "mesh":
+        return float(shape.bounding_radius)
     return float(shape.radius)
 
 
@@ -182,6 +196,15 @@ def point_sphere_signed_distance(local: NDArray[np.float64],
     return np.linalg.norm(local, axis=-1) - radius
 
 
+def point_capsule_signed_distance(local: NDArray[np.float64], radius: float,
+                                  height: float) -> NDArray[np.float64]:
+    """Exact signed distance from points (..., 3) to a capsule (segment z in [-height/2,
+    height/2], radius ``radius``): ``sqrt(x^2 + y^2 + max(|z| - height/2, 0)^2) - radius``."""
+    p = np.asarray(local, dtype=float)
+    dz = np.maximum(np.abs(p[..., 2]) - 0.5 * height, 0.0)
+    return np.sqrt(p[..., 0] ** 2 + p[..., 1] ** 2 + dz * dz) - radius
+
+
 def _check_inputs(centers: ArrayLike, radii: ArrayLike, rotations: ArrayLike,
                   translations: ArrayLike) -> tuple[NDArray[np.float64], ...]:
     c = np.asarray(centers, dtype=float)
@@ -226,6 +249,12 @@ def sensor_object_distances(centers: ArrayLike, radii: ArrayLike, rotations: Arr
     if kind == "cylinder":
         x, y, z = _object_frame_components(pts, rot, tr)            # each (W*S, K)
         d = _cylinder_sd_inplace(x, y, z, float(shape.radius), float(shape.height))
+    elif kind == "mesh":
+        x, y, z = _object_frame_components(pts, rot, tr)
+        d = shape.sdf().distance_xyz(x, y, z)
+    elif kind == "capsule":
+        d = point_capsule_signed_distance(to_object_frame(pts, rot, tr), float(shape.radius),
+                                          float(shape.height))
     elif kind == "box":
         d = point_box_signed_distance(to_object_frame(pts, rot, tr), shape.size)
     else:
@@ -259,7 +288,12 @@ class ParticleFrames:
         x, y, z = (points @ a - b for a, b in zip(self.a, self.b))
         if self.kind == "cylinder":
             return _cylinder_sd_inplace(x, y, z, float(self.shape.radius), float(self.shape.height))
+        if self.kind == "mesh":
+            return self.shape.sdf().distance_xyz(x, y, z)
         xyz = np.stack([x, y, z], axis=-1)                                        # (P, K, 3)
+        if self.kind == "capsule":
+            return point_capsule_signed_distance(xyz, float(self.shape.radius),
+                                                 float(self.shape.height))
         if self.kind == "box":
             return point_box_signed_distance(xyz, self.shape.size)
         return point_sphere_signed_distance(xyz, float(self.shape.radius))
@@ -269,6 +303,8 @@ def _coal_geometry(shape: Any) -> Any:
     import coal
 
     kind = shape_kind(shape)
+    if kind in ("mesh", "capsule"):
+        return shape.to_coal()
     if kind == "cylinder":
         return coal.Cylinder(float(shape.radius), float(shape.height))  # (radius, full length)
     if kind == "box":
@@ -284,12 +320,24 @@ def sensor_object_distances_coal(centers: ArrayLike, radii: ArrayLike, rotations
 
     Exact when separated. Not a valid reference for penetrating sphere/cylinder pairs near an
     end cap: coal 3.0.3 ignores the caps there (measured, off by up to 38 mm).
+
+    Meshes: coal's BVH distance is unsigned (a sphere inside a closed mesh gets its distance to
+    the surface), so the reference is coal's distance from the sphere *centre* to the mesh
+    surface, signed by the generalised winding number of the centre (``mesh_sdf.winding_number``,
+    independent of the grid's ray test), minus the sphere radius: exact for a sphere against the
+    mesh solid, separated or penetrating.
     """
     import coal
 
     c, r, rot, tr = _check_inputs(centers, radii, rotations, translations)
     w, s, _ = c.shape
     k = rot.shape[0]
+    if shape_kind(shape) == "mesh":
+        from .mesh_sdf import coal_unsigned_distances, winding_number
+        local = to_object_frame(c.reshape(-1, 3), rot, tr).reshape(-1, 3)       # (W*S*K, 3)
+        mag = coal_unsigned_distances(shape.to_coal(), local)
+        sign = np.where(winding_number(local, shape.triangles) > 0.5, -1.0, 1.0)
+        return (sign * mag).reshape(w, s, k) - r[None, :, None]
     obj = _coal_geometry(shape)
     spheres = [coal.Sphere(float(ri)) for ri in r]
     obj_tf = [coal.Transform3s(np.ascontiguousarray(rot[j]), np.ascontiguousarray(tr[j]))

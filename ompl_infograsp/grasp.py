@@ -43,6 +43,7 @@ from . import validate
 from .errors import ConfigError
 from .robot import RobotModel
 from .scene import Cylinder, Scene
+from .shapes import grasp_centre
 
 __all__ = [
     "GraspOptions",
@@ -195,7 +196,13 @@ def nominal_approach_yaw(robot: RobotModel, object_position: np.ndarray) -> floa
 
 def pregrasp_pose(scene_object_pose: pin.SE3, cylinder: Cylinder, approach_yaw: float,
                   standoff: float, flip: bool = False) -> pin.SE3:
-    """The ``palm_center`` target of a side grasp of ``cylinder`` at ``scene_object_pose``.
+    """The ``palm_center`` target of a side grasp of ``cylinder`` (any object shape) at
+    ``scene_object_pose``.
+
+    Any shape other than a cylinder: the palm centre is on the horizontal line through the
+    object's centroid (:func:`~ompl_infograsp.shapes.grasp_centre`) along the approach, at the
+    point where coal's distance to the object's real surface first drops to ``standoff`` coming
+    in from outside; orientation as for the cylinder (object z as its axis).
 
     The palm normal (z) points at the cylinder axis along the approach direction (world yaw
     ``approach_yaw``, made perpendicular to the cylinder axis); the palm centre is at the
@@ -216,8 +223,51 @@ def pregrasp_pose(scene_object_pose: pin.SE3, cylinder: Cylinder, approach_yaw: 
     y = axis if flip else -axis
     x = np.cross(y, z)
     R = np.column_stack([x, y, z])
-    p = c - z * (float(cylinder.radius) + float(standoff))
+    if isinstance(cylinder, Cylinder):
+        p = c - z * (float(cylinder.radius) + float(standoff))
+    else:   # any shape: through its centroid's vertical axis, stand-off to the real surface
+        centre = c + R_obj @ grasp_centre(cylinder)
+        p = centre - z * _standoff_offset(cylinder, scene_object_pose, centre, z, float(standoff))
     return pin.SE3(R, p)
+
+
+def _point_distance(geom: "coal.CollisionGeometry", obj_tf: "coal.Transform3s",
+                    point: np.ndarray) -> float:
+    """coal's distance [m] from a point to the object (unsigned for a mesh's BVH)."""
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    res = coal.DistanceResult()
+    return float(coal.distance(coal.Sphere(0.0), coal.Transform3s(np.eye(3), np.asarray(point, float)),
+                               geom, obj_tf, req, res))
+
+
+def _standoff_offset(shape: object, pose: pin.SE3, centre: np.ndarray, z: np.ndarray,
+                     standoff: float, step: float = 0.002) -> float:
+    """How far back from ``centre`` along ``-z`` the palm centre must be for its distance to the
+    object's real surface (coal) to be ``standoff``: march in from outside the bounding sphere in
+    ``step`` increments until the distance drops to ``standoff``, then bisect (0.01 mm)."""
+    from .distances import bounding_radius
+    geom = shape.to_coal()
+    tf = coal.Transform3s(np.ascontiguousarray(pose.rotation), np.ascontiguousarray(pose.translation))
+    reach = float(np.linalg.norm(centre - np.asarray(pose.translation))) + bounding_radius(shape)
+    t_out = reach + standoff + 0.01
+    t = t_out
+    while t > 0.0:
+        t_in = t - step
+        if _point_distance(geom, tf, centre - z * t_in) <= standoff:
+            lo, hi = t_in, t                     # d(lo) <= standoff < d(hi)
+            while hi - lo > 1e-5:
+                mid = 0.5 * (lo + hi)
+                if _point_distance(geom, tf, centre - z * mid) <= standoff:
+                    lo = mid
+                else:
+                    hi = mid
+            return hi
+        t = t_in
+    return standoff                              # the axis itself is that far: no surface ahead
+
+
+
 
 
 # ---------------------------------------------------------------------------------------- IK
@@ -378,8 +428,6 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
     q_start_arm = (robot.q_start[robot.arm_idx_q] if q_start_arm is None
                    else np.asarray(q_start_arm, float))
     obj = scene.object_shape
-    if not hasattr(obj, "height"):
-        raise ConfigError("scene.object", f"side grasp needs a cylinder, got {type(obj).__name__}")
     nominal = (options.approach_yaw if options.approach_yaw is not None
                else nominal_approach_yaw(robot, scene.object_pose.translation))
     out: list[GraspCandidate] = []

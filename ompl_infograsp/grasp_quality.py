@@ -24,6 +24,12 @@ Criterion (all thresholds are :class:`GraspCriterion` options):
    so a sensor counted as touching at ``d = -contact_tol`` is not also rejected). Deeper
    than that, a real hand would have pushed or tipped the object before reaching this posture,
    so the kinematic verdict would be meaningless: the grasp fails.
+Any other shape (box, capsule, mesh): the same criterion with the contact geometry from coal:
+the nearest surface point of each sensor and the outward normal there
+(:func:`ompl_infograsp.shapes.nearest_surface`); a touch is *lateral* if that normal is at least
+60 deg from the object's vertical axis (a side face; a top or bottom face or a rim is not), and
+opposition (4.) compares the normals' horizontal directions instead of the radial ones.
+
 4. **Opposition.** Seen along the cylinder axis, the thumb contact and the mean direction of
    the finger contacts are on opposite sides: the angle about the axis between the thumb's
    radial direction and the (normalised) mean of the fingers' radial unit vectors is
@@ -174,8 +180,9 @@ def judge_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str],
                          f"{len(names)} and {radii.shape}")
     if rot.shape != (3, 3) or tr.shape != (3,):
         raise ValueError("true_rotation must be (3, 3) and true_translation (3,)")
-    if not (hasattr(cylinder, "radius") and hasattr(cylinder, "height")):
-        raise ValueError(f"judge_grasp needs a Cylinder(radius, height), got {cylinder!r}")
+    is_cylinder = type(cylinder).__name__ == "Cylinder"
+    if not is_cylinder and not hasattr(cylinder, "to_coal"):
+        raise ValueError(f"judge_grasp needs an object shape (Cylinder, Box, Mesh, ...), got {cylinder!r}")
 
     thumb = opts.thumb_sensor
     if thumb not in names:
@@ -192,9 +199,22 @@ def judge_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str],
 
     d = sensor_object_distances(pos[None], radii, rot[None], tr[None], cylinder)[0, :, 0]
     local = (pos - tr) @ rot                      # R^T (p - t), row-wise
-    half_h = 0.5 * float(cylinder.height)
-    lateral_band = np.abs(local[:, 2]) <= half_h - opts.cap_margin
     touch = d <= opts.contact_tol
+    if is_cylinder:
+        half_h = 0.5 * float(cylinder.height)
+        lateral_band = np.abs(local[:, 2]) <= half_h - opts.cap_margin
+        radial_src = local[:, :2]
+    else:
+        # Any shape: contact points and outward normals from coal (shapes.nearest_surface);
+        # "lateral" = the normal is at least 60 deg from the object's vertical axis (a side
+        # face, not a top/bottom face or a rim); opposition as below on the normals' horizontal
+        # (object-frame xy) directions -- for a cylinder's lateral surface these are the radial
+        # directions, the same test.
+        from .shapes import nearest_surface
+        _, normals, _ = nearest_surface(cylinder, rot, tr, pos)
+        n_local = normals @ rot
+        lateral_band = np.abs(n_local[:, 2]) <= 0.5
+        radial_src = n_local[:, :2]
     lateral = touch & lateral_band
 
     touching = tuple(n for n, t in zip(names, touch) if t)
@@ -208,7 +228,7 @@ def judge_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str],
     thumb_ok = bool(lateral[idx[thumb]])
     finger_contacts = [n for n in fingers if lateral[idx[n]]]
 
-    radial = local[:, :2] / np.maximum(np.linalg.norm(local[:, :2], axis=1), 1e-12)[:, None]
+    radial = radial_src / np.maximum(np.linalg.norm(radial_src, axis=1), 1e-12)[:, None]
     angle = float("nan")
     if thumb_ok and finger_contacts:
         mean_f = radial[[idx[n] for n in finger_contacts]].mean(axis=0)

@@ -21,6 +21,7 @@ from .config import dataclass_dict
 from .outputs import Claim, atomic_file, publish, staging
 from .pipeline import RunOutcome
 from .robot import RobotModel
+from .shapes import object_record
 
 SCHEMA = "ompl_infograsp/result/1"
 
@@ -117,9 +118,7 @@ def result_dict(o: RunOutcome, model_files: dict[str, str]) -> dict[str, Any]:
         "particle_weights": o.belief.weights.tolist(),
         "particles_touched": ev.touched.tolist() if ev else [],
         "object": {
-            "shape": "cylinder",
-            "radius": scene.object_shape.radius,
-            "height": scene.object_shape.height,
+            **object_record(scene.object_shape),   # shape + dimensions (mesh: file, sha256, triangles)
             "pose": _xyzquat(scene.object_pose),
         },
         "scene": {

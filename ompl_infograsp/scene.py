@@ -109,16 +109,17 @@ class Scene:
 
     table_shape: Box
     table_pose: pin.SE3
-    object_shape: Cylinder
+    object_shape: Cylinder          # or Box, Sphere, shapes.Capsule, shapes.Mesh
     object_pose: pin.SE3
     extra: tuple[tuple[Shape, pin.SE3], ...] = field(default=())   # further static obstacles
 
     def __post_init__(self) -> None:
         if not isinstance(self.table_shape, Box):
             raise ConfigError("table_shape", f"must be a Box, got {type(self.table_shape).__name__}")
-        if not isinstance(self.object_shape, (Cylinder, Box, Sphere)):
-            raise ConfigError("object_shape", f"must be a Cylinder (or Box/Sphere), got "
-                              f"{type(self.object_shape).__name__}")
+        from .shapes import Capsule, Mesh
+        if not isinstance(self.object_shape, (Cylinder, Box, Sphere, Capsule, Mesh)):
+            raise ConfigError("object_shape", f"must be a Cylinder, Box, Sphere, Capsule or Mesh, "
+                              f"got {type(self.object_shape).__name__}")
         _check_pose("table_pose", self.table_pose)
         _check_pose("object_pose", self.object_pose)
         for i, (shape, pose) in enumerate(self.extra):

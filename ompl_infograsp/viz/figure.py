@@ -60,6 +60,9 @@ class ViewData:
     table_position: np.ndarray | None
     geometry: tuple[Mapping[str, Any], ...]
     j_along_path: np.ndarray | None
+    #: the object as a triangle mesh (vertices (V, 3), faces (F, 3), object frame) for any shape
+    #: but the cylinder (a mesh object, a box, a sphere, a capsule); None: the cylinder
+    object_mesh: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def n_waypoints(self) -> int:
@@ -109,11 +112,16 @@ def read_view_data(result: Mapping[str, Any]) -> ViewData:
             raise ValueError(f"result.{key}: missing")
     obj = result["object"]
     shape = obj.get("shape", "cylinder")
-    if shape != "cylinder":
-        raise ValueError(f"result.object.shape: only 'cylinder' is drawn, got {shape!r}")
-    radius, height = float(obj["radius"]), float(obj["height"])
-    if not (radius > 0 and height > 0):
-        raise ValueError("result.object: radius and height must be > 0")
+    object_mesh = None
+    if shape == "cylinder":
+        radius, height = float(obj["radius"]), float(obj["height"])
+        if not (radius > 0 and height > 0):
+            raise ValueError("result.object: radius and height must be > 0")
+    else:
+        object_mesh = _object_mesh(obj)
+        v = object_mesh[0]
+        radius = float(np.max(np.linalg.norm(v[:, :2], axis=1)))
+        height = float(np.ptp(v[:, 2]))
     particles = _array(result["particles"], "particles", (7,), 2)
     if len(particles) == 0:
         raise ValueError("result.particles: empty")
@@ -153,7 +161,30 @@ def read_view_data(result: Mapping[str, Any]) -> ViewData:
         table_position=table_pos,
         geometry=geometry,
         j_along_path=j_arr,
+        object_mesh=object_mesh,
     )
+
+
+def _object_mesh(obj: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """The object of result.json as a triangle mesh in its frame (module ``shapes``'s record)."""
+    shape = obj.get("shape")
+    if shape == "mesh":
+        v = _array(obj.get("vertices"), "object.vertices", (3,), 2)
+        try:
+            f = np.asarray(obj.get("faces"), dtype=np.int64)
+        except (TypeError, ValueError):
+            raise ValueError("result.object.faces: not an integer array") from None
+        if f.ndim != 2 or f.shape[1] != 3 or len(f) == 0 or f.min() < 0 or f.max() >= len(v):
+            raise ValueError("result.object.faces: expected (F, 3) vertex indices")
+        return v, f
+    from .html import primitive_mesh      # (html imports this module: import here)
+    if shape == "box":
+        return primitive_mesh({"type": "box", "size": obj["size"]})
+    if shape == "sphere":
+        return primitive_mesh({"type": "sphere", "radius": obj["radius"]}, 24)
+    if shape == "capsule":
+        return primitive_mesh({"type": "capsule", "radius": obj["radius"], "length": obj["height"]}, 24)
+    raise ValueError(f"result.object.shape: unknown shape {shape!r}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -237,7 +268,16 @@ def _equal_limits(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 def _draw_cylinder_3d(ax: Any, data: ViewData, pose: np.ndarray, *, face: str, alpha: float,
                       edge: str | None, n_theta: int, zorder: int = 1) -> None:
-    """Side, caps and (optionally) dark rim edges of one cylinder in a 3D axes."""
+    """Side, caps and (optionally) dark rim edges of one cylinder in a 3D axes (any other
+    shape: its triangle mesh, ``data.object_mesh``)."""
+    if data.object_mesh is not None:
+        from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+        v, f = data.object_mesh
+        w = transform_points(v, pose)
+        poly = Poly3DCollection(w[f], facecolor=face, alpha=alpha, linewidths=0.3 if edge else 0.0,
+                                edgecolor=edge if edge else face, zorder=zorder)
+        ax.add_collection3d(poly)
+        return
     gx, gy, gz = cylinder_grid(data.radius, data.height, n_theta)
     local = np.stack([gx, gy, gz], axis=-1).reshape(-1, 3)
     w = transform_points(local, pose).reshape(gx.shape + (3,))
@@ -267,7 +307,10 @@ def _draw_cylinder_3d(ax: Any, data: ViewData, pose: np.ndarray, *, face: str, a
 
 
 def _footprint(data: ViewData, pose: np.ndarray, n: int = 48) -> np.ndarray:
-    """x-y outline (convex hull of both rims) of a cylinder seen from above, ``(M, 2)``."""
+    """x-y outline (convex hull of both rims) of a cylinder seen from above, ``(M, 2)`` (any
+    other shape: the convex hull of its mesh's vertices)."""
+    if data.object_mesh is not None:
+        return _convex_hull(transform_points(data.object_mesh[0], pose)[:, :2])
     theta = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
     ring = np.stack([data.radius * np.cos(theta), data.radius * np.sin(theta)], -1)
     pts = np.concatenate([

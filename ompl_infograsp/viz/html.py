@@ -220,13 +220,13 @@ def render_html(result: Mapping[str, Any], path: Path, *, max_frames: int = 60,
                                   opacity=1.0, flatshading=True, hoverinfo="name",
                                   showlegend=True))
     obj = {"type": "cylinder", "radius": data.radius, "length": data.height}
-    cv, ct = primitive_mesh(obj, 32)
+    cv, ct = primitive_mesh(obj, 32) if data.object_mesh is None else data.object_mesh
     p1 = data.particles[0]
     traces.append(_mesh3d(_posed(cv, p1[None])[0], ct, name="most likely pose", color=OBJECT_FACE,
                           opacity=1.0, flatshading=False, hoverinfo="name", showlegend=True,
                           lighting={"ambient": 0.55, "diffuse": 0.7, "specular": 0.15}))
     if len(data.particles) > 1:
-        pv, pt = primitive_mesh(obj, 16)
+        pv, pt = primitive_mesh(obj, 16) if data.object_mesh is None else data.object_mesh
         posed = _posed(pv, data.particles[1:])
         merged = _merge_static([(posed[i], pt) for i in range(len(posed))])
         traces.append(_mesh3d(*merged, name=f"particles (k={len(data.particles)})",

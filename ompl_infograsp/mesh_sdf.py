@@ -1,0 +1,269 @@
+"""A signed-distance grid of a closed triangle mesh, built once from coal, evaluated batched.
+
+The observation model ``h(x, p^i)`` (Sec. II.A) and the objective J need the signed distance from
+every sensor sphere at every waypoint to the object at every particle pose: thousands of
+(sensor, particle) pairs per edge, far too many for a Python loop of ``coal.distance`` (about
+3.4 us per call through ``coal.ComputeDistance``). So, once per object (in its own frame):
+
+* **Grid.** A regular grid of spacing ``h`` (``Mesh.sdf_resolution``, default 2.5 mm) over the
+  mesh's bounding box grown by ``Mesh.sdf_margin`` (default 6 cm) on every side.
+* **Magnitude** at each node: coal's distance from the node (a zero-radius ``coal.Sphere``) to
+  the mesh's BVH (``coal.ComputeDistance``), i.e. the exact distance to the nearest triangle.
+  coal's BVH distance is unsigned (measured: a point inside a closed BVH gets its positive
+  distance to the surface), hence:
+* **Sign** by ray casting, with numpy on the triangles: from each node, rays along +x, +y and +z
+  (each axis shifted by a tiny irrational offset, so a ray never passes exactly through an edge or
+  a vertex of a mesh whose vertices sit on round coordinates); each ray's winding number is the
+  signed count of the triangles it crosses (+1 leaving through an outward face, -1 entering);
+  a node is inside if it is positive for at least two of the three rays (a majority vote: one
+  grazing ray cannot flip a sign). For a single closed surface this is the crossing parity; for
+  closed parts that overlap (a handle sunk into a wall) it is their union. (Inside such an
+  overlap the magnitude is the distance to the nearest triangle, buried ones included, so
+  penetration depths there are underestimated; outside, buried triangles are never nearer than
+  the true surface, so outside distances are exact.) Columns of nodes share a ray line, so the cost is
+  O(columns x triangles) per axis, not O(nodes x triangles).
+* **Evaluation**: trilinear interpolation of the node values, batched over any array of points
+  (one gather of the 8 corner values of each point's cell, stored contiguously per cell).
+  Outside the grid: the value at the nearest grid point plus the distance to the grid box (an
+  upper bound of the true distance by the 1-Lipschitz property; every such point is at least
+  ``sdf_margin`` from the object, beyond the observation model's ``d_max``).
+
+Error (documented, tested in tests/test_mesh_sdf.py against direct ``coal.distance``): zero on
+planar faces away from edges; at most about ``h^2 / (8 rho)`` near a surface of curvature radius
+``rho``; largest (up to about ``0.3 h``) within one cell of a convex edge or corner and on the
+interior's medial surface, where the distance field has a kink. Measured at h = 2.5 mm on the
+shipped objects (2,000+ random points within 5 cm of the surface): max error below 1 mm, mean
+about 0.05 mm (see the test's output and README "Objects").
+
+The grid is cached on disk under ``$OMPL_INFOGRASP_CACHE`` or ``$XDG_CACHE_HOME/ompl_infograsp``
+(default ``~/.cache/ompl_infograsp``), one ``.npz`` per (file hash, scale, origin, grid options),
+written atomically.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import coal
+import numpy as np
+from numpy.typing import NDArray
+
+from .outputs import atomic_file
+
+__all__ = ["MeshSDF", "cache_dir", "ray_inside", "coal_unsigned_distances"]
+
+#: irrational offsets of the parity rays (in units of the grid spacing)
+_JITTER = (0.000137 * np.sqrt(2.0), 0.000173 * np.sqrt(3.0), 0.000119 * np.sqrt(5.0))
+
+
+def cache_dir() -> Path:
+    """The user cache folder of the SDF grids (never inside the package or the user's folders)."""
+    env = os.environ.get("OMPL_INFOGRASP_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "ompl_infograsp"
+
+
+def coal_unsigned_distances(bvh: Any, points: NDArray[np.float64]) -> NDArray[np.float64]:
+    """coal's distance from each point (N, 3) to the mesh surface (unsigned), one call each."""
+    sph = coal.Sphere(0.0)
+    cd = coal.ComputeDistance(sph, bvh)
+    req = coal.DistanceRequest()
+    res = coal.DistanceResult()
+    tf = coal.Transform3s()
+    eye = coal.Transform3s()
+    out = np.empty(len(points))
+    for i, p in enumerate(points):
+        tf.setTranslation(p)
+        res.clear()
+        out[i] = cd(tf, eye, req, res)
+    return np.abs(out)
+
+
+def winding_number(points: NDArray[np.float64], tris: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Generalised winding number of each point (N, 3) w.r.t. a closed outward mesh (F, 3, 3):
+    the sum of the triangles' signed solid angles / 4 pi (Van Oosterom & Strackee), about 1
+    inside and 0 outside. O(N F): the independent reference of the inside test (tests)."""
+    p = np.asarray(points, dtype=float)
+    out = np.empty(len(p))
+    for s in range(0, len(p), 256):
+        a = tris[None, :, 0] - p[s:s + 256, None]
+        b = tris[None, :, 1] - p[s:s + 256, None]
+        c = tris[None, :, 2] - p[s:s + 256, None]
+        la, lb, lc = (np.linalg.norm(v, axis=-1) for v in (a, b, c))
+        num = np.einsum("nfi,nfi->nf", a, np.cross(b, c))
+        den = (la * lb * lc + np.einsum("nfi,nfi->nf", a, b) * lc
+               + np.einsum("nfi,nfi->nf", b, c) * la + np.einsum("nfi,nfi->nf", c, a) * lb)
+        out[s:s + 256] = 2.0 * np.arctan2(num, den).sum(axis=1) / (4 * np.pi)
+    return out
+
+
+def _axis_crossings(tris: NDArray[np.float64], axis: int, a_vals: NDArray[np.float64],
+                    b_vals: NDArray[np.float64], along: NDArray[np.float64],
+                    jitter: tuple[float, float]) -> NDArray[np.bool_]:
+    """Inside test by the winding number of rays along ``axis`` (towards +) from every node.
+
+    The ray lines are the (a, b) pairs of the two other axes (``a_vals`` x ``b_vals``, shifted by
+    ``jitter``); ``along`` are the nodes' coordinates on ``axis``. Returns (Na, Nb, Nalong) bool,
+    True where the signed count of the crossings beyond the node (+1 leaving through an outward
+    triangle, -1 entering) is positive: the winding number, which for one closed surface is the
+    parity and for overlapping closed parts (a mug's handle sunk into its wall) their union.
+    """
+    ia, ib = [i for i in range(3) if i != axis]
+    pa, pb, pc = tris[:, :, ia], tris[:, :, ib], tris[:, :, axis]      # (F, 3) each
+    A, B = np.meshgrid(a_vals + jitter[0], b_vals + jitter[1], indexing="ij")
+    A, B = A.ravel(), B.ravel()
+    out = np.zeros((A.size, along.size), dtype=np.int32)
+    handed = 1.0 if axis != 1 else -1.0          # (a, b, axis) right-handed for z and x, not y
+    x0, y0 = pa[:, 0], pb[:, 0]
+    e1a, e1b = pa[:, 1] - x0, pb[:, 1] - y0
+    e2a, e2b = pa[:, 2] - x0, pb[:, 2] - y0
+    det = e1a * e2b - e2a * e1b                                         # (F,)
+    nz = np.abs(det) > 1e-18
+    x0, y0, e1a, e1b, e2a, e2b, det = (v[nz] for v in (x0, y0, e1a, e1b, e2a, e2b, det))
+    c0, c1, c2 = pc[nz, 0], pc[nz, 1] - pc[nz, 0], pc[nz, 2] - pc[nz, 0]
+    lo_a, hi_a = pa[nz].min(1), pa[nz].max(1)
+    lo_b, hi_b = pb[nz].min(1), pb[nz].max(1)
+    chunk = max(1, 4_000_000 // max(1, len(det)))
+    for s in range(0, A.size, chunk):
+        a = A[s:s + chunk, None]
+        b = B[s:s + chunk, None]
+        cand = (a >= lo_a) & (a <= hi_a) & (b >= lo_b) & (b <= hi_b)   # (C, F) bbox prefilter
+        ci, fi = np.nonzero(cand)
+        if ci.size == 0:
+            continue
+        da, db = A[s + ci] - x0[fi], B[s + ci] - y0[fi]
+        u = (da * e2b[fi] - e2a[fi] * db) / det[fi]
+        v = (e1a[fi] * db - da * e1b[fi]) / det[fi]
+        hit = (u >= 0) & (v >= 0) & (u + v <= 1)
+        ci, fi, u, v = ci[hit], fi[hit], u[hit], v[hit]
+        zc = c0[fi] + u * c1[fi] + v * c2[fi]                          # crossing coordinate
+        sg = np.where(det[fi] * handed > 0, 1, -1)                     # leaving (+1) / entering
+        # winding beyond each node: per column, signed crossings sorted along the ray
+        order = np.lexsort((zc, ci))
+        ci, zc, sg = ci[order], zc[order], sg[order]
+        cols, starts, counts = np.unique(ci, return_index=True, return_counts=True)
+        for c, st, n in zip(cols, starts, counts):
+            cs = np.concatenate([[0], np.cumsum(sg[st:st + n])])
+            out[s + c] = cs[-1] - cs[np.searchsorted(zc[st:st + n], along, side="right")]
+    return (out > 0).reshape(a_vals.size, b_vals.size, along.size)
+
+
+def ray_inside(tris: NDArray[np.float64], xs: NDArray[np.float64],
+                      ys: NDArray[np.float64], zs: NDArray[np.float64],
+                      h: float) -> NDArray[np.bool_]:
+    """Inside test of every node of the grid ``xs x ys x zs`` (nx, ny, nz): majority vote of the
+    rays' winding numbers along +x, +y, +z (module doc)."""
+    j = [v * h for v in _JITTER]
+    in_z = _axis_crossings(tris, 2, xs, ys, zs, (j[0], j[1]))                     # (nx, ny, nz)
+    in_x = _axis_crossings(tris, 0, ys, zs, xs, (j[1], j[2])).transpose(2, 0, 1)  # (ny,nz,nx)->
+    in_y = _axis_crossings(tris, 1, xs, zs, ys, (j[0], j[2])).transpose(0, 2, 1)  # (nx,nz,ny)->
+    votes = in_z.astype(np.int8) + in_x + in_y
+    return votes >= 2
+
+
+class MeshSDF:
+    """Signed distance [m] to a closed mesh (negative inside) from a coal-built grid (module doc).
+
+    ``lo`` (3,) is the grid's first node, ``h`` its spacing, ``values`` (nx, ny, nz) the signed
+    distances at the nodes; ``cells`` (nx-1)(ny-1)(nz-1) x 8 the corner values per cell.
+    """
+
+    def __init__(self, lo: NDArray[np.float64], h: float, values: NDArray[np.float64]) -> None:
+        self.lo = np.asarray(lo, dtype=float)
+        self.h = float(h)
+        self.inv_h = 1.0 / self.h
+        self.values = np.asarray(values, dtype=float)
+        n = np.array(self.values.shape)
+        self.n = n
+        self.hi = self.lo + (n - 1) * self.h
+        v = self.values
+        corners = [v[dx:n[0] - 1 + dx, dy:n[1] - 1 + dy, dz:n[2] - 1 + dz]
+                   for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)]  # index 4dx + 2dy + dz
+        self.cells = np.ascontiguousarray(np.stack(corners, axis=-1).reshape(-1, 8))
+        self._s0 = int((n[1] - 1) * (n[2] - 1))
+        self._s1 = int(n[2] - 1)
+        self._umax = (n - 1).astype(float)
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def build(cls, tris: NDArray[np.float64], bvh: Any, h: float, margin: float) -> "MeshSDF":
+        """Build from triangles (F, 3, 3) and their coal BVH (module doc)."""
+        lo = tris.reshape(-1, 3).min(axis=0) - margin
+        hi = tris.reshape(-1, 3).max(axis=0) + margin
+        n = np.ceil((hi - lo) / h).astype(int) + 1
+        xs, ys, zs = (lo[i] + h * np.arange(n[i]) for i in range(3))
+        X, Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
+        pts = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=1)
+        mag = coal_unsigned_distances(bvh, pts).reshape(tuple(n))
+        inside = ray_inside(tris, xs, ys, zs, h)
+        return cls(lo, h, np.where(inside, -mag, mag))
+
+    @classmethod
+    def for_mesh(cls, mesh: Any) -> "MeshSDF":
+        """The grid of a :class:`~ompl_infograsp.shapes.Mesh`, from the disk cache if present."""
+        path = cache_dir() / "sdf" / f"{mesh.cache_key()}.npz"
+        try:
+            with np.load(path) as f:
+                return cls(f["lo"], float(f["h"]), f["values"])
+        except (OSError, KeyError, ValueError):
+            pass
+        sdf = cls.build(mesh.triangles, mesh.to_coal(), mesh.sdf_resolution, mesh.sdf_margin)
+        try:
+            with atomic_file(path, "wb") as fh:
+                np.savez(fh, lo=sdf.lo, h=np.float64(sdf.h), values=sdf.values)
+        except OSError:
+            pass                      # a read-only cache folder: keep the grid in memory only
+        return sdf
+
+    # ------------------------------------------------------------------ queries
+    def distance_xyz(self, x: NDArray[np.float64], y: NDArray[np.float64],
+                     z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Signed distances at points given as three equal-shape coordinate arrays (object
+        frame); returns their shape. Trilinear inside the grid, far field outside (module doc)."""
+        shape = np.shape(x)
+        u = (np.ravel(x) - self.lo[0]) * self.inv_h
+        v = (np.ravel(y) - self.lo[1]) * self.inv_h
+        w = (np.ravel(z) - self.lo[2]) * self.inv_h
+        uc = np.clip(u, 0.0, self._umax[0])
+        vc = np.clip(v, 0.0, self._umax[1])
+        wc = np.clip(w, 0.0, self._umax[2])
+        i = np.minimum(uc.astype(np.intp), int(self.n[0]) - 2)
+        j = np.minimum(vc.astype(np.intp), int(self.n[1]) - 2)
+        k = np.minimum(wc.astype(np.intp), int(self.n[2]) - 2)
+        fx = uc - i
+        fy = vc - j
+        fz = wc - k
+        i *= self._s0
+        j *= self._s1
+        i += j
+        i += k
+        c = self.cells[i]                                    # (N, 8), corner 4dx + 2dy + dz
+        a = c[:, 0::2]
+        a = a + fz[:, None] * (c[:, 1::2] - a)               # (N, 4): (dx, dy)
+        b = a[:, 0::2]
+        b = b + fy[:, None] * (a[:, 1::2] - b)               # (N, 2): dx
+        d = b[:, 0] + fx * (b[:, 1] - b[:, 0])
+        out_u = u - uc
+        out_v = v - vc
+        out_w = w - wc
+        far = (out_u != 0) | (out_v != 0) | (out_w != 0)
+        if far.any():
+            d[far] += self.h * np.sqrt(out_u[far] ** 2 + out_v[far] ** 2 + out_w[far] ** 2)
+        return d.reshape(shape)
+
+    def distance(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Signed distances at points (..., 3) in the object frame."""
+        p = np.asarray(points, dtype=float)
+        return self.distance_xyz(p[..., 0], p[..., 1], p[..., 2])
+
+    def gradient(self, points: NDArray[np.float64], eps: float | None = None) -> NDArray[np.float64]:
+        """Unit outward normals (..., 3): central differences of the field (step ``h/2``)."""
+        p = np.asarray(points, dtype=float)
+        e = 0.5 * self.h if eps is None else eps
+        g = np.stack([self.distance(p + e * np.eye(3)[i]) - self.distance(p - e * np.eye(3)[i])
+                      for i in range(3)], axis=-1)
+        return g / np.maximum(np.linalg.norm(g, axis=-1, keepdims=True), 1e-12)

@@ -1,0 +1,370 @@
+"""Object shapes beyond the cylinder: a capsule and a triangle mesh (OBJ/STL), and the config's
+``scene.object`` section turned into a shape.
+
+Shapes (all in the object frame; the config's ``position``/``rpy`` place that frame in the world):
+
+* ``cylinder`` {radius, height}, ``box`` {size}, ``sphere`` {radius}: :mod:`ompl_infograsp.scene`;
+* ``capsule`` {radius, height}: :class:`Capsule`, axis local z, centred; ``height`` is the length
+  of the cylindrical part (coal's convention), the total height is ``height + 2 radius``;
+* ``mesh`` {file, scale, origin}: :class:`Mesh`, read by coal's ``MeshLoader`` (assimp: OBJ, STL,
+  ...), scaled (a number or 3 numbers), then placed by ``origin`` {xyz, rpy} (the mesh file's
+  frame in the object frame). The mesh must be a closed surface: every edge is shared by exactly
+  two triangles (checked here with numpy after merging coincident vertices), so inside/outside is
+  defined (the signed distance of :mod:`ompl_infograsp.mesh_sdf`).
+
+``file`` is a path relative to the config file's folder, an absolute path, or ``package://...``
+(example-robot-data's share folder, as for robots). Every problem is a ``ConfigError`` naming
+``scene.object.file`` (missing, unreadable, not a mesh, empty, not watertight).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from . import validate
+from .errors import ConfigError, ModelError
+
+__all__ = ["Capsule", "Mesh", "load_mesh", "mesh_edges_ok", "object_shape", "OBJECT_SHAPES",
+           "object_record"]
+
+OBJECT_SHAPES = ("cylinder", "box", "sphere", "capsule", "mesh")
+FILE_KEY = "scene.object.file"
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A capsule: the points within ``radius`` of the segment z in [-height/2, height/2] (local z
+    axis, centred). ``height`` is the cylindrical part's length (coal's ``Capsule(radius, lz)``)."""
+
+    radius: float
+    height: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", validate.number("radius", self.radius, lo=0.0, lo_open=True))
+        object.__setattr__(self, "height", validate.number("height", self.height, lo=0.0))
+
+    def to_coal(self) -> coal.Capsule:
+        return coal.Capsule(self.radius, self.height)
+
+
+def _merge_vertices(tris: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (V, 3) and faces (F, 3) from triangle corners (F, 3, 3), coincident corners
+    (within ``tol`` after rounding to a ``tol`` grid) merged into one vertex."""
+    corners = tris.reshape(-1, 3)
+    keys = np.round(corners / tol).astype(np.int64)
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    return corners[first], inverse.reshape(-1, 3)
+
+
+def mesh_edges_ok(faces: np.ndarray) -> tuple[bool, str]:
+    """Whether a triangle mesh is a closed 2-manifold surface for inside/outside purposes: no
+    degenerate triangle, every undirected edge in exactly two triangles, and those two use it in
+    opposite directions (consistent orientation). Returns (ok, problem)."""
+    f = np.asarray(faces, dtype=np.int64)
+    if f.ndim != 2 or f.shape[1] != 3 or len(f) == 0:
+        return False, "has no triangles"
+    if np.any((f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])):
+        return False, "has degenerate triangles (repeated vertices)"
+    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    undirected = np.sort(directed, axis=1)
+    _, counts = np.unique(undirected, axis=0, return_counts=True)
+    if np.any(counts != 2):
+        n_open = int(np.sum(counts == 1))
+        n_many = int(np.sum(counts > 2))
+        return False, (f"is not watertight: {n_open} edge(s) in one triangle only, {n_many} in "
+                       f"more than two (every edge must be shared by exactly 2 triangles)")
+    _, dcounts = np.unique(directed, axis=0, return_counts=True)
+    if np.any(dcounts != 1):
+        return False, "is not consistently oriented (an edge used twice in the same direction)"
+    return True, ""
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """A closed triangle mesh in the object frame (scale and origin applied).
+
+    Attributes:
+        file: the resolved path that was read; ``uri``: as written in the config.
+        scale: (3,) scale applied to the file's coordinates; ``origin_xyz``/``origin_rpy``: the
+            file frame in the object frame.
+        sha256: hash of the file's bytes (with scale, origin and the SDF grid options, the key of
+            the signed-distance cache).
+        vertices (V, 3), faces (F, 3): the merged, outward-oriented triangle mesh.
+        sdf_resolution / sdf_margin: grid spacing [m] and padding [m] of its signed-distance grid.
+    """
+
+    file: str
+    uri: str
+    scale: tuple[float, float, float]
+    origin_xyz: tuple[float, float, float]
+    origin_rpy: tuple[float, float, float]
+    sha256: str
+    vertices: np.ndarray
+    faces: np.ndarray
+    sdf_resolution: float = 0.0025
+    sdf_margin: float = 0.06
+    _cache: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def triangles(self) -> np.ndarray:
+        """(F, 3, 3) triangle corners."""
+        return self.vertices[self.faces]
+
+    def to_coal(self) -> coal.BVHModelOBBRSS:
+        """coal's BVH of the triangles (one per Mesh, reused)."""
+        if "bvh" not in self._cache:
+            m = coal.BVHModelOBBRSS()
+            m.beginModel(len(self.faces), len(self.vertices))
+            m.addVertices(np.ascontiguousarray(self.vertices))
+            m.addTriangles(np.ascontiguousarray(self.faces, dtype=np.int64))
+            m.endModel()
+            self._cache["bvh"] = m
+        return self._cache["bvh"]
+
+    def sdf(self) -> Any:
+        """The signed-distance grid (:class:`ompl_infograsp.mesh_sdf.MeshSDF`), built once (and
+        cached on disk by the file's hash, scale, origin and grid options)."""
+        if "sdf" not in self._cache:
+            from .mesh_sdf import MeshSDF
+            self._cache["sdf"] = MeshSDF.for_mesh(self)
+        return self._cache["sdf"]
+
+    @property
+    def volume(self) -> float:
+        t = self.triangles
+        return float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0)
+
+    @property
+    def centroid(self) -> np.ndarray:
+        """Volume centroid (divergence theorem over the closed surface)."""
+        t = self.triangles
+        v = np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])) / 6.0
+        return (v[:, None] * t.sum(axis=1) / 4.0).sum(axis=0) / v.sum()
+
+    @property
+    def aabb(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.vertices.min(axis=0), self.vertices.max(axis=0)
+
+    @property
+    def bounding_radius(self) -> float:
+        """Radius about the object-frame origin of a sphere holding every vertex."""
+        return float(np.sqrt(np.max(np.sum(self.vertices ** 2, axis=1))))
+
+    def cache_key(self) -> str:
+        """Hash of what determines the SDF grid."""
+        blob = repr((self.sha256, self.scale, self.origin_xyz, self.origin_rpy,
+                     self.sdf_resolution, self.sdf_margin, 1)).encode()
+        return hashlib.sha256(blob).hexdigest()[:24]
+
+
+def _resolve(uri: str, base_dir: Path | None) -> Path:
+    if uri.startswith("package://"):
+        from .paths import example_robot_data_share
+        try:
+            return example_robot_data_share() / uri[len("package://"):]
+        except ModelError as exc:
+            raise ConfigError(FILE_KEY, str(exc)) from None
+    p = Path(uri).expanduser()
+    return p if p.is_absolute() else (base_dir or Path.cwd()) / p
+
+
+def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
+              origin_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0),
+              origin_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0),
+              base_dir: Path | None = None, sdf_resolution: float = 0.0025,
+              sdf_margin: float = 0.06) -> Mesh:
+    """Read, scale, place and check a mesh file (module doc). ``ConfigError(scene.object.file)``
+    on any problem; a mesh whose triangles all face inwards is turned outwards."""
+    uri = validate.string(FILE_KEY, uri)
+    path = _resolve(uri, base_dir)
+    if not path.exists():
+        raise ConfigError(FILE_KEY, f"file not found: {uri} (looked at {path})")
+    if not path.is_file():
+        raise ConfigError(FILE_KEY, f"not a file: {path}")
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(FILE_KEY, f"cannot read {path}: {exc.strerror}") from None
+    if not data.strip():
+        raise ConfigError(FILE_KEY, f"mesh file is empty: {path}")
+    sc = np.broadcast_to(np.asarray(scale, dtype=float), (3,)).copy()
+    try:
+        bvh = coal.MeshLoader().load(str(path), sc)
+    except (ValueError, RuntimeError) as exc:
+        reason = str(exc).split("message:")[-1].strip().splitlines()
+        why = reason[1] if len(reason) > 1 else (reason[0] if reason else "unreadable")
+        raise ConfigError(FILE_KEY, f"not a readable mesh (OBJ/STL): {path}: {why}") from None
+    n = int(bvh.num_tris)
+    if n == 0:
+        raise ConfigError(FILE_KEY, f"mesh has no triangles: {path}")
+    verts = np.asarray(bvh.vertices(), dtype=float)
+    idx = np.array([[t[0], t[1], t[2]] for t in (bvh.tri_indices(i) for i in range(n))], dtype=np.int64)
+    tris = verts[idx]
+    ext = float(np.max(np.ptp(verts, axis=0)))
+    if not np.all(np.isfinite(tris)) or ext <= 0.0:
+        raise ConfigError(FILE_KEY, f"mesh has non-finite or zero-extent vertices: {path}")
+    vertices, faces = _merge_vertices(tris, tol=max(1e-9, 1e-7 * ext))
+    ok, problem = mesh_edges_ok(faces)
+    if not ok:
+        raise ConfigError(FILE_KEY, f"mesh {problem}: {path}")
+    R = pin.rpy.rpyToMatrix(*np.asarray(origin_rpy, dtype=float))
+    vertices = vertices @ R.T + np.asarray(origin_xyz, dtype=float)
+    t = vertices[faces]
+    vol = float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0)
+    if abs(vol) < 1e-12:
+        raise ConfigError(FILE_KEY, f"mesh encloses no volume: {path}")
+    if vol < 0:                                 # inward-facing: flip every triangle
+        faces = faces[:, [0, 2, 1]]
+    return Mesh(str(path), uri, tuple(float(v) for v in sc), tuple(float(v) for v in origin_xyz),
+                tuple(float(v) for v in origin_rpy), hashlib.sha256(data).hexdigest(),
+                vertices, faces, float(sdf_resolution), float(sdf_margin))
+
+
+_SHAPE_KEYS = {
+    "cylinder": ("radius", "height"),
+    "box": ("size",),
+    "sphere": ("radius",),
+    "capsule": ("radius", "height"),
+    "mesh": ("file", "scale", "origin"),
+}
+#: keys every shape accepts
+COMMON_KEYS = ("shape", "position", "rpy", "sdf_resolution", "sdf_margin")
+
+
+def object_shape(raw: dict[str, Any], base_dir: Path | None = None) -> Any:
+    """The shape of a ``scene.object`` mapping (keys beyond ``COMMON_KEYS``: per shape, module
+    doc). Missing dimensions take the defaults (cylinder r 0.04, h 0.2; box 0.08 x 0.08 x 0.2;
+    sphere r 0.04; capsule r 0.04, h 0.12); a mesh needs ``file``."""
+    from .scene import Box, Cylinder, Sphere
+
+    kind = validate.choice("scene.object.shape", raw.get("shape", "cylinder"), OBJECT_SHAPES)
+    extra = [k for k in raw if k not in COMMON_KEYS and k not in _SHAPE_KEYS[kind]]
+    if extra:
+        raise ConfigError(f"scene.object.{extra[0]}",
+                          f"not a key of shape {kind}; valid: {', '.join(COMMON_KEYS + _SHAPE_KEYS[kind])}")
+
+    def num(name: str, default: float, lo_open: bool = True) -> float:
+        return validate.number(f"scene.object.{name}", raw.get(name, default), lo=0.0, lo_open=lo_open)
+
+    if kind == "cylinder":
+        return Cylinder(num("radius", 0.04), num("height", 0.2))
+    if kind == "box":
+        return Box(validate.vector("scene.object.size", raw.get("size", [0.08, 0.08, 0.2]), 3, lo=1e-6))
+    if kind == "sphere":
+        return Sphere(num("radius", 0.04))
+    if kind == "capsule":
+        return Capsule(num("radius", 0.04), num("height", 0.12, lo_open=False))
+    if "file" not in raw:
+        raise ConfigError(FILE_KEY, "shape mesh needs a file (OBJ or STL path)")
+    s = raw.get("scale", 1.0)
+    if isinstance(s, (list, tuple)):
+        scale = validate.vector("scene.object.scale", s, 3, lo=0.0)
+    else:
+        scale = (validate.number("scene.object.scale", s, lo=0.0, lo_open=True),) * 3
+    if min(scale) <= 0.0:
+        raise ConfigError("scene.object.scale", f"must be > 0, got {s!r}")
+    origin = raw.get("origin") or {}
+    if not isinstance(origin, dict):
+        raise ConfigError("scene.object.origin", f"must be a mapping {{xyz, rpy}}, got {origin!r}")
+    bad = [k for k in origin if k not in ("xyz", "rpy")]
+    if bad:
+        raise ConfigError(f"scene.object.origin.{bad[0]}", "unknown key; valid: xyz, rpy")
+    xyz = validate.vector("scene.object.origin.xyz", origin.get("xyz", [0.0, 0.0, 0.0]), 3)
+    rpy = validate.vector("scene.object.origin.rpy", origin.get("rpy", [0.0, 0.0, 0.0]), 3)
+    res = validate.number("scene.object.sdf_resolution", raw.get("sdf_resolution", 0.0025),
+                          lo=0.0005, hi=0.05)
+    margin = validate.number("scene.object.sdf_margin", raw.get("sdf_margin", 0.06), lo=0.0, hi=1.0)
+    return load_mesh(validate.string(FILE_KEY, raw["file"]), scale, xyz, rpy, base_dir, res, margin)
+
+
+def object_record(shape: Any) -> dict[str, Any]:
+    """The shape as JSON-ready data for result.json's ``object`` (``shape`` + dimensions; a mesh
+    adds its file, sha256, scale, origin and the triangles for the figure and the HTML view)."""
+    name = type(shape).__name__.lower()
+    if name == "cylinder":
+        return {"shape": "cylinder", "radius": float(shape.radius), "height": float(shape.height)}
+    if name == "capsule":
+        return {"shape": "capsule", "radius": float(shape.radius), "height": float(shape.height)}
+    if name == "box":
+        return {"shape": "box", "size": [float(v) for v in shape.size]}
+    if name == "sphere":
+        return {"shape": "sphere", "radius": float(shape.radius)}
+    if isinstance(shape, Mesh):
+        return {"shape": "mesh", "file": shape.file, "uri": shape.uri, "sha256": shape.sha256,
+                "scale": list(shape.scale),
+                "origin": {"xyz": list(shape.origin_xyz), "rpy": list(shape.origin_rpy)},
+                "vertices": np.round(shape.vertices, 6).tolist(),
+                "faces": shape.faces.tolist()}
+    raise TypeError(f"unknown object shape {type(shape).__name__}")
+
+
+def shape_height(shape: Any) -> float:
+    """Vertical extent [m] of the shape in its frame (for the figure's axis and the grasp)."""
+    name = type(shape).__name__.lower()
+    if name == "cylinder":
+        return float(shape.height)
+    if name == "capsule":
+        return float(shape.height + 2 * shape.radius)
+    if name == "box":
+        return float(shape.size[2])
+    if name == "sphere":
+        return float(2 * shape.radius)
+    lo, hi = shape.aabb
+    return float(hi[2] - lo[2])
+
+
+
+def nearest_surface(shape: Any, rotation: np.ndarray, translation: np.ndarray,
+                    points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For world points (N, 3) and the object at (rotation, translation): the nearest points of
+    the object's surface (coal's nearest points, world), the outward unit surface normals there
+    (world), and the signed distances of the points (negative inside).
+
+    coal supplies the nearest point (a zero-radius sphere against the object's coal geometry:
+    the BVH for a mesh, the primitive otherwise); the normal is the direction from it to the
+    point, flipped for a point inside (the sign: the mesh's signed-distance grid, a primitive's
+    closed form). A point (almost) on the surface takes the gradient of the signed distance.
+    """
+    from .distances import sensor_object_distances
+
+    R = np.asarray(rotation, dtype=float)
+    t = np.asarray(translation, dtype=float).reshape(3)
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    geom = shape.to_coal()
+    obj_tf = coal.Transform3s(np.ascontiguousarray(R), np.ascontiguousarray(t))
+    sph = coal.Sphere(0.0)
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    sd = sensor_object_distances(p[None], np.zeros(len(p)), R[None], t[None], shape)[0, :, 0]
+    near = np.empty_like(p)
+    normals = np.empty_like(p)
+    for i, q in enumerate(p):
+        res = coal.DistanceResult()
+        coal.distance(sph, coal.Transform3s(np.eye(3), q), geom, obj_tf, req, res)
+        near[i] = res.getNearestPoint2()
+        v = q - near[i]
+        n = float(np.linalg.norm(v))
+        if n > 1e-6:
+            normals[i] = (v / n) * (1.0 if sd[i] >= 0 else -1.0)
+        else:                                  # on the surface: gradient of the signed distance
+            e = 1e-4
+            g = np.array([sensor_object_distances((q + e * np.eye(3)[j])[None, None], np.zeros(1), R[None], t[None], shape)[0, 0, 0]
+                          - sensor_object_distances((q - e * np.eye(3)[j])[None, None], np.zeros(1), R[None], t[None], shape)[0, 0, 0]
+                          for j in range(3)])
+            normals[i] = g / max(float(np.linalg.norm(g)), 1e-12)
+    return near, normals, sd
+
+
+def grasp_centre(shape: Any) -> np.ndarray:
+    """The point (object frame) whose vertical axis a side grasp approaches: the volume centroid
+    of a mesh, the origin of a primitive (their centroid)."""
+    if isinstance(shape, Mesh):
+        return shape.centroid
+    return np.zeros(3)
