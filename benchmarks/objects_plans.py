@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""Plan every shipped object with ``information`` and ``path_length`` on 4 seeds (README "Objects").
+
+    python benchmarks/objects_plans.py [--seeds 1 2 3 4] [--objects bottle mug box bracket]
+                                       [--json benchmarks/objects_plans.json]
+
+Each run is ``ompl-infograsp plan configs/<object>.yaml --objective O --seed S`` in a fresh
+process (OMPL's RNG seed is process-global). Reported per run: status, the grasp's fingertip
+contacts on the true pose (= p^1 here: ``plan`` closes the fingers on the most likely pose), and
+the particle coverage (fraction of particles some sensor comes within d_max of along the path).
+Prints a Markdown table: per object and objective, exact runs / seeds, min tip contacts, mean
+coverage, and the information / path_length coverage ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+OBJECTS = ("bottle", "mug", "box", "bracket")
+OBJECTIVES = ("information", "path_length")
+
+
+def run_one(obj: str, objective: str, seed: int, out: Path) -> dict:
+    """One ``plan`` in a subprocess; the summary of its result.json."""
+    cmd = [sys.executable, "-m", "ompl_infograsp", "plan", str(ROOT / "configs" / f"{obj}.yaml"),
+           "--objective", objective, "--seed", str(seed), "--out", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    if proc.returncode != 0:
+        return {"object": obj, "objective": objective, "seed": seed, "status": f"rc {proc.returncode}",
+                "error": proc.stderr.strip().splitlines()[-1:] if proc.stderr else []}
+    r = json.loads((out / "result.json").read_text())
+    closure = (r.get("grasp") or {}).get("closure") or {}
+    return {"object": obj, "objective": objective, "seed": seed, "status": r["status"],
+            "tip_contacts": int(sum(closure.get("contact", []))),
+            "max_penetration": closure.get("max_penetration"),
+            "coverage": r["metrics"]["particle_coverage"],
+            "planning_time": (r.get("planner") or {}).get("planning_time")}
+
+
+def run_all(objects: tuple[str, ...] = OBJECTS, seeds: tuple[int, ...] = (1, 2, 3, 4)) -> list[dict]:
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for obj in objects:
+            for objective in OBJECTIVES:
+                for seed in seeds:
+                    rows.append(run_one(obj, objective, seed, Path(tmp) / f"{obj}_{objective}_{seed}"))
+                    print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    return rows
+
+
+def summary(rows: list[dict]) -> list[dict]:
+    out = []
+    for obj in dict.fromkeys(r["object"] for r in rows):
+        s = {"object": obj}
+        for objective in OBJECTIVES:
+            rs = [r for r in rows if r["object"] == obj and r["objective"] == objective]
+            ok = [r for r in rs if r["status"] == "exact"]
+            s[objective] = {"exact": len(ok), "runs": len(rs),
+                            "min_contacts": min((r["tip_contacts"] for r in ok), default=0),
+                            "coverage": sum(r["coverage"] for r in ok) / len(ok) if ok else float("nan")}
+        pl = s["path_length"]["coverage"]
+        s["ratio"] = s["information"]["coverage"] / pl if pl > 0 else float("inf")
+        out.append(s)
+    return out
+
+
+def table(summ: list[dict]) -> str:
+    lines = ["| object | information exact | path_length exact | min tip contacts (inf / pl) | "
+             "coverage information | coverage path_length | ratio |",
+             "|---|---|---|---|---|---|---|"]
+    for s in summ:
+        i, p = s["information"], s["path_length"]
+        lines.append(f"| {s['object']} | {i['exact']}/{i['runs']} | {p['exact']}/{p['runs']} | "
+                     f"{i['min_contacts']} / {p['min_contacts']} | {i['coverage']:.3f} | "
+                     f"{p['coverage']:.3f} | {s['ratio']:.2f} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4])
+    ap.add_argument("--objects", nargs="+", default=list(OBJECTS))
+    ap.add_argument("--json", help="also write the rows and the summary here")
+    a = ap.parse_args()
+    rows = run_all(tuple(a.objects), tuple(a.seeds))
+    summ = summary(rows)
+    if a.json:
+        Path(a.json).write_text(json.dumps({"rows": rows, "summary": summ}, indent=1) + "\n")
+    print(table(summ))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,236 @@
+"""Object shapes beyond the cylinder (issue 13): mesh loading and validation, the coal-built
+signed-distance grid against direct coal distances, primitives given as meshes, the capsule's
+closed form, yaw uncertainty, the grasp's stand-off to the real surface."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ompl_infograsp.distances import (point_cylinder_signed_distance, point_box_signed_distance,
+                                      sensor_object_distances, sensor_object_distances_coal)
+from ompl_infograsp.errors import ConfigError
+from ompl_infograsp.scene import Box, Cylinder
+from ompl_infograsp.shapes import Capsule, load_mesh, mesh_edges_ok, object_record, object_shape
+
+ROOT = Path(__file__).resolve().parent.parent
+OBJECTS = ROOT / "objects"
+sys.path.insert(0, str(OBJECTS))
+import generate_objects as gen  # noqa: E402
+
+#: the grid spacing each shipped object is configured with (configs/<object>.yaml)
+RESOLUTION = {"bottle": 0.0025, "mug": 0.002, "box": 0.0025, "bracket": 0.0025}
+
+
+def _write_obj(path: Path, v: np.ndarray, f: np.ndarray) -> Path:
+    gen.write_obj(path, [(v, f)], "test")
+    return path
+
+
+def _yaw(a: float) -> np.ndarray:
+    return pin.rpy.rpyToMatrix(0.0, 0.0, a)
+
+
+def _pairs_near_surface(mesh, n: int, rng: np.random.Generator):
+    """Random (sensor sphere, particle pose) pairs: particle poses around the origin with yaw;
+    sensor centres sampled near the object; keep pairs whose reference distance is within 5 cm."""
+    lo, hi = mesh.aabb
+    k = 8
+    rot = np.stack([_yaw(a) for a in rng.uniform(-math.pi, math.pi, k)])
+    tr = rng.normal(0.0, 0.02, (k, 3))
+    local = rng.uniform(lo - 0.055, hi + 0.055, (n, 3))
+    which = rng.integers(0, k, n)
+    centres = np.einsum("nij,nj->ni", rot[which], local) + tr[which]
+    radii = rng.uniform(0.004, 0.01, n)
+    return centres, radii, rot[which], tr[which]
+
+
+@pytest.mark.parametrize("name", ["bottle", "mug", "box", "bracket"])
+def test_mesh_sdf_matches_coal(name: str) -> None:
+    """>= 2,000 (sensor sphere, particle) pairs within 5 cm of the surface: the grid's signed
+    distance is within 1 mm of coal's (magnitude by coal, sign by the winding number), and the
+    sign is right for every centre inside by more than the grid's error."""
+    mesh = load_mesh(str(OBJECTS / f"{name}.obj"), sdf_resolution=RESOLUTION[name])
+    rng = np.random.default_rng(13)
+    c, r, rot, tr = _pairs_near_surface(mesh, 4000, rng)
+    ref = np.array([sensor_object_distances_coal(c[i][None, None], r[i:i + 1], rot[i][None],
+                                                 tr[i][None], mesh)[0, 0, 0] for i in range(len(c))])
+    got = np.array([sensor_object_distances(c[i][None, None], r[i:i + 1], rot[i][None],
+                                            tr[i][None], mesh)[0, 0, 0] for i in range(len(c))])
+    near = np.abs(ref) <= 0.05
+    assert near.sum() >= 2000
+    err = np.abs(got - ref)[near]
+    assert err.max() < 1e-3, f"{name}: max error {err.max() * 1e3:.3f} mm"
+    centre_ref = ref + r
+    deep = centre_ref < -1e-3
+    assert deep.sum() >= 20                       # enough pairs whose centre is inside
+    assert np.all(got[deep] + r[deep] < 0)
+    assert np.all(got[centre_ref > 1e-3] + r[centre_ref > 1e-3] > 0)
+
+
+def test_cylinder_and_box_as_meshes_match_closed_forms(tmp_path: Path) -> None:
+    """A 96-gon cylinder OBJ (r 4 cm, h 20 cm; its polygon is within r(1 - cos(pi/96)) = 0.02 mm
+    of the circle) and a box OBJ: the grid agrees with the closed forms within 1 mm."""
+    v, f = gen.revolve([(0.0, -0.1), (0.04, -0.1), (0.04, 0.1), (0.0, 0.1)], n=96)
+    cyl = load_mesh(str(_write_obj(tmp_path / "cyl.obj", v, gen.orient_outward(v, f))))
+    bv, bf = gen.box((0.07, 0.05, 0.18))
+    box = load_mesh(str(_write_obj(tmp_path / "box.obj", bv, bf)))
+    rng = np.random.default_rng(2)
+    for mesh, exact in ((cyl, lambda p: point_cylinder_signed_distance(p, 0.04, 0.2)),
+                        (box, lambda p: point_box_signed_distance(p, (0.07, 0.05, 0.18)))):
+        lo, hi = mesh.aabb
+        p = rng.uniform(lo - 0.05, hi + 0.05, (5000, 3))
+        e = exact(p)
+        keep = np.abs(e) <= 0.05
+        d = mesh.sdf().distance(p[keep])
+        assert keep.sum() >= 2000
+        assert np.max(np.abs(d - e[keep])) < 1e-3
+
+
+def test_capsule_closed_form_matches_coal() -> None:
+    cap = Capsule(0.03, 0.1)
+    rng = np.random.default_rng(3)
+    c = rng.uniform(-0.12, 0.12, (1, 300, 3))
+    r = np.full(300, 0.005)
+    rot = np.stack([_yaw(0.3), pin.rpy.rpyToMatrix(0.4, -0.2, 1.0)])
+    tr = np.array([[0.0, 0.01, 0.0], [0.02, 0.0, -0.01]])
+    got = sensor_object_distances(c, r, rot, tr, cap)
+    ref = sensor_object_distances_coal(c, r, rot, tr, cap)
+    assert np.max(np.abs(got - ref)) < 1e-6
+
+
+def test_yaw_matters_for_a_box_not_for_a_cylinder(tmp_path: Path) -> None:
+    """Two particles differing only by yaw: a box (primitive and mesh) gives different distances,
+    a cylinder the same (the distance code uses the particles' rotations)."""
+    rot = np.stack([_yaw(0.0), _yaw(0.6)])
+    tr = np.zeros((2, 3))
+    centres = np.array([[[0.06, 0.03, 0.0], [0.0, 0.07, 0.02], [0.05, -0.05, 0.05]]])
+    radii = np.full(3, 0.005)
+    bv, bf = gen.box((0.07, 0.05, 0.18))
+    mesh_box = load_mesh(str(_write_obj(tmp_path / "box.obj", bv, bf)))
+    for shape in (Box((0.07, 0.05, 0.18)), mesh_box):
+        d = sensor_object_distances(centres, radii, rot, tr, shape)[0]
+        assert np.max(np.abs(d[:, 0] - d[:, 1])) > 5e-3
+    d = sensor_object_distances(centres, radii, rot, tr, Cylinder(0.04, 0.2))[0]
+    assert np.max(np.abs(d[:, 0] - d[:, 1])) < 1e-12
+
+
+def test_watertight_check() -> None:
+    v, f = gen.box((0.1, 0.1, 0.1))
+    assert mesh_edges_ok(f) == (True, "")
+    ok, why = mesh_edges_ok(f[:-1])
+    assert not ok and "watertight" in why
+    ok, why = mesh_edges_ok(np.concatenate([f[:-1], f[-1:, [0, 2, 1]]]))
+    assert not ok and "oriented" in why
+
+
+def test_mesh_scale_origin_and_record(tmp_path: Path) -> None:
+    bv, bf = gen.box((0.1, 0.2, 0.3))
+    path = _write_obj(tmp_path / "b.obj", bv, bf)
+    m = object_shape({"shape": "mesh", "file": "b.obj", "scale": [1.0, 0.5, 2.0],
+                      "origin": {"xyz": [0.0, 0.0, 0.01], "rpy": [0.0, 0.0, math.pi / 2]}}, tmp_path)
+    lo, hi = m.aabb
+    assert np.allclose(hi - lo, [0.1, 0.1, 0.6], atol=1e-7)       # y scaled, then turned
+    assert np.allclose((lo + hi) / 2, [0.0, 0.0, 0.01], atol=1e-7)
+    assert math.isclose(m.volume, 0.1 * 0.1 * 0.6, rel_tol=1e-6)   # assimp reads float32
+    rec = object_record(m)
+    import hashlib
+    assert rec["shape"] == "mesh" and rec["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
+    assert len(rec["faces"]) == 12
+
+
+def test_sdf_disk_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("OMPL_INFOGRASP_CACHE", str(tmp_path / "cache"))
+    bv, bf = gen.box((0.05, 0.05, 0.05))
+    path = _write_obj(tmp_path / "b.obj", bv, bf)
+    a = load_mesh(str(path), sdf_resolution=0.005, sdf_margin=0.02).sdf()
+    files = list((tmp_path / "cache" / "sdf").glob("*.npz"))
+    assert len(files) == 1
+    b = load_mesh(str(path), sdf_resolution=0.005, sdf_margin=0.02).sdf()
+    assert np.array_equal(a.values, b.values)
+    c = load_mesh(str(path), sdf_resolution=0.004, sdf_margin=0.02).sdf()   # other grid: new key
+    assert c.values.shape != a.values.shape
+    assert len(list((tmp_path / "cache" / "sdf").glob("*.npz"))) == 2
+
+
+def test_pregrasp_standoff_to_the_real_surface() -> None:
+    """For a mesh, the palm centre of the pre-grasp is ``standoff`` from the real surface (coal),
+    on the horizontal line through the centroid's vertical axis; a cylinder keeps radius +
+    standoff."""
+    from ompl_infograsp.grasp import pregrasp_pose
+    mug = load_mesh(str(OBJECTS / "mug.obj"))
+    pose = pin.SE3(_yaw(0.7854), np.array([0.5, 0.1, 0.06]))
+    M = pregrasp_pose(pose, mug, 0.7854, 0.05)
+    req = coal.DistanceRequest()
+    res = coal.DistanceResult()
+    d = coal.distance(coal.Sphere(0.0), coal.Transform3s(np.eye(3), M.translation), mug.to_coal(),
+                      coal.Transform3s(pose.rotation, pose.translation), req, res)
+    assert abs(d - 0.05) < 1e-4
+    centre = pose.act(mug.centroid)
+    assert abs(M.translation[2] - centre[2]) < 1e-9
+    cyl = pregrasp_pose(pin.SE3(np.eye(3), np.array([0.5, 0.1, 0.1])), Cylinder(0.04, 0.2), 0.3, 0.02)
+    assert abs(np.linalg.norm(cyl.translation[:2] - [0.5, 0.1]) - 0.06) < 1e-12
+
+
+# ------------------------------------------------------------------------- bad mesh files
+def _plan(tmp_path: Path, obj: dict) -> subprocess.CompletedProcess:
+    import yaml
+    cfg = {"scene": {"object": obj}, "output": {"dir": str(tmp_path / "out")}}
+    p = tmp_path / "c.yaml"
+    p.write_text(yaml.safe_dump(cfg))
+    return subprocess.run([sys.executable, "-m", "ompl_infograsp", "plan", str(p)],
+                          capture_output=True, text=True, cwd=tmp_path)
+
+
+@pytest.mark.parametrize("case", ["missing", "empty", "text", "open", "folder", "no_file", "bad_scale"])
+def test_bad_mesh_exits_2_naming_the_key(tmp_path: Path, case: str) -> None:
+    bv, bf = gen.box((0.05, 0.05, 0.05))
+    obj: dict = {"shape": "mesh", "file": "m.obj"}
+    key = "scene.object.file"
+    if case == "empty":
+        (tmp_path / "m.obj").write_text("")
+    elif case == "text":
+        (tmp_path / "m.obj").write_text("hello, not a mesh\n")
+        obj["file"] = "m.txt"
+        (tmp_path / "m.txt").write_text("hello, not a mesh\n")
+    elif case == "open":
+        _write_obj(tmp_path / "m.obj", bv, bf[:-1])
+    elif case == "folder":
+        (tmp_path / "m.obj").mkdir()
+    elif case == "no_file":
+        del obj["file"]
+    elif case == "bad_scale":
+        _write_obj(tmp_path / "m.obj", bv, bf)
+        obj["scale"] = -1.0
+        key = "scene.object.scale"
+    proc = _plan(tmp_path, obj)
+    assert proc.returncode == 2, proc.stderr
+    lines = [l for l in proc.stderr.strip().splitlines() if "leaked" not in l]
+    assert len(lines) == 1 and lines[0].startswith(f"ompl-infograsp: error: {key}:"), proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_unknown_key_for_shape() -> None:
+    with pytest.raises(ConfigError) as e:
+        object_shape({"shape": "box", "radius": 0.1})
+    assert e.value.key == "scene.object.radius"
+    with pytest.raises(ConfigError) as e:
+        object_shape({"shape": "teapot"})
+    assert e.value.key == "scene.object.shape"
+
+
+def test_config_records_the_mesh(tmp_path: Path) -> None:
+    from ompl_infograsp.config import load_config
+    cfg = load_config(ROOT / "configs" / "box.yaml")
+    d = cfg.to_dict()["scene"]["object"]
+    assert d["shape"] == "mesh" and d["file"].endswith("objects/box.obj") and len(d["sha256"]) == 64
+    json.dumps(d)
