@@ -112,6 +112,16 @@ class Mesh:
     sdf_margin: float = 0.06
     _cache: dict[str, Any] = field(default_factory=dict, repr=False)
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the BVH and the grid (rebuilt / read from the disk cache on use), so a
+        config with a mesh goes to worker processes."""
+        state = dict(self.__dict__)
+        state["_cache"] = {}
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
     @property
     def triangles(self) -> np.ndarray:
         """(F, 3, 3) triangle corners."""

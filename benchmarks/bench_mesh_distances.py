@@ -1,0 +1,69 @@
+#!/usr/bin/env python3
+"""Microseconds per configuration for all sensor distances: each shipped mesh (its SDF grid,
+``mesh_sdf.MeshSDF``) next to the cylinder's closed form, at k = 16, 64, 256 particles.
+
+    python benchmarks/bench_mesh_distances.py [--waypoints 64] [--repeats 20]
+
+One "configuration" = one waypoint: the robot's S sensor spheres against the object at each of
+the k particle poses, as the objective J evaluates them (``distances.ParticleFrames.
+point_distances`` on W waypoints x S sensors in one batch, divided by W). Sensor centres are
+random within 10 cm of the object, particle poses x-uncertain (std 4 cm / 2.5 mm) with yaw noise
+0.2 rad. Goal (issue 13): mesh at most 2x the cylinder at k = 64. Prints a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ompl_infograsp.distances import ParticleFrames
+from ompl_infograsp.scene import Cylinder
+from ompl_infograsp.shapes import load_mesh
+
+ROOT = Path(__file__).resolve().parent.parent
+RESOLUTION = {"bottle": 0.0025, "mug": 0.002, "box": 0.0025, "bracket": 0.0025}
+
+
+def bench(shape, k: int, points: np.ndarray, repeats: int, rng: np.random.Generator) -> float:
+    rot = np.stack([pin.rpy.rpyToMatrix(0.0, 0.0, a) for a in rng.normal(0.0, 0.2, k)])
+    tr = np.column_stack([rng.normal(0, 0.04, k), rng.normal(0, 0.0025, k), np.zeros(k)])
+    frames = ParticleFrames(rot, tr, shape)
+    frames.point_distances(points)                      # warm-up (and builds the grid once)
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        frames.point_distances(points)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--waypoints", type=int, default=64)
+    ap.add_argument("--sensors", type=int, default=6, help="sensor spheres per configuration (the hand has 6)")
+    ap.add_argument("--repeats", type=int, default=20)
+    a = ap.parse_args()
+    rng = np.random.default_rng(0)
+    points = rng.uniform(-0.1, 0.1, (a.waypoints * a.sensors, 3))
+    shapes = {"cylinder (closed form)": Cylinder(0.04, 0.2)}
+    for name, res in RESOLUTION.items():
+        shapes[name] = load_mesh(str(ROOT / "objects" / f"{name}.obj"), sdf_resolution=res)
+    ks = (16, 64, 256)
+    rows = {}
+    for name, shape in shapes.items():
+        rows[name] = [bench(shape, k, points, a.repeats, np.random.default_rng(k)) / a.waypoints * 1e6
+                      for k in ks]
+    base = rows["cylinder (closed form)"]
+    print(f"us per configuration ({a.sensors} sensors, batch of {a.waypoints} waypoints; best of {a.repeats})\n")
+    print("| object | " + " | ".join(f"k = {k}" for k in ks) + " | ratio at k = 64 |")
+    print("|---|" + "---|" * (len(ks) + 1))
+    for name, v in rows.items():
+        print(f"| {name} | " + " | ".join(f"{x:.1f}" for x in v) + f" | {v[1] / base[1]:.2f} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,24 @@
+"""Every shipped object plans with ``information`` and ``path_length`` on 4 seeds (exact), the
+grasp closes with >= 3 fingertip contacts, and information's particle coverage is >= 1.3x
+path_length's in the mean (issue 13, README "Objects"). 32 plans: slow (about 15 minutes)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("obj", ["bottle", "mug", "box", "bracket"])
+def test_object_plans(obj: str) -> None:
+    import objects_plans as op
+    rows = op.run_all((obj,), (1, 2, 3, 4))
+    assert all(r["status"] == "exact" for r in rows), rows
+    assert all(r["tip_contacts"] >= 3 for r in rows), rows
+    s = op.summary(rows)[0]
+    assert s["information"]["coverage"] >= 1.3 * s["path_length"]["coverage"], s
