@@ -234,3 +234,30 @@ def test_config_records_the_mesh(tmp_path: Path) -> None:
     d = cfg.to_dict()["scene"]["object"]
     assert d["shape"] == "mesh" and d["file"].endswith("objects/box.obj") and len(d["sha256"]) == 64
     json.dumps(d)
+
+
+def test_judge_grasp_on_a_mesh_uses_coal_normals(tmp_path: Path) -> None:
+    """Thumb on one side face of a box mesh, two fingertips on the opposite face: success; all on
+    one face: no opposition; a fingertip on the top face is not lateral."""
+    from ompl_infograsp.grasp_quality import judge_grasp
+    bv, bf = gen.box((0.06, 0.05, 0.18))
+    box = load_mesh(str(_write_obj(tmp_path / "box.obj", bv, bf)))
+    r = 0.008
+    names = ["thumb_tip", "index_tip", "middle_tip", "palm"]
+    radii = np.full(4, r)
+    R, t = _yaw(0.4), np.array([0.5, 0.1, 0.09])
+
+    def world(local):
+        return np.asarray(local) @ R.T + t
+
+    far = [0.0, -0.2, 0.0]
+    good = world([[-0.03 - r, 0.0, 0.0], [0.03 + r, 0.01, 0.02], [0.03 + r, -0.01, -0.02], far])
+    v = judge_grasp(good, names, radii, R, t, box)
+    assert v.success, v.reason
+    assert abs(v.opposition_angle - math.pi) < 1e-3
+    same = world([[0.03 + r, 0.0, 0.0], [0.03 + r, 0.01, 0.02], [0.03 + r, -0.01, -0.02], far])
+    v = judge_grasp(same, names, radii, R, t, box)
+    assert not v.success and "opposition" in v.reason
+    top = world([[-0.03 - r, 0.0, 0.0], [0.0, 0.0, 0.09 + r], [0.03 + r, -0.01, -0.02], far])
+    v = judge_grasp(top, names, radii, R, t, box)
+    assert not v.success and "index_tip" in v.cap_contacts
