@@ -261,3 +261,19 @@ def test_judge_grasp_on_a_mesh_uses_coal_normals(tmp_path: Path) -> None:
     top = world([[-0.03 - r, 0.0, 0.0], [0.0, 0.0, 0.09 + r], [0.03 + r, -0.01, -0.02], far])
     v = judge_grasp(top, names, radii, R, t, box)
     assert not v.success and "index_tip" in v.cap_contacts
+
+
+def test_stl_file_loads_and_merges_vertices(tmp_path: Path) -> None:
+    """An ASCII STL (every triangle with its own corners) reads as the same closed box."""
+    bv, bf = gen.box((0.04, 0.06, 0.08))
+    lines = ["solid b"]
+    for a, b, c in bf:
+        n = np.cross(bv[b] - bv[a], bv[c] - bv[a])
+        n /= np.linalg.norm(n)
+        lines += [f"facet normal {n[0]:.6f} {n[1]:.6f} {n[2]:.6f}", "outer loop"]
+        lines += [f"vertex {x:.6f} {y:.6f} {z:.6f}" for x, y, z in bv[[a, b, c]]]
+        lines += ["endloop", "endfacet"]
+    (tmp_path / "b.stl").write_text("\n".join(lines + ["endsolid b"]) + "\n")
+    m = load_mesh(str(tmp_path / "b.stl"))
+    assert len(m.vertices) == 8 and len(m.faces) == 12
+    assert math.isclose(m.volume, 0.04 * 0.06 * 0.08, rel_tol=1e-6)
