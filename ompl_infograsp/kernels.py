@@ -414,6 +414,69 @@ def sphere_distances(pts, prad, n, a, b, radius, d):
             d[r, i] = math.sqrt(x * x + y * y + z * z) - radius - prad[r]
 
 
+@_jit
+def capsule_distances(pts, prad, n, a, b, radius, height, d):
+    """As :func:`cylinder_distances` for a capsule (segment z in [-height/2, height/2], radius
+    ``radius``; :func:`distances.point_capsule_signed_distance`)."""
+    k = a.shape[2]
+    half = 0.5 * height
+    for r in range(n):
+        px, py, pz = pts[r, 0], pts[r, 1], pts[r, 2]
+        for i in range(k):
+            x = px * a[0, 0, i] + py * a[0, 1, i] + pz * a[0, 2, i] - b[0, i]
+            y = px * a[1, 0, i] + py * a[1, 1, i] + pz * a[1, 2, i] - b[1, i]
+            z = px * a[2, 0, i] + py * a[2, 1, i] + pz * a[2, 2, i] - b[2, i]
+            dz = max(abs(z) - half, 0.0)
+            d[r, i] = math.sqrt(x * x + y * y + dz * dz) - radius - prad[r]
+
+
+@_jit
+def grid_distances(pts, prad, n, a, b, values, lo, h, d):
+    """As :func:`cylinder_distances` for a mesh given by its signed-distance grid
+    (:class:`geometry.mesh_sdf.MeshSDF`: node ``values`` (n0, n1, n2) from ``lo`` at spacing
+    ``h``): trilinear inside the grid, the nearest grid value plus the distance to the grid box
+    outside, exactly as :meth:`MeshSDF.distance_xyz` (same operations in the same order)."""
+    k = a.shape[2]
+    n0, n1, n2 = values.shape
+    inv_h = 1.0 / h
+    u_max, v_max, w_max = n0 - 1.0, n1 - 1.0, n2 - 1.0
+    for r in range(n):
+        px, py, pz = pts[r, 0], pts[r, 1], pts[r, 2]
+        for i in range(k):
+            x = px * a[0, 0, i] + py * a[0, 1, i] + pz * a[0, 2, i] - b[0, i]
+            y = px * a[1, 0, i] + py * a[1, 1, i] + pz * a[1, 2, i] - b[1, i]
+            z = px * a[2, 0, i] + py * a[2, 1, i] + pz * a[2, 2, i] - b[2, i]
+            u = (x - lo[0]) * inv_h
+            v = (y - lo[1]) * inv_h
+            w = (z - lo[2]) * inv_h
+            uc = min(max(u, 0.0), u_max)
+            vc = min(max(v, 0.0), v_max)
+            wc = min(max(w, 0.0), w_max)
+            ii = min(int(uc), n0 - 2)
+            jj = min(int(vc), n1 - 2)
+            kk = min(int(wc), n2 - 2)
+            fx = uc - ii
+            fy = vc - jj
+            fz = wc - kk
+            c0 = values[ii, jj, kk]
+            a00 = c0 + fz * (values[ii, jj, kk + 1] - c0)
+            c0 = values[ii, jj + 1, kk]
+            a01 = c0 + fz * (values[ii, jj + 1, kk + 1] - c0)
+            c0 = values[ii + 1, jj, kk]
+            a10 = c0 + fz * (values[ii + 1, jj, kk + 1] - c0)
+            c0 = values[ii + 1, jj + 1, kk]
+            a11 = c0 + fz * (values[ii + 1, jj + 1, kk + 1] - c0)
+            b0 = a00 + fy * (a01 - a00)
+            b1 = a10 + fy * (a11 - a10)
+            dd = b0 + fx * (b1 - b0)
+            ou = u - uc
+            ov = v - vc
+            ow = w - wc
+            if ou != 0.0 or ov != 0.0 or ow != 0.0:
+                dd += h * math.sqrt(ou * ou + ov * ov + ow * ow)
+            d[r, i] = dd - prad[r]
+
+
 # ----------------------------------------------------------------------------- Eq. 3
 @_jit
 def information_factors(d, starts, n, eta, lam, d_max, noise_var, j_min, out):
