@@ -31,8 +31,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from ompl_infograsp import pipeline  # noqa: E402
-from ompl_infograsp.run.config import apply_overrides, load_yaml, parse_config  # noqa: E402
+from ompl_infograsp.run import pipeline  # noqa: E402
+from ompl_infograsp.run.config import apply_overrides, load_raw, parse_config  # noqa: E402
 from ompl_infograsp.grasp.pregrasp import find_pregrasp  # noqa: E402
 from ompl_infograsp.planning.objective import InformationGainObjective  # noqa: E402
 from ompl_infograsp.seeding import generator, quiet_ompl, seed_ompl  # noqa: E402
@@ -68,7 +68,7 @@ def main() -> None:
     args = ap.parse_args()
     quiet_ompl()
     seed_ompl(args.seed)
-    raw = apply_overrides(load_yaml(args.config), seed=args.seed)
+    raw = apply_overrides(load_raw(args.config), seed=args.seed)
     cfg0 = parse_config(raw)
     setup = pipeline.build_setup(cfg0)
     q_root = pipeline.start_configuration(cfg0, setup)

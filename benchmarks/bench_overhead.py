@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from ompl_infograsp.experiments.bench import bench_job  # noqa: E402
-from ompl_infograsp.run.config import apply_overrides, load_yaml  # noqa: E402
+from ompl_infograsp.run.config import apply_overrides, load_raw  # noqa: E402
 from ompl_infograsp.experiments.sweep import SweepOptions, run_sweep  # noqa: E402
 
 
@@ -29,7 +29,7 @@ def job_config(config: Path, k: int, milestones: int, objective: str, seed: int,
                sampler: str | None = None) -> dict[str, Any]:
     """The scenario config with k particles, PRM*, ``milestones`` milestones and ``objective``
     (and ``sampler.type`` if given)."""
-    raw = apply_overrides(load_yaml(config), seed=seed, planner="PRMstar", objective=objective, time=600.0)
+    raw = apply_overrides(load_raw(config), seed=seed, planner="PRMstar", objective=objective, time=600.0)
     if sampler is not None:
         raw["sampler"] = {**(raw.get("sampler") or {}), "type": sampler}
     raw["belief"] = {**(raw.get("belief") or {}), "k": int(k)}

@@ -431,15 +431,18 @@ def capsule_distances(pts, prad, n, a, b, radius, height, d):
 
 
 @_jit
-def grid_distances(pts, prad, n, a, b, values, lo, h, d):
+def grid_distances(pts, prad, n, a, b, cells, n0, n1, n2, lo, h, d):
     """As :func:`cylinder_distances` for a mesh given by its signed-distance grid
-    (:class:`geometry.mesh_sdf.MeshSDF`: node ``values`` (n0, n1, n2) from ``lo`` at spacing
-    ``h``): trilinear inside the grid, the nearest grid value plus the distance to the grid box
-    outside, exactly as :meth:`MeshSDF.distance_xyz` (same operations in the same order)."""
+    (:class:`geometry.mesh_sdf.MeshSDF`: ``n0 x n1 x n2`` nodes from ``lo`` at spacing ``h``;
+    ``cells`` ((n0-1)(n1-1)(n2-1), 8) the corner values of each cell, corner ``4dx + 2dy + dz``,
+    so one lookup reads one contiguous row): trilinear inside the grid, the nearest grid value
+    plus the distance to the grid box outside, exactly as :meth:`MeshSDF.distance_xyz` (the same
+    operations in the same order)."""
     k = a.shape[2]
-    n0, n1, n2 = values.shape
     inv_h = 1.0 / h
     u_max, v_max, w_max = n0 - 1.0, n1 - 1.0, n2 - 1.0
+    s0 = (n1 - 1) * (n2 - 1)
+    s1 = n2 - 1
     for r in range(n):
         px, py, pz = pts[r, 0], pts[r, 1], pts[r, 2]
         for i in range(k):
@@ -458,14 +461,11 @@ def grid_distances(pts, prad, n, a, b, values, lo, h, d):
             fx = uc - ii
             fy = vc - jj
             fz = wc - kk
-            c0 = values[ii, jj, kk]
-            a00 = c0 + fz * (values[ii, jj, kk + 1] - c0)
-            c0 = values[ii, jj + 1, kk]
-            a01 = c0 + fz * (values[ii, jj + 1, kk + 1] - c0)
-            c0 = values[ii + 1, jj, kk]
-            a10 = c0 + fz * (values[ii + 1, jj, kk + 1] - c0)
-            c0 = values[ii + 1, jj + 1, kk]
-            a11 = c0 + fz * (values[ii + 1, jj + 1, kk + 1] - c0)
+            c = ii * s0 + jj * s1 + kk
+            a00 = cells[c, 0] + fz * (cells[c, 1] - cells[c, 0])
+            a01 = cells[c, 2] + fz * (cells[c, 3] - cells[c, 2])
+            a10 = cells[c, 4] + fz * (cells[c, 5] - cells[c, 4])
+            a11 = cells[c, 6] + fz * (cells[c, 7] - cells[c, 6])
             b0 = a00 + fy * (a01 - a00)
             b1 = a10 + fy * (a11 - a10)
             dd = b0 + fx * (b1 - b0)

@@ -61,7 +61,7 @@ from typing import Any
 
 from . import ompl_log as benchlog
 from ..storage import jsonlog
-from ..run.config import SECTIONS, apply_overrides, load_yaml, parse_config
+from ..run.config import SECTIONS, absolute_files, apply_overrides, load_yaml, parse_config
 from ..errors import ConfigError
 from ..planning.objective import OBJECTIVE_NAMES
 from ..storage.folders import atomic_file, claim, fingerprint
@@ -234,16 +234,6 @@ def _resolve(path: str, base_dir: Path | None, key: str) -> Path:
     raise ConfigError(key, f"scenario config not found: {path} (looked in {', '.join(str(c.parent) for c in candidates)})")
 
 
-def _absolute_mesh_file(data: dict[str, Any], folder: Path) -> dict[str, Any]:
-    """A scenario config whose relative ``scene.object.file`` is made absolute (relative to the
-    scenario file's folder), so the job's raw config reads the same mesh from anywhere."""
-    obj = (data.get("scene") or {}).get("object") if isinstance(data.get("scene"), Mapping) else None
-    f = obj.get("file") if isinstance(obj, Mapping) else None
-    if not isinstance(f, str) or f.startswith("package://") or Path(f).is_absolute():
-        return data
-    return {**data, "scene": {**data["scene"], "object": {**obj, "file": str((folder / f).resolve())}}}
-
-
 def _scenario(raw: Any, i: int, base_dir: Path | None) -> Scenario:
     key = f"scenarios[{i}]"
     name = None
@@ -264,7 +254,7 @@ def _scenario(raw: Any, i: int, base_dir: Path | None) -> Scenario:
             raise ConfigError(f"{key} ({cfg})", exc.problem) from None
         source = str(path)
         default_name = data.get("name") if isinstance(data.get("name"), str) else path.stem
-        data = _absolute_mesh_file(data, path.parent)
+        data = absolute_files(data, path.parent)
     elif isinstance(cfg, Mapping):
         data, source, default_name = dict(cfg), "inline", cfg.get("name") or f"scenario{i}"
     else:

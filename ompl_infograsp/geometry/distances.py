@@ -319,7 +319,8 @@ class ParticleFrames:
         else:  # a mesh: its signed-distance grid (geometry/mesh_sdf.py), trilinear, compiled
             sdf = shape.sdf()
             self._kernel = kernels.grid_distances
-            self._dims = (np.ascontiguousarray(sdf.values, dtype=float), np.asarray(sdf.lo, dtype=float), float(sdf.h))
+            n0, n1, n2 = (int(v) for v in sdf.n)
+            self._dims = (sdf.cells, n0, n1, n2, np.asarray(sdf.lo, dtype=float), float(sdf.h))
 
     def distances(self, pts: NDArray[np.float64], prad: NDArray[np.float64], n: int,
                   out: NDArray[np.float64]) -> None:

@@ -357,6 +357,22 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     return data
 
 
+def absolute_files(raw: dict[str, Any], folder: Path) -> dict[str, Any]:
+    """``raw`` with a relative ``scene.object.file`` made absolute against ``folder`` (the config
+    file's), so the raw config reads the same mesh from anywhere (a benchmark job, result.json)."""
+    scene = raw.get("scene")
+    obj = scene.get("object") if isinstance(scene, dict) else None
+    f = obj.get("file") if isinstance(obj, dict) else None
+    if not isinstance(f, str) or not f or f.startswith("package://") or Path(f).is_absolute():
+        return raw
+    return {**raw, "scene": {**scene, "object": {**obj, "file": str((Path(folder) / f).resolve())}}}
+
+
+def load_raw(path: str | Path) -> dict[str, Any]:
+    """A config file's mapping with its relative files made absolute (:func:`absolute_files`)."""
+    return absolute_files(load_yaml(path), Path(path).resolve().parent)
+
+
 def load_config(path: str | Path, **overrides: Any) -> RunConfig:
     """Load, override (see :func:`apply_overrides`) and validate a run config."""
-    return parse_config(apply_overrides(load_yaml(path), **overrides), Path(path).resolve().parent)
+    return parse_config(apply_overrides(load_raw(path), **overrides), Path(path).resolve().parent)
