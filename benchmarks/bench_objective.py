@@ -31,11 +31,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from ompl_infograsp import pipeline  # noqa: E402
+from ompl_infograsp.run import pipeline  # noqa: E402
 from ompl_infograsp.run.config import apply_overrides, load_yaml, parse_config  # noqa: E402
-from ompl_infograsp.grasp.pregrasp import find_pregrasp  # noqa: E402
 from ompl_infograsp.planning.objective import InformationGainObjective  # noqa: E402
-from ompl_infograsp.seeding import generator, quiet_ompl, seed_ompl  # noqa: E402
+from ompl_infograsp.seeding import quiet_ompl, seed_ompl  # noqa: E402
 from ompl_infograsp.planning.space import arm_state  # noqa: E402
 
 
@@ -72,9 +71,7 @@ def main() -> None:
     cfg0 = parse_config(raw)
     setup = pipeline.build_setup(cfg0)
     q_root = pipeline.start_configuration(cfg0, setup)
-    cands = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg0.grasp,
-                          generator(cfg0.seed, pipeline.STREAM_GRASP), q_root)
-    q_goal = np.asarray(cands[0].q_arm, dtype=float)
+    q_goal = pipeline.pregrasp_goal(cfg0, setup, q_root).q
     lo, hi = np.clip(setup.robot.arm_lower, -np.pi, np.pi), np.clip(setup.robot.arm_upper, -np.pi, np.pi)
     rng = np.random.default_rng(args.seed)
     families = {f: edge_pairs(setup.checker, q_root, q_goal, lo, hi, args.pairs, f, args.spread, args.step, rng)

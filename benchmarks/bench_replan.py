@@ -31,7 +31,8 @@ from ompl_infograsp.belief.filter import observation_likelihood, update
 from ompl_infograsp.grasp.pregrasp import find_pregrasp
 from ompl_infograsp.planning.objective import make_objective
 from ompl_infograsp.planning.planner import RoadmapSession, solve
-from ompl_infograsp.planning.roadmap import Roadmap, dense_path, ReplanOptions
+from ompl_infograsp.planning.roadmap import Roadmap, ReplanOptions
+from ompl_infograsp.planning.space import dense_path
 from ompl_infograsp.seeding import generator, quiet_ompl, seed_ompl
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,27 +50,26 @@ def main() -> None:
     seed_ompl(cfg.seed)
     setup = pipeline.build_setup(cfg)
     robot = setup.robot
-    q0 = pipeline.start_configuration(cfg, setup)
-    belief = pipeline.sample_belief(cfg, setup.scene)
-    qg = np.asarray(find_pregrasp(robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, 2), q0)[0].q_arm)
-    problem = pipeline.prepare_query(cfg, setup, belief, q0, qg)  # sampling box and sampler, as a run does
+    query, _ = pipeline.first_query(cfg, setup)  # sampling box and sampler, as a run does
+    problem = query.problem
+    belief, q0, qg = problem.belief, problem.q_root, problem.q_goal
     replan_options = ReplanOptions(max_edge=cfg.planner.max_edge)
 
     # fresh plan, information objective (as pipeline.run)
-    obj = make_objective("information", setup.si, problem, cfg.weights)
+    obj = make_objective("information", query.si, problem, cfg.weights)
     t = time.perf_counter()
-    fresh = solve(setup.si, pipeline.problem_definition(setup.si, q0, qg, obj), cfg.planner, "information")
+    fresh = solve(query.si, query.definition(obj), cfg.planner, "information")
     t_fresh = time.perf_counter() - t
     print(f"fresh plan ({fresh.planner}, information objective, {fresh.milestones} milestones, {fresh.edges} edges): "
           f"{t_fresh:.3f} s, status {fresh.status}, cost {fresh.cost:.4f}")
 
     # the trial's roadmap build: PRM* with the C++ path-length objective, then the FK cache
-    pl = make_objective("path_length", setup.si, problem, cfg.weights)
+    pl = make_objective("path_length", query.si, problem, cfg.weights)
     t = time.perf_counter()
-    session = RoadmapSession(setup.si, pipeline.problem_definition(setup.si, q0, qg, pl), cfg.planner)
+    session = RoadmapSession(query.si, query.definition(pl), cfg.planner)
     session.grow(cfg.planner.max_milestones, cfg.planner.time)
     t_grow = time.perf_counter() - t
-    rm = Roadmap.from_planner(session.planner, setup.si, setup.hand, cfg.weights, robot.arm_lower, robot.arm_upper)
+    rm = Roadmap.from_planner(session.planner, query.si, setup.hand, cfg.weights, robot.arm_lower, robot.arm_upper)
     print(f"roadmap build for trials: grow {t_grow:.3f} s + cache {rm.cache_seconds:.3f} s "
           f"({len(rm.vertices)} vertices, {len(rm.edges)} edges)")
     first = rm.query("information", problem, obj, setup.checker, replan_options)

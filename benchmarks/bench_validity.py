@@ -57,18 +57,10 @@ def main() -> None:
     dt = time.perf_counter() - t
     print(f"is_valid (21 DOF, all {checker.n_pairs} pairs), random q: {dt / len(fq) * 1e6:6.2f} us/check")
 
-    si = make_space_information(robot, checker)
+    si = make_space_information(robot, checker).si
     a, b = si.allocState(), si.allocState()
-    calls = [0]
-    inner = checker.is_valid_arm
-
-    def counting(q):
-        calls[0] += 1
-        return inner(q)
-
-    checker.is_valid_arm = counting  # counts the states checkMotion asks for
-    si2 = make_space_information(robot, checker)
-    checker.is_valid_arm = inner
+    arm2 = make_space_information(robot, checker)  # arm2.validity.calls counts the states checkMotion asks for
+    si2 = arm2.si
     idx = rng.integers(0, len(valid), size=(args.pairs, 2))
     n_ok = 0
     t = time.perf_counter()
@@ -76,8 +68,8 @@ def main() -> None:
         a2, b2 = arm_state(si2, valid[i]), arm_state(si2, valid[j])
         n_ok += si2.checkMotion(a2, b2)
     dt = time.perf_counter() - t
-    print(f"checkMotion: {args.pairs} random valid pairs, {n_ok} free, {calls[0]} states checked, "
-          f"{calls[0] / dt:,.0f} states/s (counting wrapper + state allocation included)")
+    print(f"checkMotion: {args.pairs} random valid pairs, {n_ok} free, {arm2.validity.calls} states checked, "
+          f"{arm2.validity.calls / dt:,.0f} states/s (counting wrapper + state allocation included)")
     states = [(arm_state(si, valid[i]), arm_state(si, valid[j])) for i, j in idx]
     t = time.perf_counter()
     for sa, sb in states:

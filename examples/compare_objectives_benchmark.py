@@ -24,11 +24,12 @@ from ompl import tools as ot
 
 from ompl_infograsp.run import pipeline
 from ompl_infograsp.run.config import load_config
-from ompl_infograsp.grasp.pregrasp import find_pregrasp
 from ompl_infograsp.planning.objective import make_objective
+from ompl_infograsp.planning.planner import path_to_array
+from ompl_infograsp.planning.space import arm_state
 from ompl_infograsp.model.resources import CONFIGS_DIR
 from ompl_infograsp.run.plugin import path_information
-from ompl_infograsp.seeding import generator, quiet_ompl, seed_ompl
+from ompl_infograsp.seeding import quiet_ompl, seed_ompl
 
 
 def main() -> None:
@@ -42,12 +43,9 @@ def main() -> None:
     seed_ompl(cfg.seed)                                      # once per process
 
     setup = pipeline.build_setup(cfg)
-    belief = pipeline.sample_belief(cfg, setup.scene)
-    q_root = pipeline.start_configuration(cfg, setup)
-    q_goal = np.asarray(find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp,
-                                      generator(cfg.seed, pipeline.STREAM_GRASP), q_root)[0].q_arm)
-    problem = pipeline.prepare_query(cfg, setup, belief, q_root, q_goal)
-    si = setup.si
+    query, _ = pipeline.first_query(cfg, setup)      # start, belief, pre-grasp by IK, the query
+    problem, q_root, q_goal = query.problem, query.problem.q_root, query.problem.q_goal
+    si = query.si
     evaluator = make_objective("information", si, problem, cfg.weights)
     n = si.getStateDimension()
 
@@ -56,10 +54,7 @@ def main() -> None:
     logs, coverage = [], {}
     for name in ("information", "path_length"):
         ss = og.SimpleSetup(si)
-        start, goal = si.allocState(), si.allocState()
-        for i in range(n):
-            start[i], goal[i] = float(q_root[i]), float(q_goal[i])
-        ss.setStartAndGoalStates(start, goal)
+        ss.setStartAndGoalStates(arm_state(si, q_root), arm_state(si, q_goal))
         ss.setOptimizationObjective(make_objective(name, si, problem, cfg.weights))
         bench = ot.Benchmark(ss, f"x_uncertainty_{name}")
         planner = og.RRTstar(si)
@@ -72,7 +67,7 @@ def main() -> None:
             pdef = ss.getProblemDefinition()
             if pdef.hasExactSolution():
                 path = pdef.getSolutionPath()
-                q = np.array([[path.getState(i)[j] for j in range(n)] for i in range(path.getStateCount())])
+                q = path_to_array(path, n)
                 coverage[name].append(path_information(evaluator, q)["coverage"])
 
         bench.setPostRunEvent(post_run)

@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def world():
     robot = load_robot()
     scene = default_scene()
-    si = make_space_information(robot, CollisionChecker(robot, scene), resolution=0.002)
+    si = make_space_information(robot, CollisionChecker(robot, scene), resolution=0.002).si
     return robot, scene, si
 
 

@@ -25,7 +25,7 @@ def world():
     robot = load_robot()
     scene = default_scene()
     checker = CollisionChecker(robot, scene)
-    si = make_space_information(robot, checker, resolution=0.002)
+    si = make_space_information(robot, checker, resolution=0.002).si
     return robot, scene, si
 
 

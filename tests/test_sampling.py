@@ -13,30 +13,30 @@ from ompl import base as ob
 from ompl_infograsp.run import pipeline
 from ompl_infograsp.run.config import load_config
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.grasp.pregrasp import find_pregrasp
 from ompl_infograsp.planning.objective import make_objective
 from ompl_infograsp.planning.planner import RoadmapSession
 from ompl_infograsp.planning.sampler import HypothesisValidStateSampler, SamplerOptions, damped_pinv, install_hypothesis_sampler
-from ompl_infograsp.seeding import generator
+from ompl_infograsp.planning.space import state_to_array
 
 X = Path(__file__).resolve().parents[1] / "configs" / "x_uncertainty.yaml"
 
 
 @pytest.fixture(scope="module")
 def query():
-    """The x scenario's set-up, belief, root and goal (pre-grasp by IK), query box applied."""
+    """The x scenario's set-up, belief, root and goal (pre-grasp by IK), the set-up's space
+    replaced (in a copy) by a query's: the root-goal box, no sampler installed."""
     cfg = load_config(X)
     setup = pipeline.build_setup(cfg)
     q_root = pipeline.start_configuration(cfg, setup)
     belief = pipeline.sample_belief(cfg, setup.scene)
-    cands = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, pipeline.STREAM_GRASP), q_root)
-    q_goal = np.asarray(cands[0].q_arm, float)
-    pipeline.restrict_to_query(cfg, setup, q_root, q_goal)
-    return cfg, setup, belief, q_root, q_goal
+    q_goal = pipeline.pregrasp_goal(cfg, setup, q_root).q
+    query = pipeline.prepare_query(replace(cfg, sampler=SamplerOptions(type="uniform")), setup, belief, q_root, q_goal)
+    assert not query.samplers and query.space is not setup.space
+    return cfg, replace(setup, space=query.space), belief, q_root, q_goal
 
 
 def state_values(si, s) -> np.ndarray:
-    return np.array([s[i] for i in range(si.getStateDimension())])
+    return state_to_array(s, si.getStateDimension())
 
 
 @pytest.mark.parametrize(
@@ -107,13 +107,13 @@ def test_samples_are_valid_in_bounds_and_split_by_fraction(query):
 def near_goal_milestones(cfg, setup, belief, q_root, q_goal, sampler: SamplerOptions, n: int) -> int:
     """Milestones of an n-milestone PRM whose palm is within 10 cm of the goal palm."""
     cfg = replace(cfg, sampler=sampler)
-    problem = pipeline.prepare_query(cfg, setup, belief, q_root, q_goal)
-    pdef = pipeline.problem_definition(setup.si, q_root, q_goal, make_objective("path_length", setup.si, problem))
-    session = RoadmapSession(setup.si, pdef, replace(cfg.planner, max_milestones=n))
+    query = pipeline.prepare_query(cfg, setup, belief, q_root, q_goal)
+    pdef = query.definition(make_objective("path_length", query.si, query.problem))
+    session = RoadmapSession(query.si, pdef, replace(cfg.planner, max_milestones=n))
     session.grow(n, 60.0)
-    data = ob.PlannerData(setup.si)
+    data = ob.PlannerData(query.si)
     session.planner.getPlannerData(data)
-    qs = np.array([state_values(setup.si, data.getVertex(i).getState()) for i in range(data.numVertices())])
+    qs = np.array([state_values(query.si, data.getVertex(i).getState()) for i in range(data.numVertices())])
     pos, _ = setup.hand.palm_batch(qs)
     goal, _ = setup.hand.palm(q_goal)
     return int((np.linalg.norm(pos - goal, axis=1) < 0.10).sum())

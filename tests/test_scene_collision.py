@@ -152,7 +152,8 @@ def test_arm_query_equals_full_query(robot, checker):
 
 # ----------------------------------------------------------------------------- space
 def test_space_information(robot, checker):
-    si = make_space_information(robot, checker)
+    arm = make_space_information(robot, checker)
+    si = arm.si
     space = si.getStateSpace()
     assert space.getDimension() == 6
     b = space.getBounds()
@@ -165,5 +166,6 @@ def test_space_information(robot, checker):
     assert not si.checkMotion(s, folded)
     near = arm_state(si, robot.q_start[robot.arm_idx_q] + 0.05)
     assert si.checkMotion(s, near)
+    assert arm.validity.calls > 0 and arm.dimension == 6 and arm.motion_validator is None
     with pytest.raises(ConfigError, match="resolution"):
         make_space_information(robot, checker, resolution=0.0)

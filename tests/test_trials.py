@@ -19,7 +19,8 @@ from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.grasp.pregrasp import find_pregrasp
 from ompl_infograsp.planning.objective import make_objective
 from ompl_infograsp.planning.planner import RoadmapSession
-from ompl_infograsp.planning.roadmap import Roadmap, dense_path
+from ompl_infograsp.planning.roadmap import Roadmap
+from ompl_infograsp.planning.space import dense_path
 from ompl_infograsp.seeding import generator, quiet_ompl, seed_ompl
 from ompl_infograsp.experiments.sweep import SweepOptions, run_sweep
 from ompl_infograsp.experiments.trial_summary import read_trials, sign_test, wilson_interval

@@ -358,10 +358,9 @@ def bench_job(scenario: str, planner: str, objective: str, run: int, seed: int, 
     cfg = parse_config(dict(raw))
     quiet_ompl()
     seed_ompl(cfg.seed)
-    setup = pipeline.build_setup(cfg)
-    outcome = pipeline.run(cfg, setup)
+    outcome = pipeline.run(cfg)
     plan, ev, terms = outcome.plan, outcome.evaluation, outcome.objective_terms
-    checks = setup.si._infograsp_validity.calls
+    checks = outcome.query.collision_checks
     calls = getattr(outcome.objective, "motion_cost_calls", None)
     has_path = plan.status != "failed"
     return {

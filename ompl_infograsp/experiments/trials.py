@@ -65,7 +65,8 @@ from ..grasp.quality import GraspVerdict, judge_grasp
 from ..planning.objective import OBJECTIVE_NAMES, InformationGainObjective, make_objective
 from ..storage.folders import claim, fingerprint
 from ..planning.planner import RoadmapSession
-from ..planning.roadmap import ReplanOptions, Roadmap, dense_path
+from ..planning.roadmap import ReplanOptions, Roadmap
+from ..planning.space import dense_path
 from ..seeding import Stream, generator, quiet_ompl, seed_ompl
 from ..run.trial_options import TrialOptions
 from .trial_summary import markdown, read_trials, write_summary
@@ -300,19 +301,15 @@ def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]
     # the cached-roadmap query keeps the roadmap's neighbour threshold
     replan = replace(cfg.replan, max_edge=cfg.planner.max_edge)
     setup = pipeline.build_setup(cfg)
-    q_root = pipeline.start_configuration(cfg, setup)
-    belief = pipeline.sample_belief(cfg, setup.scene)
     true_pose = sample_true_pose(setup.scene.object_pose, cfg, generator(seed, Stream.TRUE_POSE))
-    cands = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp,
-                          generator(seed, Stream.GRASP), q_root)
-    q_goal = np.asarray(cands[0].q_arm, float)
-    problem = pipeline.prepare_query(cfg, setup, belief, q_root, q_goal)
-    pdef = pipeline.problem_definition(setup.si, q_root, q_goal,
-                                       make_objective("path_length", setup.si, problem, cfg.weights))
+    query, _ = pipeline.first_query(cfg, setup)
+    problem = query.problem
+    belief, q_root, q_goal = problem.belief, problem.q_root, problem.q_goal
+    pdef = query.definition(make_objective("path_length", query.si, problem, cfg.weights))
     t1 = time.perf_counter()
-    session = RoadmapSession(setup.si, pdef, cfg.planner)
+    session = RoadmapSession(query.si, pdef, cfg.planner)
     session.grow(cfg.planner.max_milestones, cfg.planner.time)
-    roadmap = Roadmap.from_planner(session.planner, setup.si, setup.hand, cfg.weights,
+    roadmap = Roadmap.from_planner(session.planner, query.si, setup.hand, cfg.weights,
                                    setup.robot.arm_lower, setup.robot.arm_upper)
     build = time.perf_counter() - t1
     results = {name: ObjectiveTrial(name, cfg, setup, roadmap, belief, true_pose, q_root, q_goal, seed, replan).run()

@@ -60,6 +60,7 @@ from ..model.hand_kinematics import RigidHand
 from ..geometry.metrics import GoalDistance, joint_limit_penalty
 from ..belief.observation import J_MIN
 from .problem import PlanningProblem
+from .space import interpolate, state_to_array
 
 OBJECTIVE_NAMES: tuple[str, ...] = ("information", "nominal", "path_length")
 
@@ -120,8 +121,25 @@ class EdgeTerms:
     waypoints: int
 
 
-def _values(state, n: int) -> np.ndarray:
-    return np.array([state[i] for i in range(n)])
+def effective_information(weights: ObjectiveWeights, J, information: bool = True):
+    """``J_eff = j_floor + (1 - j_floor) J`` (module docstring); 1 for the nominal objective.
+    ``J``: a number or an array (one per edge)."""
+    if not information:
+        return np.ones_like(J) if isinstance(J, np.ndarray) else 1.0
+    return weights.j_floor + (1.0 - weights.j_floor) * J
+
+
+def edge_weight(weights: ObjectiveWeights, j_eff, length, dq_a, dq_b, cfg_a, cfg_b):
+    """The symmetric edge weight of the module docstring (the trapezoidal c2-bar of Eq. 2)::
+
+        w(x, x') = delta J_eff d_bound + beta (d_Q(x) + d_Q(x')) / 2 + gamma (d_cfg(x) + d_cfg(x')) / 2
+
+    ``length`` is d_bound for an edge cost, or its lower bound for the heuristic (with ``j_eff``
+    = J_min). Numbers or arrays (one per edge): the objective's ``motionCost``, its heuristic and
+    the cached-roadmap re-plan (:class:`~ompl_infograsp.planning.roadmap.Roadmap`) all use it.
+    """
+    w = weights
+    return w.delta * j_eff * length + 0.5 * w.beta * (dq_a + dq_b) + 0.5 * w.gamma * (cfg_a + cfg_b)
 
 
 class InformationGainObjective(ob.OptimizationObjective):
@@ -233,6 +251,12 @@ class InformationGainObjective(ob.OptimizationObjective):
         self._prad = np.empty(waypoints * s)
         self._d = np.empty((waypoints * s, k))
 
+    @property
+    def evaluates_J(self) -> bool:  # noqa: N802 (the paper's J)
+        """True if J (Eq. 3) is computed: the information objective with at least two particles
+        (otherwise J = 1 on every edge)."""
+        return self._use_j
+
     # -- per-node terms ---------------------------------------------------------------------
     def node(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
         """Palm position, rotation, d_Q(x, goal) and d_cfg(x) at an arm configuration (cached)."""
@@ -263,9 +287,7 @@ class InformationGainObjective(ob.OptimizationObjective):
     def waypoints(self, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
         """Arm waypoints along the straight joint-space edge, at most ``edge_step`` apart (as
         :func:`kernels.edge_geometry`, which places the last one at q_b exactly)."""
-        delta = q_b - q_a
-        steps = max(1, math.ceil(float(np.abs(delta).max()) / self.weights.edge_step))
-        return q_a + np.multiply.outer(np.arange(steps + 1) / steps, delta)
+        return interpolate(q_a, q_b, self.weights.edge_step)
 
     def information_factor(self, palm_pos: np.ndarray, palm_rot: np.ndarray) -> float:
         """J (Eq. 3) along waypoints given by their palm placements; 1 if nothing can be touched
@@ -334,9 +356,9 @@ class InformationGainObjective(ob.OptimizationObjective):
                 self._frames.distances(self._pts, self._prad, n, self._d)
                 kernels.information_factors(self._d, self._start0, n, *self._obs_args, self._j)
                 j = float(self._j[0])
-        j_eff = w.j_floor + (1.0 - w.j_floor) * j if self.information else 1.0
+        j_eff = effective_information(w, j, self.information)
         db = t[0] + w.joint_weight * t[1]
-        cost = w.delta * j_eff * db + 0.5 * w.beta * (t[2] + t[3]) + 0.5 * w.gamma * (t[4] + t[5])
+        cost = edge_weight(w, j_eff, db, t[2], t[3], t[4], t[5])
         return float(cost), j, j_eff
 
     def edge_terms(self, q_a: np.ndarray, q_b: np.ndarray) -> EdgeTerms:
@@ -358,7 +380,7 @@ class InformationGainObjective(ob.OptimizationObjective):
                                 *self._kconst, self._hterms)
         d, jl, dq_a, dq_b, dcfg_a, dcfg_b = self._hterms
         lb = float(d) + w.joint_weight * float(jl)
-        return w.delta * self.j_min * lb + 0.5 * w.beta * float(dq_a + dq_b) + 0.5 * w.gamma * float(dcfg_a + dcfg_b)
+        return edge_weight(w, self.j_min, lb, float(dq_a), float(dq_b), float(dcfg_a), float(dcfg_b))
 
     # -- OMPL interface -----------------------------------------------------------------------
     def stateCost(self, s) -> ob.Cost:  # noqa: N802 (OMPL's name)
@@ -366,11 +388,11 @@ class InformationGainObjective(ob.OptimizationObjective):
 
     def motionCost(self, s1, s2) -> ob.Cost:  # noqa: N802
         self.motion_cost_calls += 1
-        return ob.Cost(self._edge_cost(_values(s1, self.n), _values(s2, self.n))[0])
+        return ob.Cost(self._edge_cost(state_to_array(s1, self.n), state_to_array(s2, self.n))[0])
 
     def motionCostHeuristic(self, s1, s2) -> ob.Cost:  # noqa: N802
         self.heuristic_calls += 1
-        return ob.Cost(self.heuristic(_values(s1, self.n), _values(s2, self.n)))
+        return ob.Cost(self.heuristic(state_to_array(s1, self.n), state_to_array(s2, self.n)))
 
 
 def make_objective(

@@ -40,6 +40,7 @@ from ompl import geometric as og
 
 from .. import validate
 from ..errors import ConfigError
+from .space import state_to_array
 
 #: Planners the entry point accepts (``geometric::<name>``); PRM-family use the safe route.
 PLANNER_TYPES: tuple[str, ...] = (
@@ -229,7 +230,8 @@ class RoadmapSession:
 
 
 def path_to_array(path: og.PathGeometric, n: int) -> np.ndarray:
-    return np.array([[path.getState(i)[j] for j in range(n)] for i in range(path.getStateCount())])
+    """The states of an OMPL path as an array (N, n) (:func:`~.space.state_to_array`)."""
+    return np.array([state_to_array(path.getState(i), n) for i in range(path.getStateCount())]).reshape(-1, n)
 
 
 def solve(

@@ -6,8 +6,8 @@ re-seeded with an old graph. Instead :class:`Roadmap` keeps, from the first buil
 
 * the vertices (V, n) and the undirected, collision-checked edges (E, 2);
 * per vertex: the palm placement (FK) and ``d_cfg`` (belief-independent);
-* per edge: the palm placements of its waypoints (``objective.waypoints``, i.e. the FK of every
-  ``edge_step`` point), ``d_bound`` and the joint-space length (belief-independent).
+* per edge: the palm placements of its waypoints (:func:`~.space.interpolate` at ``edge_step``,
+  as the objective's own edges), ``d_bound`` and the joint-space length (belief-independent).
 
 :meth:`Roadmap.query` then recomputes only what depends on the belief and the goal -- ``J`` per
 edge (numpy over the cached palm placements, broad phase first) and ``d_Q`` per vertex -- and
@@ -39,10 +39,11 @@ from ompl import base as ob
 from .. import validate
 from ..model.collision import CollisionChecker
 from ..geometry.metrics import GoalDistance, hand_travel, joint_limit_penalty, rotation_angle
-from .objective import InformationGainObjective, ObjectiveWeights
+from .objective import InformationGainObjective, ObjectiveWeights, edge_weight, effective_information
 from .problem import PlanningProblem
+from .space import interpolate, state_to_array
 
-__all__ = ["ReplanOptions", "Roadmap", "ReplanResult", "dense_path", "motion_valid"]
+__all__ = ["ReplanOptions", "Roadmap", "ReplanResult", "motion_valid"]
 
 
 @dataclass(frozen=True)
@@ -83,20 +84,9 @@ class ReplanResult:
     edge_costs: np.ndarray
 
 
-def dense_path(path: np.ndarray, step: float) -> np.ndarray:
-    """``path`` (N, n) interpolated so that no joint moves more than ``step`` between points."""
-    if len(path) < 2:
-        return np.asarray(path, dtype=float).copy()
-    out = [path[:1]]
-    for a, b in zip(path[:-1], path[1:]):
-        n = max(1, int(math.ceil(float(np.max(np.abs(b - a))) / step)))
-        out.append(a + np.linspace(0.0, 1.0, n + 1)[1:, None] * (b - a))
-    return np.concatenate(out)
-
-
 def motion_valid(checker: CollisionChecker, a: np.ndarray, b: np.ndarray, step: float) -> bool:
     """The straight joint motion a -> b is valid at every ``step`` point (ends included)."""
-    for q in dense_path(np.stack([a, b]), step):
+    for q in interpolate(a, b, step):
         if not checker.is_valid_arm(q):
             return False
     return True
@@ -118,7 +108,7 @@ class Roadmap:
                                for q in self.vertices])
         pos_chunks, rot_chunks, offsets, travel = [], [], [0], []
         for a, b in self.edges:
-            qs = self._waypoints(self.vertices[a], self.vertices[b])
+            qs = interpolate(self.vertices[a], self.vertices[b], w.edge_step)
             p, r = hand.palm_batch(qs)
             pos_chunks.append(p)
             rot_chunks.append(r)
@@ -142,21 +132,17 @@ class Roadmap:
         planner.getPlannerData(pd)
         n = si.getStateDimension()
         nv = pd.numVertices()
-        verts = np.array([[pd.getVertex(i).getState()[j] for j in range(n)] for i in range(nv)])
+        verts = np.array([state_to_array(pd.getVertex(i).getState(), n) for i in range(nv)]).reshape(-1, n)
         edges = {(min(i, j), max(i, j)) for i in range(nv) for j in pd.getEdges(i) if i != j}
         return cls(verts, np.array(sorted(edges), dtype=np.int64).reshape(-1, 2), hand, weights,
                    lower, upper)
-
-    def _waypoints(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        steps = max(1, int(math.ceil(float(np.max(np.abs(b - a))) / self.weights.edge_step)))
-        return a + np.linspace(0.0, 1.0, steps + 1)[:, None] * (b - a)
 
     # -- belief-dependent weights ---------------------------------------------------------------
     def edge_J(self, objective: InformationGainObjective) -> np.ndarray:
         """J per roadmap edge under ``objective``'s belief (1 where nothing can be touched)."""
         e = len(self.edges)
         J = np.ones(e)
-        if not objective.information or len(objective._translations) < 2 or e == 0:
+        if not objective.evaluates_J or e == 0:
             return J
         # broad phase per waypoint, then per edge (the objective's own criterion)
         near_wp = objective.palm_in_reach(self.e_pos)
@@ -200,9 +186,9 @@ class Roadmap:
             dq[igoal] = objective.node(goal)[2]
             cfg = np.concatenate([self.v_cfg, [objective.node(root)[3], objective.node(goal)[3]]])
             J = self.edge_J(objective)
-            jeff = w.j_floor + (1.0 - w.j_floor) * J if objective.information else np.ones_like(J)
+            jeff = effective_information(w, J, objective.information)
             a, b = self.edges[:, 0], self.edges[:, 1]
-            wts = w.delta * jeff * self.e_bound + 0.5 * w.beta * (dq[a] + dq[b]) + 0.5 * w.gamma * (cfg[a] + cfg[b])
+            wts = edge_weight(w, jeff, self.e_bound, dq[a], dq[b], cfg[a], cfg[b])
         else:
             wts = self.e_len.copy()
         adj: list[dict[int, float]] = [dict() for _ in range(V + 2)]

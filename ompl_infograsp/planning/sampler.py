@@ -176,7 +176,7 @@ def install_hypothesis_sampler(
     ``palm_jacobian`` (6, n): the palm's world-aligned [linear; angular] Jacobian at ``q_goal``.
     ``particle_positions`` (K, 3), index 0 the most likely (used by ``belief``; ``goal`` ignores
     them). Returns the list the allocator appends each sampler to (they share ``rng``, so a run
-    stays repeatable); ``si`` keeps it.
+    stays repeatable); the allocator, which ``si`` holds, keeps it (and the samplers in it) alive.
     """
     pinv = damped_pinv(palm_jacobian)
     positions = np.asarray(particle_positions, dtype=float).reshape(-1, 3)
@@ -189,5 +189,4 @@ def install_hypothesis_sampler(
         return sampler
 
     si.setValidStateSamplerAllocator(allocate)
-    si._infograsp_sampler = (allocate, made)
     return made

@@ -3,6 +3,14 @@
 robot + scene -> belief p^1..p^k -> pre-grasp goal by IK -> OMPL problem with the chosen objective
 -> PRM/PRM* (or another planner) -> the fingers closed by IK -> the path evaluated with the
 information objective's terms (J along the path, particle coverage), whatever objective planned.
+
+Two frozen objects carry a run: the :class:`Setup` (robot, scene, collision checker, hand, the
+full-box :class:`~ompl_infograsp.planning.space.ArmSpace`), built once by :func:`build_setup`, and
+a :class:`Query` (its own SpaceInformation with the query's sampling box and roadmap sampler, the
+:class:`~ompl_infograsp.planning.problem.PlanningProblem`), returned by :func:`prepare_query`
+without touching the set-up. :func:`first_query` is the steps every orchestrator shares (start
+configuration, belief, pre-grasp goal, query): :func:`run` here, ``experiments.trials.run_trial``
+and ``experiments.bench.bench_job`` (through :func:`run`).
 """
 
 from __future__ import annotations
@@ -20,16 +28,16 @@ from ..model.collision import CollisionChecker
 from .config import RunConfig
 from ..geometry.distances import sensor_object_distances
 from ..errors import ConfigError, ModelError
-from ..grasp.pregrasp import close_fingers, find_pregrasp, reach_in
+from ..grasp.pregrasp import GraspCandidate, close_fingers, find_pregrasp, reach_in
 from ..model.hand_kinematics import RigidHand
 from ..planning.objective import InformationGainObjective, make_objective
 from ..planning.planner import PlanResult, solve
 from ..planning.problem import PlanningProblem
 from ..model.robot import RobotModel, load_robot
-from ..planning.sampler import install_hypothesis_sampler
+from ..planning.sampler import HypothesisValidStateSampler, install_hypothesis_sampler
 from ..model.scene import Scene
 from ..seeding import Stream, generator
-from ..planning.space import make_space_information
+from ..planning.space import ArmSpace, arm_state, dense_path, make_space_information
 
 #: numpy sub-streams of the run seed (named in ``seeding.Stream``)
 STREAM_BELIEF, STREAM_GRASP, STREAM_SAMPLER = Stream.BELIEF, Stream.GRASP, Stream.SAMPLER
@@ -49,15 +57,59 @@ class PathEvaluation:
     palm_length: float  # workspace length of the palm's path [m]
 
 
-@dataclass
+@dataclass(frozen=True)
 class Setup:
-    """The objects a run builds once (a re-plan reuses them)."""
+    """The objects a run builds once (every query and re-plan reuses them, none changes them).
+
+    ``space``: the SpaceInformation over the arm's whole joint box (a query with
+    ``planner.bounds_margin`` or a roadmap sampler gets its own: :func:`prepare_query`).
+    """
 
     robot: RobotModel
     scene: Scene
     checker: CollisionChecker
-    si: ob.SpaceInformation
+    space: ArmSpace
     hand: RigidHand
+
+    @property
+    def si(self) -> ob.SpaceInformation:
+        """The full-box SpaceInformation (for objectives evaluated outside a planner query)."""
+        return self.space.si
+
+
+@dataclass(frozen=True)
+class Query:
+    """One planning query, fixed: its own :class:`ArmSpace` (sampling box, roadmap sampler, the
+    validity checker counting its collision checks), the :class:`PlanningProblem` (root, goal,
+    belief) and the roadmap samplers made so far (``samplers``: appended to by OMPL's allocator
+    while a planner runs; empty with ``sampler.type: uniform``)."""
+
+    space: ArmSpace
+    problem: PlanningProblem
+    samplers: list[HypothesisValidStateSampler]
+
+    @property
+    def si(self) -> ob.SpaceInformation:
+        return self.space.si
+
+    @property
+    def collision_checks(self) -> int:
+        """Validity checks made through this query's SpaceInformation so far."""
+        return self.space.validity.calls
+
+    def definition(self, objective: ob.OptimizationObjective) -> ob.ProblemDefinition:
+        """OMPL's ProblemDefinition of this query under ``objective`` (:func:`problem_definition`)."""
+        return problem_definition(self.si, self.problem.q_root, self.problem.q_goal, objective)
+
+
+@dataclass(frozen=True)
+class Goal:
+    """The pre-grasp goal of a run: the IK candidates (best first), the goal configuration (the
+    first's arm joints) and the IK's wall time."""
+
+    candidates: list[GraspCandidate]
+    q: np.ndarray
+    seconds: float
 
 
 def joint_box(robot: RobotModel, q_root: np.ndarray | None = None, q_goal: np.ndarray | None = None, margin: float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -70,7 +122,7 @@ def joint_box(robot: RobotModel, q_root: np.ndarray | None = None, q_goal: np.nd
     return lo, hi
 
 
-def space_information(cfg: RunConfig, robot: RobotModel, checker: CollisionChecker, lo: np.ndarray, hi: np.ndarray) -> ob.SpaceInformation:
+def space_information(cfg: RunConfig, robot: RobotModel, checker: CollisionChecker, lo: np.ndarray, hi: np.ndarray) -> ArmSpace:
     """OMPL's SpaceInformation on the box [lo, hi], checking motions every ``collision_step`` rad."""
     resolution = float(cfg.planner.collision_step / np.linalg.norm(hi - lo))
     return make_space_information(robot, checker, lo, hi, resolution=min(resolution, 0.5), max_edge=cfg.planner.max_edge)
@@ -89,13 +141,6 @@ def model_files(robot: RobotModel) -> dict[str, str]:
     if "srdf" in spec:
         files["srdf"] = str(resolve(spec["srdf"], robot.spec_path.parent))
     return files
-
-
-def restrict_to_query(cfg: RunConfig, setup: Setup, q_root: np.ndarray, q_goal: np.ndarray) -> None:
-    """With ``planner.bounds_margin``, replace ``setup.si`` by one sampling the root-goal box."""
-    if cfg.planner.bounds_margin is not None:
-        box = joint_box(setup.robot, q_root, q_goal, cfg.planner.bounds_margin)
-        setup.si = space_information(cfg, setup.robot, setup.checker, *box)
 
 
 #: Largest working set one edge's J may need (distances, h and temporaries over W x S x k).
@@ -127,8 +172,8 @@ def build_setup(cfg: RunConfig) -> Setup:
     check_edge_memory(cfg, robot, len(robot.sensors))
     scene = cfg.scene.build()
     checker = CollisionChecker(robot, scene)
-    si = space_information(cfg, robot, checker, *joint_box(robot))
-    return Setup(robot, scene, checker, si, RigidHand(robot))
+    space = space_information(cfg, robot, checker, *joint_box(robot))
+    return Setup(robot, scene, checker, space, RigidHand(robot))
 
 
 def start_configuration(cfg: RunConfig, setup: Setup) -> np.ndarray:
@@ -146,34 +191,56 @@ def sample_belief(cfg: RunConfig, scene: Scene) -> PoseBelief:
 
 
 def make_problem(cfg: RunConfig, setup: Setup, belief: PoseBelief, q_root: np.ndarray, q_goal: np.ndarray) -> PlanningProblem:
+    """The :class:`PlanningProblem` root -> goal under ``belief`` (hand open during the reach)."""
     robot = setup.robot
     return PlanningProblem(robot, setup.scene, belief, cfg.observation, q_root, q_goal, robot.q_hand_open)
 
 
-def use_sampler(cfg: RunConfig, setup: Setup, problem: PlanningProblem) -> None:
-    """Install ``cfg.sampler`` on ``setup.si`` for this query (before any planner is set up)."""
+def query_space(cfg: RunConfig, setup: Setup, q_root: np.ndarray, q_goal: np.ndarray) -> ArmSpace:
+    """The query's SpaceInformation: with ``planner.bounds_margin``, a new one on the root-goal
+    box widened by the margin; without it, a new one on the full box if a roadmap sampler will be
+    installed on it; otherwise the set-up's own (nothing is installed on it)."""
+    if cfg.planner.bounds_margin is not None:
+        box = joint_box(setup.robot, q_root, q_goal, cfg.planner.bounds_margin)
+        return space_information(cfg, setup.robot, setup.checker, *box)
+    if cfg.sampler.type != "uniform":
+        return space_information(cfg, setup.robot, setup.checker, *joint_box(setup.robot))
+    return setup.space
+
+
+def prepare_query(cfg: RunConfig, setup: Setup, belief: PoseBelief, q_root: np.ndarray, q_goal: np.ndarray) -> Query:
+    """The :class:`Query` root -> goal under ``belief``: its SpaceInformation (:func:`query_space`),
+    the problem, and ``cfg.sampler`` installed on that SpaceInformation (never on the set-up's)."""
+    space = query_space(cfg, setup, q_root, q_goal)
+    problem = make_problem(cfg, setup, belief, q_root, q_goal)
+    samplers: list[HypothesisValidStateSampler] = []
     if cfg.sampler.type != "uniform":
         jac = setup.hand.palm_jacobian(problem.q_goal)
-        install_hypothesis_sampler(setup.si, cfg.sampler, problem.q_goal, jac, problem.belief.translations,
-                                   generator(cfg.seed, STREAM_SAMPLER))
+        samplers = install_hypothesis_sampler(space.si, cfg.sampler, problem.q_goal, jac, problem.belief.translations,
+                                              generator(cfg.seed, STREAM_SAMPLER))
+    return Query(space, problem, samplers)
 
 
-def prepare_query(cfg: RunConfig, setup: Setup, belief: PoseBelief, q_root: np.ndarray, q_goal: np.ndarray) -> PlanningProblem:
-    """The query's SpaceInformation, problem and roadmap sampler, in the order they need:
-    :func:`restrict_to_query` replaces ``setup.si``, so the sampler goes on the new one."""
-    restrict_to_query(cfg, setup, q_root, q_goal)
-    problem = make_problem(cfg, setup, belief, q_root, q_goal)
-    use_sampler(cfg, setup, problem)
-    return problem
+def pregrasp_goal(cfg: RunConfig, setup: Setup, q_root: np.ndarray) -> Goal:
+    """The pre-grasp by IK on the set-up's scene (object at p^1), seeded by ``Stream.GRASP``."""
+    t0 = time.perf_counter()
+    candidates = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, STREAM_GRASP), q_root)
+    return Goal(candidates, np.asarray(candidates[0].q_arm, dtype=float), time.perf_counter() - t0)
+
+
+def first_query(cfg: RunConfig, setup: Setup) -> tuple[Query, Goal]:
+    """The steps every run starts with: the start configuration x_root, the belief p^1..p^k
+    (``Stream.BELIEF``), the pre-grasp goal (:func:`pregrasp_goal`) and the query."""
+    q_root = start_configuration(cfg, setup)
+    belief = sample_belief(cfg, setup.scene)
+    goal = pregrasp_goal(cfg, setup, q_root)
+    return prepare_query(cfg, setup, belief, q_root, goal.q), goal
 
 
 def problem_definition(si: ob.SpaceInformation, q_root: np.ndarray, q_goal: np.ndarray, objective: ob.OptimizationObjective) -> ob.ProblemDefinition:
-    space = si.getStateSpace()
-    s, g = space.allocState(), space.allocState()
-    for i, (a, b) in enumerate(zip(q_root, q_goal)):
-        s[i], g[i] = float(a), float(b)
+    """OMPL's ProblemDefinition root -> goal on ``si`` under ``objective``."""
     pdef = ob.ProblemDefinition(si)
-    pdef.setStartAndGoalStates(s, g)
+    pdef.setStartAndGoalStates(arm_state(si, q_root), arm_state(si, q_goal))
     pdef.setOptimizationObjective(objective)
     return pdef
 
@@ -182,10 +249,7 @@ def evaluate_path(evaluator: InformationGainObjective, path: np.ndarray) -> Path
     """J per edge, the information-objective edge costs and the particle coverage of ``path``."""
     problem = evaluator.problem
     terms = [evaluator.edge_terms(a, b) for a, b in zip(path[:-1], path[1:])]
-    dense = [path[:1]]
-    for a, b in zip(path[:-1], path[1:]):
-        dense.append(evaluator.waypoints(a, b)[1:])
-    dense_q = np.concatenate(dense) if len(path) else np.zeros((0, evaluator.n))
+    dense_q = dense_path(path, evaluator.weights.edge_step) if len(path) else np.zeros((0, evaluator.n))
     pos, rot = evaluator.hand.palm_batch(dense_q)
     centres = evaluator.hand.sensor_centres(pos, rot)
     belief = problem.belief
@@ -210,6 +274,7 @@ class RunOutcome:
 
     config: RunConfig
     setup: Setup
+    query: Query
     belief: PoseBelief
     q_root: np.ndarray
     q_goal: np.ndarray
@@ -228,20 +293,15 @@ def run(cfg: RunConfig, setup: Setup | None = None) -> RunOutcome:
     t0 = time.perf_counter()
     setup = setup or build_setup(cfg)
     timing["setup"] = time.perf_counter() - t0
-    q_root = start_configuration(cfg, setup)
-    belief = sample_belief(cfg, setup.scene)
-    t1 = time.perf_counter()
-    candidates = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, STREAM_GRASP), q_root)
-    q_goal = np.asarray(candidates[0].q_arm, dtype=float)
-    timing["goal_ik"] = time.perf_counter() - t1
-    problem = prepare_query(cfg, setup, belief, q_root, q_goal)
-    objective = make_objective(cfg.objective, setup.si, problem, cfg.weights)
-    pdef = problem_definition(setup.si, q_root, q_goal, objective)
-    plan = solve(setup.si, pdef, cfg.planner, cfg.objective)
+    query, goal = first_query(cfg, setup)
+    timing["goal_ik"] = goal.seconds
+    problem = query.problem
+    objective = make_objective(cfg.objective, query.si, problem, cfg.weights)
+    plan = solve(query.si, query.definition(objective), cfg.planner, cfg.objective)
     timing["planning"] = plan.planning_time
     evaluation, closure, terms = None, None, {}
     if plan.status != "failed":
-        evaluator = objective if isinstance(objective, InformationGainObjective) and objective.information else InformationGainObjective(setup.si, problem, cfg.weights)
+        evaluator = objective if isinstance(objective, InformationGainObjective) and objective.information else InformationGainObjective(query.si, problem, cfg.weights)
         evaluation = evaluate_path(evaluator, plan.path)
         terms = {
             "information_cost": float(evaluation.edge_costs.sum()),
@@ -256,4 +316,5 @@ def run(cfg: RunConfig, setup: Setup | None = None) -> RunOutcome:
             closure = close_fingers(setup.robot, setup.scene.object_pose, setup.scene.object_shape, q_close, cfg.grasp)
         timing["finger_closing"] = time.perf_counter() - t2
     timing["total"] = time.perf_counter() - t0
-    return RunOutcome(cfg, setup, belief, q_root, q_goal, candidates, plan, evaluation, closure, objective, terms, timing)
+    return RunOutcome(cfg, setup, query, problem.belief, problem.q_root, problem.q_goal, goal.candidates, plan,
+                      evaluation, closure, objective, terms, timing)
