@@ -52,7 +52,7 @@ def main() -> None:
     robot = setup.robot
     query, _ = pipeline.first_query(cfg, setup)  # sampling box and sampler, as a run does
     problem = query.problem
-    belief, q0, qg = problem.belief, problem.q_root, problem.q_goal
+    belief = problem.belief
     replan_options = ReplanOptions(max_edge=cfg.planner.max_edge)
 
     # fresh plan, information objective (as pipeline.run)

@@ -57,7 +57,8 @@ def main() -> None:
     dt = time.perf_counter() - t
     print(f"is_valid (21 DOF, all {checker.n_pairs} pairs), random q: {dt / len(fq) * 1e6:6.2f} us/check")
 
-    si = make_space_information(robot, checker).si
+    arm = make_space_information(robot, checker)
+    si = arm.si
     a, b = si.allocState(), si.allocState()
     arm2 = make_space_information(robot, checker)  # arm2.validity.calls counts the states checkMotion asks for
     si2 = arm2.si
@@ -69,13 +70,13 @@ def main() -> None:
         n_ok += si2.checkMotion(a2, b2)
     dt = time.perf_counter() - t
     print(f"checkMotion: {args.pairs} random valid pairs, {n_ok} free, {arm2.validity.calls} states checked, "
-          f"{arm2.validity.calls / dt:,.0f} states/s (counting wrapper + state allocation included)")
+          f"{arm2.validity.calls / dt:,.0f} states/s (state allocation included)")
     states = [(arm_state(si, valid[i]), arm_state(si, valid[j])) for i, j in idx]
     t = time.perf_counter()
     for sa, sb in states:
         si.checkMotion(sa, sb)
     dt = time.perf_counter() - t
-    print(f"checkMotion without the wrapper: {calls[0] / dt:,.0f} states/s")
+    print(f"checkMotion, states allocated beforehand: {arm.validity.calls / dt:,.0f} states/s")
     del a, b
 
 

@@ -56,7 +56,8 @@ def _trials(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from .experiments.bench import BACKENDS, load_bench, run_bench
+    from .experiments.bench import BACKENDS, run_bench
+    from .experiments.bench_config import load_bench
     from .errors import ConfigError
     from .experiments.sweep import SweepOptions
 

@@ -11,13 +11,15 @@ from pathlib import Path
 import pytest
 
 from ompl_infograsp.experiments import bench as B
+from ompl_infograsp.experiments import bench_config as BC
+from ompl_infograsp.experiments import bench_report as BR
 from ompl_infograsp import cli
 from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.experiments.sweep import SweepOptions
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "configs" / "bench_tiny.yaml"
-OUR_COLUMNS = {c.rsplit(" ", 1)[0].replace(" ", "_") for c in B.RUN_COLUMNS}
+OUR_COLUMNS = {c.rsplit(" ", 1)[0].replace(" ", "_") for c in BR.RUN_COLUMNS}
 
 
 def _rows(db: Path) -> list[dict]:
@@ -33,7 +35,7 @@ def _rows(db: Path) -> list[dict]:
 
 def _content(db: Path) -> list[tuple]:
     """Run rows without ids and timings, in a canonical order (the job order may differ)."""
-    skip = {"id", "experimentid", "plannerid", *B.TIME_COLUMNS}
+    skip = {"id", "experimentid", "plannerid", *BR.TIME_COLUMNS}
     rows = [tuple(sorted((k, v) for k, v in r.items() if k not in skip)) for r in _rows(db)]
     return sorted(rows, key=repr)
 
@@ -42,7 +44,7 @@ def _content(db: Path) -> list[tuple]:
 def sequential(tmp_path_factory) -> tuple[B.BenchResult, Path]:
     out = tmp_path_factory.mktemp("bench_seq")
     assert cli.main(["bench", str(TINY), "--out", str(out), "--workers", "1", "--backend", "sequential"]) == 0
-    return B.load_bench(TINY), out
+    return BC.load_bench(TINY), out
 
 
 def test_tiny_bench_database(sequential) -> None:
@@ -87,7 +89,7 @@ def test_tiny_bench_summary_and_plots(sequential) -> None:
     bench, out = sequential
     with open(out / "summary.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    assert len(rows) == 4 and set(rows[0]) == set(B.SUMMARY_FIELDS)
+    assert len(rows) == 4 and set(rows[0]) == set(BR.SUMMARY_FIELDS)
     for r in rows:
         assert r["runs"] == "2" and 0.0 <= float(r["success_rate"]) <= 1.0 and float(r["time_mean"]) > 0
     md = (out / "summary.md").read_text()
@@ -108,8 +110,8 @@ def test_dask_two_workers_same_database(sequential, tmp_path) -> None:
 
 
 def test_jobs_are_seeded_independently() -> None:
-    bench = B.load_bench(TINY)
-    jobs = B.bench_jobs(bench)
+    bench = BC.load_bench(TINY)
+    jobs = BC.bench_jobs(bench)
     assert len(jobs) == 8
     assert sorted({j["seed"] for j in jobs}) == [1, 2]
     for j in jobs:
@@ -134,7 +136,7 @@ def test_jobs_are_seeded_independently() -> None:
 )
 def test_bad_bench_config(raw, key, tmp_path) -> None:
     with pytest.raises(ConfigError) as err:
-        B.parse_bench(raw, base_dir=tmp_path)
+        BC.parse_bench(raw, base_dir=tmp_path)
     assert err.value.key == key
 
 

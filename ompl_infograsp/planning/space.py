@@ -149,15 +149,14 @@ def state_to_array(state, n: int | None = None) -> np.ndarray:
 
 def interpolate(q_a: np.ndarray, q_b: np.ndarray, step: float) -> np.ndarray:
     """The straight joint-space motion q_a -> q_b at ``n + 1`` points ``q_a + (i / n) (q_b - q_a)``,
-    ``n = max(1, ceil(max|q_b - q_a| / step))``, the last one q_b exactly: the waypoints at which
-    the objective evaluates an edge (``step`` = ``edge_step``, as :func:`kernels.edge_geometry`
-    computes them) and at which a motion is executed or checked."""
+    ``n = max(1, ceil(max|q_b - q_a| / step))``: the waypoints at which the objective evaluates an
+    edge (``step`` = ``edge_step``; :func:`kernels.edge_geometry` computes the same points, with
+    the ends exactly q_a and q_b, where this may differ from q_b in the last bit), at which a
+    path is reported (``result.json``'s ``path.q``) and at which a motion is executed or checked."""
     q_a, q_b = np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float)
     delta = q_b - q_a
     steps = max(1, math.ceil(float(np.abs(delta).max()) / step)) if delta.size else 1
-    out = q_a + np.multiply.outer(np.arange(steps + 1) / steps, delta)
-    out[-1] = q_b
-    return out
+    return q_a + np.multiply.outer(np.arange(steps + 1) / steps, delta)
 
 
 def dense_path(path: np.ndarray, step: float) -> np.ndarray:
