@@ -25,6 +25,8 @@ from ompl_infograsp.belief.observation import ObservationModel
 from ompl_infograsp.model.resources import example_robot_data_share
 from ompl_infograsp.run.plugin import KinematicRobot, information_objective, path_information
 from ompl_infograsp.model.scene import Box, Cylinder
+from ompl_infograsp.planning.planner import path_to_array
+from ompl_infograsp.planning.space import arm_state
 from ompl_infograsp.seeding import quiet_ompl, seed_ompl
 
 
@@ -91,10 +93,7 @@ def main() -> None:
     results = {}
     for name in ("information", "path_length"):
         ss.clear()
-        start, goal = space.allocState(), space.allocState()
-        for i in range(7):
-            start[i], goal[i] = float(q_start[i]), float(q_goal[i])
-        ss.setStartAndGoalStates(start, goal)
+        ss.setStartAndGoalStates(arm_state(si, q_start), arm_state(si, q_goal))
         if name == "information":
             objective = information_objective(si, model, palm_frame="palm", sensors=[(s.name, s.frame, s.radius) for s in kin.sensors],
                                               belief=belief, observation=ObservationModel(lam=100.0, d_max=0.015),
@@ -106,7 +105,7 @@ def main() -> None:
         ss.setPlanner(og.RRTstar(si))
         status = ss.solve(args.time)
         path = ss.getSolutionPath()
-        q = np.array([[path.getState(i)[j] for j in range(7)] for i in range(path.getStateCount())])
+        q = path_to_array(path, 7)
         evaluator = objective if name == "information" else information_objective(
             si, model, palm_frame="palm", sensors=[(s.name, s.frame, s.radius) for s in kin.sensors],
             belief=belief, observation=ObservationModel(lam=100.0, d_max=0.015), q_goal=q_goal,

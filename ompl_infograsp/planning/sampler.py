@@ -43,6 +43,7 @@ from ompl import base as ob
 
 from .. import validate
 from ..errors import ConfigError
+from .space import set_state
 
 SAMPLER_TYPES: tuple[str, ...] = ("uniform", "belief", "goal")
 
@@ -143,9 +144,7 @@ class HypothesisValidStateSampler(ob.ValidStateSampler):
     def sample(self, state) -> bool:  # OMPL's name
         for _ in range(self.options.attempts):
             if self.rng.random() < self.options.fraction:
-                q = self.hypothesis()
-                for i in range(self.n):
-                    state[i] = float(q[i])
+                set_state(state, self.hypothesis())
                 self.hypothesis_samples += 1
             else:
                 self.uniform.sampleUniform(state)
