@@ -43,6 +43,7 @@ from ompl import base as ob
 
 from .. import validate
 from ..errors import ConfigError
+from .space import set_state
 
 SAMPLER_TYPES: tuple[str, ...] = ("uniform", "belief", "goal")
 
@@ -143,9 +144,7 @@ class HypothesisValidStateSampler(ob.ValidStateSampler):
     def sample(self, state) -> bool:  # OMPL's name
         for _ in range(self.options.attempts):
             if self.rng.random() < self.options.fraction:
-                q = self.hypothesis()
-                for i in range(self.n):
-                    state[i] = float(q[i])
+                set_state(state, self.hypothesis())
                 self.hypothesis_samples += 1
             else:
                 self.uniform.sampleUniform(state)
@@ -176,7 +175,7 @@ def install_hypothesis_sampler(
     ``palm_jacobian`` (6, n): the palm's world-aligned [linear; angular] Jacobian at ``q_goal``.
     ``particle_positions`` (K, 3), index 0 the most likely (used by ``belief``; ``goal`` ignores
     them). Returns the list the allocator appends each sampler to (they share ``rng``, so a run
-    stays repeatable); ``si`` keeps it.
+    stays repeatable); the allocator, which ``si`` holds, keeps it (and the samplers in it) alive.
     """
     pinv = damped_pinv(palm_jacobian)
     positions = np.asarray(particle_positions, dtype=float).reshape(-1, 3)
@@ -189,5 +188,4 @@ def install_hypothesis_sampler(
         return sampler
 
     si.setValidStateSamplerAllocator(allocate)
-    si._infograsp_sampler = (allocate, made)
     return made
