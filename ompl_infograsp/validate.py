@@ -7,7 +7,11 @@ The rules, the same for every option class and config section:
 * bounds are closed (``lo <= x``) unless ``lo_open``/``hi_open`` say otherwise;
 * an integer is an ``int`` (or numpy integer) within ``[lo, hi]``; ``hi`` is how the resource
   limits are stated (``belief.k``, ``planner.max_milestones``, ...: see :data:`LIMITS`);
-* a vector is a list or tuple of exactly ``n`` numbers.
+* a vector is a list, tuple or 1-D array of exactly ``n`` numbers, each named ``key[i]``;
+* a choice is one of a fixed set of strings; a path names an existing file.
+
+Optional values (``None`` allowed) are written ``None if v is None else validate.number(...)``
+at the call site, so the rule for the value itself is still this module's.
 """
 
 from __future__ import annotations
@@ -15,7 +19,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from numbers import Integral, Real
+from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from .errors import ConfigError
 
@@ -69,11 +76,16 @@ def integer(key: str, value: Any, *, lo: int | None = None, hi: int | None = Non
     return n
 
 
-def vector(key: str, value: Any, n: int, *, lo: float | None = None) -> tuple[float, ...]:
-    """A list or tuple of exactly ``n`` finite numbers (each ``>= lo`` if given)."""
-    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != n:
+def vector(key: str, value: Any, n: int, *, lo: float | None = None, hi: float | None = None,
+           lo_open: bool = False, broadcast: bool = False) -> tuple[float, ...]:
+    """Exactly ``n`` finite numbers (a list, tuple or 1-D array), each within the bounds and
+    named ``key[i]`` when it fails. ``broadcast``: a single number stands for ``n`` copies."""
+    if broadcast and not isinstance(value, (bool, str, bytes)) and isinstance(value, Real):
+        value = (value,) * n
+    is_seq = isinstance(value, Sequence) or (isinstance(value, np.ndarray) and value.ndim == 1)
+    if isinstance(value, (str, bytes)) or not is_seq or len(value) != n:
         raise ConfigError(key, f"must be a list of {n} numbers, got {_describe(value)}")
-    return tuple(number(f"{key}[{i}]", v, lo=lo) for i, v in enumerate(value))
+    return tuple(number(f"{key}[{i}]", v, lo=lo, hi=hi, lo_open=lo_open) for i, v in enumerate(value))
 
 
 def boolean(key: str, value: Any) -> bool:
@@ -95,3 +107,23 @@ def choice(key: str, value: Any, valid: Sequence[str]) -> str:
     if not isinstance(value, str) or value not in valid:
         raise ConfigError(key, f"unknown value {_describe(value)}; valid: {', '.join(valid)}")
     return value
+
+
+def path(key: str, value: Any, *, base_dir: Path | None = None,
+         suffixes: Sequence[str] = ()) -> Path:
+    """An existing file: a non-empty string (or ``Path``), ``~`` expanded, relative to
+    ``base_dir`` (default: the working directory); its suffix one of ``suffixes`` (any case) if
+    given."""
+    if isinstance(value, Path):
+        value = str(value)
+    raw = string(key, value)
+    p = Path(raw).expanduser()
+    if not p.is_absolute():
+        p = (base_dir or Path.cwd()) / p
+    if not p.exists():
+        raise ConfigError(key, f"file not found: {raw} (looked at {p})")
+    if not p.is_file():
+        raise ConfigError(key, f"not a file: {p}")
+    if suffixes and p.suffix.lower() not in {x.lower() for x in suffixes}:
+        raise ConfigError(key, f"must be a {', '.join(suffixes)} file, got {p.name}")
+    return p

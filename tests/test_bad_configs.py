@@ -24,7 +24,7 @@ CORPUS: list[tuple[str, str]] = [
     ("belief.std", "belief: {std: 0.04}"),
     ("belief.std[1]", "belief: {std: [0.04, .inf, 0]}"),
     ("belief.std[0]", "belief: {std: [true, 0, 0]}"),
-    ("belief.std", "belief: {std: [0.04, 0, -0.01]}"),
+    ("belief.std[2]", "belief: {std: [0.04, 0, -0.01]}"),
     ("belief.yaw_std", "belief: {yaw_std: -1}"),
     ("belief.axes_yaw", "belief: {axes_yaw: .nan}"),
     ("observation.eta", "observation: {eta: .inf}"),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import pinocchio as pin
@@ -16,23 +17,21 @@ from ompl_infograsp.geometry.distances import (
     shape_kind,
 )
 
-try:  # the colleague's scene module, once it lands
-    from ompl_infograsp.model.scene import Cylinder  # type: ignore[attr-defined]
-except Exception:  # pragma: no cover - until scene.py exists
-    @dataclass(frozen=True)
-    class Cylinder:  # type: ignore[no-redef]
-        radius: float
-        height: float
+from ompl_infograsp.model.scene import Cylinder
 
 
+# Unvalidated stand-ins for scene.Box / scene.Sphere (geometry dispatches on ``kind`` and checks
+# the dimensions itself, so a bad one can be built here).
 @dataclass(frozen=True)
 class Box:
     size: tuple[float, float, float]
+    kind: ClassVar[str] = "box"
 
 
 @dataclass(frozen=True)
 class Sphere:
     radius: float
+    kind: ClassVar[str] = "sphere"
 
 
 def random_rotations(rng: np.random.Generator, k: int) -> np.ndarray:
@@ -193,6 +192,8 @@ def test_bad_inputs_are_rejected():
         sensor_object_distances(*ok, Sphere(-0.05))
     with pytest.raises(TypeError):
         sensor_object_distances(*ok, object())
+    with pytest.raises(TypeError, match="kind"):   # dimensions alone do not make a shape
+        sensor_object_distances(*ok, type("Ball", (), {"radius": 0.05})())
 
 
 def test_batched_fast_path_equals_pointwise_formula():

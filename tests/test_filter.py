@@ -306,7 +306,7 @@ def test_pose_error() -> None:
 
 
 @pytest.mark.parametrize("kwargs, key", [
-    ({"roughening_std": (0.1, -0.1, 0.0)}, "filter.roughening_std"),
+    ({"roughening_std": (0.1, -0.1, 0.0)}, "filter.roughening_std[1]"),
     ({"roughening_std": (0.1, 0.1)}, "filter.roughening_std"),
     ({"roughening_yaw_std": -1.0}, "filter.roughening_yaw_std"),
     ({"resample_threshold": 1.5}, "filter.resample_threshold"),

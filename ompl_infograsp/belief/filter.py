@@ -37,9 +37,7 @@ cannot zero every weight), systematic resampling when the effective sample size 
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import dataclass
-from numbers import Real
 from typing import Any, Literal
 
 import numpy as np
@@ -47,7 +45,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .particles import PoseBelief, rot_z
-from ..errors import ConfigError
+from .. import validate
 
 __all__ = [
     "FilterOptions",
@@ -69,20 +67,6 @@ P1Choice = Literal["medoid", "best", "mean"]
 _P1_CHOICES = ("medoid", "best", "mean")
 PathAggregation = Literal["waypoints", "closest"]
 _AGGREGATIONS = ("waypoints", "closest")
-
-
-def _real(key: str, value: object, *, lo: float | None = None, lo_open: bool = False,
-          hi: float | None = None) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise ConfigError(key, f"must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ConfigError(key, f"must be finite, got {value!r}")
-    if lo is not None and (v <= lo if lo_open else v < lo):
-        raise ConfigError(key, f"must be {'>' if lo_open else '>='} {lo}, got {value!r}")
-    if hi is not None and v > hi:
-        raise ConfigError(key, f"must be <= {hi}, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -135,45 +119,26 @@ class FilterOptions:
     p1_support: float = 0.01
 
     def __post_init__(self) -> None:
-        raw: Any = self.roughening_std
-        if isinstance(raw, Real) and not isinstance(raw, bool):
-            raw = (raw, raw, raw)
-        if isinstance(raw, (str, bytes)):
-            raise ConfigError("filter.roughening_std", f"must be 3 numbers, got {raw!r}")
-        try:
-            vals = list(raw)
-        except TypeError:
-            raise ConfigError("filter.roughening_std", f"must be 3 numbers, got {raw!r}") from None
-        if len(vals) != 3:
-            raise ConfigError("filter.roughening_std", f"must have 3 entries, got {len(vals)}")
+        num = validate.number
         object.__setattr__(self, "roughening_std",
-                           tuple(_real("filter.roughening_std", v, lo=0.0) for v in vals))
+                           validate.vector("filter.roughening_std", self.roughening_std, 3, lo=0.0,
+                                           broadcast=True))
         object.__setattr__(self, "roughening_yaw_std",
-                           _real("filter.roughening_yaw_std", self.roughening_yaw_std, lo=0.0))
+                           num("filter.roughening_yaw_std", self.roughening_yaw_std, lo=0.0))
         object.__setattr__(self, "resample_threshold",
-                           _real("filter.resample_threshold", self.resample_threshold,
-                                 lo=0.0, hi=1.0))
-        floor = _real("filter.likelihood_floor", self.likelihood_floor, lo=0.0)
-        if floor >= 1.0:
-            raise ConfigError("filter.likelihood_floor",
-                              f"must be < 1, got {self.likelihood_floor!r}")
-        object.__setattr__(self, "likelihood_floor", floor)
+                           num("filter.resample_threshold", self.resample_threshold, lo=0.0, hi=1.0))
+        object.__setattr__(self, "likelihood_floor",
+                           num("filter.likelihood_floor", self.likelihood_floor, lo=0.0, hi=1.0,
+                               hi_open=True))
         object.__setattr__(self, "contact_std",
-                           _real("filter.contact_std", self.contact_std, lo=0.0, lo_open=True))
-        object.__setattr__(self, "miss_scale",
-                           _real("filter.miss_scale", self.miss_scale, lo=0.0, hi=1.0))
-        if self.path_aggregation not in _AGGREGATIONS:
-            raise ConfigError("filter.path_aggregation",
-                              f"must be one of {list(_AGGREGATIONS)}, "
-                              f"got {self.path_aggregation!r}")
-        if self.p1 not in _P1_CHOICES:
-            raise ConfigError("filter.p1", f"must be one of {list(_P1_CHOICES)}, got {self.p1!r}")
+                           num("filter.contact_std", self.contact_std, lo=0.0, lo_open=True))
+        object.__setattr__(self, "miss_scale", num("filter.miss_scale", self.miss_scale, lo=0.0, hi=1.0))
+        validate.choice("filter.path_aggregation", self.path_aggregation, _AGGREGATIONS)
+        validate.choice("filter.p1", self.p1, _P1_CHOICES)
         object.__setattr__(self, "rotation_weight",
-                           _real("filter.rotation_weight", self.rotation_weight,
-                                 lo=0.0, lo_open=True))
+                           num("filter.rotation_weight", self.rotation_weight, lo=0.0, lo_open=True))
         object.__setattr__(self, "p1_support",
-                           _real("filter.p1_support", self.p1_support,
-                                 lo=0.0, lo_open=True, hi=1.0))
+                           num("filter.p1_support", self.p1_support, lo=0.0, lo_open=True, hi=1.0))
 
 
 # --------------------------------------------------------------------------- likelihoods

@@ -21,29 +21,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from numbers import Real
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..geometry.distances import bounding_radius, particle_sphere, sensor_object_distances
-from ..errors import ConfigError
+from .. import validate
 
 __all__ = ["ObservationModel", "may_touch", "J_MIN"]
 
 #: Smallest value :meth:`ObservationModel.information_factor` returns (J stays in (0, 1] even
 #: when every ``exp(-Phi_i)`` underflows to 0.0).
 J_MIN: float = float(np.finfo(float).tiny)
-
-
-def _positive(key: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise ConfigError(key, f"must be a number > 0, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v) or v <= 0.0:
-        raise ConfigError(key, f"must be finite and > 0, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -63,11 +53,9 @@ class ObservationModel:
     noise_std: float = 0.1
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "eta", _positive("observation.eta", self.eta))
-        object.__setattr__(self, "lam", _positive("observation.lambda", self.lam))
-        object.__setattr__(self, "d_max", _positive("observation.d_max", self.d_max))
-        object.__setattr__(self, "noise_std",
-                           _positive("observation.noise_std", self.noise_std))
+        for name, key in (("eta", "eta"), ("lam", "lambda"), ("d_max", "d_max"), ("noise_std", "noise_std")):
+            object.__setattr__(self, name, validate.number(f"observation.{key}", getattr(self, name),
+                                                           lo=0.0, lo_open=True))
 
     # ---------------------------------------------------------------- Sec. II.A
     def likelihood(self, d: ArrayLike) -> NDArray[np.float64] | float:

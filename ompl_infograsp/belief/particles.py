@@ -17,15 +17,12 @@ its own origin. ``p^1`` is the mean pose itself, exactly.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from numbers import Integral, Real
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .. import validate
-from ..errors import ConfigError
 
 __all__ = ["BeliefOptions", "PoseBelief", "rot_z"]
 
@@ -41,15 +38,6 @@ def rot_z(yaw: ArrayLike) -> NDArray[np.float64]:
     out[..., 1, 1] = c
     out[..., 2, 2] = 1.0
     return out
-
-
-def _finite_real(key: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise ConfigError(key, f"must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ConfigError(key, f"must be finite, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -74,30 +62,11 @@ class BeliefOptions:
     def __post_init__(self) -> None:
         object.__setattr__(self, "k", validate.integer("belief.k", self.k, lo=1))
 
-        if isinstance(self.std, (str, bytes)):
-            raise ConfigError("belief.std", f"must be 3 numbers, got {self.std!r}")
-        try:
-            raw = list(self.std)  # type: ignore[arg-type]
-        except TypeError:
-            raise ConfigError("belief.std", f"must be 3 numbers, got {self.std!r}") from None
-        if len(raw) != 3:
-            raise ConfigError("belief.std", f"must have 3 entries, got {len(raw)}")
-        std = tuple(_finite_real("belief.std", v) for v in raw)
-        if any(v < 0.0 for v in std):
-            raise ConfigError("belief.std", f"must be >= 0, got {list(raw)}")
-        object.__setattr__(self, "std", std)
-
-        object.__setattr__(self, "axes_yaw", _finite_real("belief.axes_yaw", self.axes_yaw))
-        yaw_std = _finite_real("belief.yaw_std", self.yaw_std)
-        if yaw_std < 0.0:
-            raise ConfigError("belief.yaw_std", f"must be >= 0, got {self.yaw_std!r}")
-        object.__setattr__(self, "yaw_std", yaw_std)
-
+        object.__setattr__(self, "std", validate.vector("belief.std", self.std, 3, lo=0.0))
+        object.__setattr__(self, "axes_yaw", validate.number("belief.axes_yaw", self.axes_yaw))
+        object.__setattr__(self, "yaw_std", validate.number("belief.yaw_std", self.yaw_std, lo=0.0))
         if self.seed is not None:
-            if isinstance(self.seed, bool) or not isinstance(self.seed, Integral) \
-                    or int(self.seed) < 0:
-                raise ConfigError("belief.seed", f"must be an integer >= 0, got {self.seed!r}")
-            object.__setattr__(self, "seed", int(self.seed))
+            object.__setattr__(self, "seed", validate.integer("belief.seed", self.seed, lo=0))
 
     @property
     def principal_axes(self) -> NDArray[np.float64]:

@@ -71,6 +71,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .. import validate
 from ..errors import ConfigError
 from ..storage.folders import atomic_path
 
@@ -292,15 +293,10 @@ class Experiment:
             if not isinstance(v, str) or not _TOKEN_RE.match(v):
                 raise ConfigError(f"experiment.{key}", f"must be one non-empty token without whitespace, got {v!r}")
         for key in ("total_time", "time_limit", "memory_limit"):
-            v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) or v < 0:
-                raise ConfigError(f"experiment.{key}", f"must be a finite number >= 0, got {v!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral) or self.seed < 0:
-            raise ConfigError("experiment.seed", f"must be an int >= 0, got {self.seed!r}")
-        if self.run_count is not None and (
-            isinstance(self.run_count, bool) or not isinstance(self.run_count, numbers.Integral) or self.run_count < 0
-        ):
-            raise ConfigError("experiment.run_count", f"must be an int >= 0 or None, got {self.run_count!r}")
+            validate.number(f"experiment.{key}", getattr(self, key), lo=0.0)
+        validate.integer("experiment.seed", self.seed, lo=0)
+        if self.run_count is not None:
+            validate.integer("experiment.run_count", self.run_count, lo=0)
         if not isinstance(self.start_time, _dt.datetime):
             raise ConfigError("experiment.start_time", f"must be a datetime, got {self.start_time!r}")
         _block("experiment.setup_info", self.setup_info)

@@ -32,12 +32,12 @@ import time
 import traceback as _tb
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from numbers import Integral
 from pathlib import Path
 from typing import Any
 
 from tqdm import tqdm
 
+from .. import validate
 from ..errors import ConfigError, InfograspError
 
 __all__ = [
@@ -76,12 +76,15 @@ class SweepOptions:
     description: str = "sweep"
 
     def __post_init__(self) -> None:
-        if self.backend not in BACKENDS:
-            raise ConfigError("sweep.backend", f"must be one of {BACKENDS}, got {self.backend!r}")
-        if isinstance(self.workers, bool) or not isinstance(self.workers, Integral) or self.workers < 1:
-            raise ConfigError("sweep.workers", f"must be an int >= 1, got {self.workers!r}")
-        if self.address is not None and (not isinstance(self.address, str) or not self.address):
-            raise ConfigError("sweep.address", f"must be a non-empty string or None, got {self.address!r}")
+        validate.choice("sweep.backend", self.backend, BACKENDS)
+        object.__setattr__(self, "workers", validate.integer("sweep.workers", self.workers, lo=1))
+        if self.address is not None:
+            validate.string("sweep.address", self.address)
+        validate.boolean("sweep.isolate", self.isolate)
+        if self.seed_key is not None:
+            validate.string("sweep.seed_key", self.seed_key)
+        validate.boolean("sweep.progress", self.progress)
+        validate.string("sweep.description", self.description)
 
 
 @dataclass(frozen=True)
@@ -357,9 +360,7 @@ def run_sweep(
     jobs = [dict(j) for j in jobs]
     if options.seed_key is not None:
         for i, job in enumerate(jobs):
-            seed = job.get(options.seed_key)
-            if isinstance(seed, bool) or not isinstance(seed, Integral):
-                raise ConfigError(f"jobs[{i}].{options.seed_key}", f"every job must carry an int seed, got {seed!r}")
+            validate.integer(f"jobs[{i}].{options.seed_key}", job.get(options.seed_key))
     if options.backend != "dask" and client is not None:
         raise ConfigError("sweep.backend", "a client was given but the backend is not 'dask'")
     if options.backend == "dask":

@@ -14,8 +14,8 @@ Conventions (docs/architecture.md):
 * ``shape``: a ``scene.Cylinder(radius, height)`` (axis = local z, centred at the local origin).
   A ``scene.Box(size)`` (full extents, centred), a sphere (``radius`` only), a
   ``shapes.Capsule(radius, height)`` (closed forms) and a ``shapes.Mesh`` (its signed-distance
-  grid, ``mesh_sdf.MeshSDF``: trilinear, error documented there) are also handled; dispatch is by
-  duck typing so this module does not import ``scene``.
+  grid, ``mesh_sdf.MeshSDF``: trilinear, error documented there) are also handled; dispatch is on
+  the shape class's ``kind`` attribute, so this module does not import ``model``.
 * result (W, S, K): signed distance [m] from the sensor-sphere *surface* to the object surface,
   negative inside (minus the penetration depth). For a sphere against a convex body the exact
   signed distance is ``sd_object(centre) - r_sphere``, both when separated and when penetrating.
@@ -50,37 +50,38 @@ __all__ = [
 ShapeKind = Literal["cylinder", "box", "sphere", "capsule", "mesh"]
 
 
-def shape_kind(shape: Any) -> ShapeKind:
-    """Classify an object shape by its type name, falling back to its attributes.
+_SHAPE_KINDS: tuple[str, ...] = ("cylinder", "box", "sphere", "capsule", "mesh")
 
-    ``Cylinder`` (``.radius``, ``.height``), ``Box`` (``.size``, full extents) or ``Sphere``
-    (``.radius``). Raises ``TypeError`` for anything else and ``ValueError`` for non-positive or
-    non-finite dimensions.
+
+def shape_kind(shape: Any) -> ShapeKind:
+    """The shape's ``kind`` class attribute (``model.scene``/``model.shapes`` set it), checked.
+
+    ``cylinder`` (``.radius``, ``.height``), ``box`` (``.size``, full extents), ``sphere``
+    (``.radius``), ``capsule`` (``.radius`` > 0, ``.height`` >= 0) or ``mesh`` (its
+    signed-distance grid, ``.sdf()``). Raises ``TypeError`` for a shape without a known ``kind``
+    and ``ValueError`` for non-positive or non-finite dimensions.
     """
-    name = type(shape).__name__.lower()
-    if name == "mesh" or hasattr(shape, "sdf"):
+    kind = getattr(shape, "kind", None)
+    if kind not in _SHAPE_KINDS:
+        raise TypeError(
+            f"unsupported object shape {type(shape).__name__!r} (kind {kind!r}): expected a shape "
+            f"whose class attribute kind is one of {', '.join(_SHAPE_KINDS)}"
+        )
+    if kind == "mesh":
         return "mesh"             # a closed triangle mesh: its signed-distance grid (mesh_sdf.py)
-    if name == "capsule":
-        dims = (float(shape.radius),)
-        if not (np.isfinite(dims[0]) and dims[0] > 0.0 and float(shape.height) >= 0.0):
+    if kind == "capsule":
+        r = float(shape.radius)
+        if not (np.isfinite(r) and r > 0.0 and float(shape.height) >= 0.0):
             raise ValueError(f"capsule dimensions must be finite, radius > 0, got {shape!r}")
         return "capsule"
-    if name == "cylinder" or (hasattr(shape, "radius") and hasattr(shape, "height")):
-        kind: ShapeKind = "cylinder"
-        dims = (float(shape.radius), float(shape.height))
-    elif name == "box" or hasattr(shape, "size"):
-        kind = "box"
+    if kind == "cylinder":
+        dims: tuple[float, ...] = (float(shape.radius), float(shape.height))
+    elif kind == "box":
         dims = tuple(float(v) for v in np.asarray(shape.size, dtype=float).reshape(-1))
         if len(dims) != 3:
             raise ValueError(f"box size must have 3 entries, got {len(dims)}")
-    elif name == "sphere" or hasattr(shape, "radius"):
-        kind = "sphere"
-        dims = (float(shape.radius),)
     else:
-        raise TypeError(
-            f"unsupported object shape {type(shape).__name__!r}: expected a Cylinder "
-            "(radius, height), a Box (size) or a Sphere (radius)"
-        )
+        dims = (float(shape.radius),)
     if not all(np.isfinite(v) and v > 0.0 for v in dims):
         raise ValueError(f"{kind} dimensions must be finite and > 0, got {dims}")
     return kind

@@ -59,14 +59,6 @@ __all__ = [
 
 
 # ---------------------------------------------------------------------------------------- options
-def _num(key: str, v: object) -> float:
-    return validate.number(key, v)
-
-
-def _int(key: str, v: object, lo: int) -> int:
-    return validate.integer(key, v, lo=lo)
-
-
 @dataclass(frozen=True)
 class GraspOptions:
     """Options of the pre-grasp search and the finger closing (YAML section ``grasp``).
@@ -116,31 +108,22 @@ class GraspOptions:
     grasp_standoff: float | None = None
 
     def __post_init__(self) -> None:
-        s = _num("grasp.standoff", self.standoff)
-        if s < 0:
-            raise ConfigError("grasp.standoff", f"must be >= 0, got {self.standoff}")
+        num, integer = validate.number, validate.integer
+        s = num("grasp.standoff", self.standoff, lo=0.0)
         object.__setattr__(self, "standoff", s)
         if self.grasp_standoff is not None:
-            g = _num("grasp.grasp_standoff", self.grasp_standoff)
-            if not 0 <= g <= s:
+            g = num("grasp.grasp_standoff", self.grasp_standoff, lo=0.0)
+            if g > s:
                 raise ConfigError("grasp.grasp_standoff", f"must be in [0, standoff = {s}], got {g}")
             object.__setattr__(self, "grasp_standoff", g)
         if self.approach_yaw is not None:
-            object.__setattr__(self, "approach_yaw", _num("grasp.approach_yaw", self.approach_yaw))
-        object.__setattr__(self, "candidates", _int("grasp.candidates", self.candidates, 1))
-        object.__setattr__(self, "ik_max_iter", _int("grasp.ik_max_iter", self.ik_max_iter, 1))
-        object.__setattr__(self, "ik_seeds", _int("grasp.ik_seeds", self.ik_seeds, 1))
-        object.__setattr__(self, "close_steps", _int("grasp.close_steps", self.close_steps, 4))
+            object.__setattr__(self, "approach_yaw", num("grasp.approach_yaw", self.approach_yaw))
+        for name, lo in (("candidates", 1), ("ik_max_iter", 1), ("ik_seeds", 1), ("close_steps", 4)):
+            object.__setattr__(self, name, integer(f"grasp.{name}", getattr(self, name), lo=lo))
         for name in ("yaw_step", "ik_pos_tol", "ik_rot_tol", "ik_damping", "contact_tolerance"):
-            v = _num(f"grasp.{name}", getattr(self, name))
-            if v <= 0:
-                raise ConfigError(f"grasp.{name}", f"must be > 0, got {getattr(self, name)}")
-            object.__setattr__(self, name, v)
+            object.__setattr__(self, name, num(f"grasp.{name}", getattr(self, name), lo=0.0, lo_open=True))
         for name in ("limit_margin", "limit_weight", "max_penetration"):
-            v = _num(f"grasp.{name}", getattr(self, name))
-            if v < 0:
-                raise ConfigError(f"grasp.{name}", f"must be >= 0, got {getattr(self, name)}")
-            object.__setattr__(self, name, v)
+            object.__setattr__(self, name, num(f"grasp.{name}", getattr(self, name), lo=0.0))
 
 
 @dataclass(frozen=True, eq=False)

@@ -45,26 +45,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from numbers import Integral, Real
 from typing import Any, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..geometry.distances import sensor_object_distances
+from .. import validate
 from ..errors import ConfigError
 
 __all__ = ["GraspCriterion", "GraspVerdict", "judge_grasp"]
-
-
-def _real(key: str, value: object, lo: float, hi: float | None = None) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise ConfigError(key, f"must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v) or v < lo or (hi is not None and v > hi):
-        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
-        raise ConfigError(key, f"must be finite and {rng}, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -92,23 +82,16 @@ class GraspCriterion:
     finger_sensors: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "contact_tol",
-                           _real("grasp_quality.contact_tol", self.contact_tol, 0.0))
+        num = validate.number
+        object.__setattr__(self, "contact_tol", num("grasp_quality.contact_tol", self.contact_tol, lo=0.0))
         object.__setattr__(self, "penetration_tol",
-                           _real("grasp_quality.penetration_tol", self.penetration_tol, 0.0))
-        if isinstance(self.min_fingers, bool) or not isinstance(self.min_fingers, Integral) \
-                or int(self.min_fingers) < 1:
-            raise ConfigError("grasp_quality.min_fingers",
-                              f"must be an integer >= 1, got {self.min_fingers!r}")
-        object.__setattr__(self, "min_fingers", int(self.min_fingers))
+                           num("grasp_quality.penetration_tol", self.penetration_tol, lo=0.0))
+        object.__setattr__(self, "min_fingers",
+                           validate.integer("grasp_quality.min_fingers", self.min_fingers, lo=1))
         object.__setattr__(self, "min_opposition",
-                           _real("grasp_quality.min_opposition", self.min_opposition,
-                                 0.0, math.pi))
-        object.__setattr__(self, "cap_margin",
-                           _real("grasp_quality.cap_margin", self.cap_margin, 0.0))
-        if not isinstance(self.thumb_sensor, str) or not self.thumb_sensor:
-            raise ConfigError("grasp_quality.thumb_sensor",
-                              f"must be a sensor name, got {self.thumb_sensor!r}")
+                           num("grasp_quality.min_opposition", self.min_opposition, lo=0.0, hi=math.pi))
+        object.__setattr__(self, "cap_margin", num("grasp_quality.cap_margin", self.cap_margin, lo=0.0))
+        validate.string("grasp_quality.thumb_sensor", self.thumb_sensor)
         if self.finger_sensors is not None:
             if isinstance(self.finger_sensors, str) or \
                     not all(isinstance(n, str) for n in self.finger_sensors):

@@ -7,37 +7,29 @@ be an object, a closed-form distance in ``distances.py``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from typing import Union
+from typing import ClassVar, Union
 
 import coal
 import numpy as np
 import pinocchio as pin
 
+from .. import validate
 from ..errors import ConfigError
-
-
-def _positive(key: str, value: float) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(key, f"must be a number, got {value!r}") from None
-    if not math.isfinite(v) or v <= 0.0:
-        raise ConfigError(key, f"must be a finite number > 0, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
 class Cylinder:
     """A solid cylinder, axis = local z, centred on its frame origin."""
 
+    kind: ClassVar[str] = "cylinder"
+
     radius: float
     height: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "radius", _positive("radius", self.radius))
-        object.__setattr__(self, "height", _positive("height", self.height))
+        object.__setattr__(self, "radius", validate.number("radius", self.radius, lo=0.0, lo_open=True))
+        object.__setattr__(self, "height", validate.number("height", self.height, lo=0.0, lo_open=True))
 
     def to_coal(self) -> coal.Cylinder:
         """The coal geometry (coal.Cylinder takes radius and full length)."""
@@ -48,16 +40,12 @@ class Cylinder:
 class Box:
     """A box of full side lengths ``size`` (x, y, z), centred on its frame origin."""
 
+    kind: ClassVar[str] = "box"
+
     size: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        try:
-            values = tuple(self.size)
-        except TypeError:
-            raise ConfigError("size", f"must be 3 numbers, got {self.size!r}") from None
-        if len(values) != 3:
-            raise ConfigError("size", f"must be 3 numbers, got {self.size!r}")
-        object.__setattr__(self, "size", tuple(_positive(f"size[{i}]", v) for i, v in enumerate(values)))
+        object.__setattr__(self, "size", validate.vector("size", self.size, 3, lo=0.0, lo_open=True))
 
     def to_coal(self) -> coal.Box:
         return coal.Box(*self.size)
@@ -67,10 +55,12 @@ class Box:
 class Sphere:
     """A solid sphere centred on its frame origin."""
 
+    kind: ClassVar[str] = "sphere"
+
     radius: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "radius", _positive("radius", self.radius))
+        object.__setattr__(self, "radius", validate.number("radius", self.radius, lo=0.0, lo_open=True))
 
     def to_coal(self) -> coal.Sphere:
         return coal.Sphere(self.radius)

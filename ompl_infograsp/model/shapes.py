@@ -22,7 +22,7 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import coal
 import numpy as np
@@ -42,6 +42,8 @@ FILE_KEY = "scene.object.file"
 class Capsule:
     """A capsule: the points within ``radius`` of the segment z in [-height/2, height/2] (local z
     axis, centred). ``height`` is the cylindrical part's length (coal's ``Capsule(radius, lz)``)."""
+
+    kind: ClassVar[str] = "capsule"
 
     radius: float
     height: float
@@ -99,6 +101,8 @@ class Mesh:
         vertices (V, 3), faces (F, 3): the merged, outward-oriented triangle mesh.
         sdf_resolution / sdf_margin: grid spacing [m] and padding [m] of its signed-distance grid.
     """
+
+    kind: ClassVar[str] = "mesh"
 
     file: str
     uri: str
@@ -175,14 +179,14 @@ class Mesh:
 
 
 def _resolve(uri: str, base_dir: Path | None) -> Path:
+    """The existing mesh file ``uri`` names (``package://`` or a path relative to ``base_dir``)."""
     if uri.startswith("package://"):
         from .resources import example_robot_data_share
         try:
-            return example_robot_data_share() / uri[len("package://"):]
+            base_dir, uri = example_robot_data_share(), uri[len("package://"):]
         except ModelError as exc:
             raise ConfigError(FILE_KEY, str(exc)) from None
-    p = Path(uri).expanduser()
-    return p if p.is_absolute() else (base_dir or Path.cwd()) / p
+    return validate.path(FILE_KEY, uri, base_dir=base_dir)
 
 
 def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
@@ -194,10 +198,6 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
     on any problem; a mesh whose triangles all face inwards is turned outwards."""
     uri = validate.string(FILE_KEY, uri)
     path = _resolve(uri, base_dir)
-    if not path.exists():
-        raise ConfigError(FILE_KEY, f"file not found: {uri} (looked at {path})")
-    if not path.is_file():
-        raise ConfigError(FILE_KEY, f"not a file: {path}")
     try:
         data = path.read_bytes()
     except OSError as exc:
@@ -297,7 +297,7 @@ def object_shape(raw: dict[str, Any], base_dir: Path | None = None) -> Any:
 def object_record(shape: Any) -> dict[str, Any]:
     """The shape as JSON-ready data for result.json's ``object`` (``shape`` + dimensions; a mesh
     adds its file, sha256, scale, origin and the triangles for the figure and the HTML view)."""
-    name = type(shape).__name__.lower()
+    name = getattr(shape, "kind", None)
     if name == "cylinder":
         return {"shape": "cylinder", "radius": float(shape.radius), "height": float(shape.height)}
     if name == "capsule":
@@ -306,7 +306,7 @@ def object_record(shape: Any) -> dict[str, Any]:
         return {"shape": "box", "size": [float(v) for v in shape.size]}
     if name == "sphere":
         return {"shape": "sphere", "radius": float(shape.radius)}
-    if isinstance(shape, Mesh):
+    if name == "mesh":
         return {"shape": "mesh", "file": shape.file, "uri": shape.uri, "sha256": shape.sha256,
                 "scale": list(shape.scale),
                 "origin": {"xyz": list(shape.origin_xyz), "rpy": list(shape.origin_rpy)},
@@ -317,7 +317,7 @@ def object_record(shape: Any) -> dict[str, Any]:
 
 def shape_height(shape: Any) -> float:
     """Vertical extent [m] of the shape in its frame (for the figure's axis and the grasp)."""
-    name = type(shape).__name__.lower()
+    name = getattr(shape, "kind", None)
     if name == "cylinder":
         return float(shape.height)
     if name == "capsule":

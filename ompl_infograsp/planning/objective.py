@@ -54,6 +54,7 @@ import numpy as np
 from ompl import base as ob
 
 from .. import kernels
+from .. import validate
 from ..geometry.distances import DistanceStep, ParticleFrames, bounding_radius, particle_sphere
 from ..errors import ConfigError
 from ..model.hand_kinematics import RigidHand
@@ -87,19 +88,13 @@ class ObjectiveWeights:
     edge_step: float = 0.05
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ConfigError(f"objective.{f.name}", f"must be a finite number, got {v!r}")
-            object.__setattr__(self, f.name, float(v))
-        for name in ("alpha", "beta", "gamma", "delta", "rotation_weight", "joint_weight"):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"objective.{name}", f"must be >= 0, got {getattr(self, name)}")
-        if not 0.0 <= self.j_floor < 1.0:
-            raise ConfigError("objective.j_floor", f"must be in [0, 1), got {self.j_floor}")
-        for name in ("position_floor", "cfg_margin", "edge_step"):
-            if getattr(self, name) <= 0:
-                raise ConfigError(f"objective.{name}", f"must be > 0, got {getattr(self, name)}")
+        for f in fields(self):   # alpha .. delta, rotation_weight, joint_weight (and new fields): >= 0
+            key, v = f"objective.{f.name}", getattr(self, f.name)
+            if f.name == "j_floor":
+                x = validate.number(key, v, lo=0.0, hi=1.0, hi_open=True)
+            else:
+                x = validate.number(key, v, lo=0.0, lo_open=f.name in ("position_floor", "cfg_margin", "edge_step"))
+            object.__setattr__(self, f.name, x)
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -389,8 +384,3 @@ def make_objective(
         obj.setCostThreshold(ob.Cost(0.0))
         return obj
     raise ConfigError("objective.name", f"unknown objective {name!r}; valid: {', '.join(OBJECTIVE_NAMES)}")
-
-
-def path_evaluator(si: ob.SpaceInformation, problem: PlanningProblem, weights: ObjectiveWeights | None = None) -> InformationGainObjective:
-    """An information objective used only to report J and the c2-bar terms of any path."""
-    return InformationGainObjective(si, problem, weights, information=True)

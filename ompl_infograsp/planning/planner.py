@@ -76,12 +76,6 @@ def planner_parameters(type_name: str) -> dict[str, str]:
     }
 
 
-def _check_positive(key: str, value: Any, what: str, upper: float = math.inf) -> None:
-    """``value`` must be a finite real number in (0, upper]; else a ConfigError naming ``key``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or not 0 < value <= upper:
-        raise ConfigError(key, f"must be {what}, got {value!r}")
-
-
 @dataclass(frozen=True)
 class PlannerSpec:
     """A MoveIt-like planner spec (config section ``planner``).
@@ -110,16 +104,17 @@ class PlannerSpec:
         if name not in PLANNER_TYPES:
             valid = ", ".join(f"geometric::{p}" for p in PLANNER_TYPES)
             raise ConfigError("planner.type", f"unknown planner {self.type!r}; valid: {valid}")
-        _check_positive("planner.time", self.time, "a positive number of seconds")
+        num = validate.number
+        object.__setattr__(self, "time", num("planner.time", self.time, lo=0.0, lo_open=True))
         if self.max_milestones is not None:
-            validate.integer("planner.max_milestones", self.max_milestones, lo=1)
-        _check_positive("planner.collision_step", self.collision_step, "a joint step in (0, 0.5] rad", upper=0.5)
-        if self.max_edge is not None:
-            _check_positive("planner.max_edge", self.max_edge, "a positive joint distance [rad] or null")
-        if self.bounds_margin is not None:
-            _check_positive("planner.bounds_margin", self.bounds_margin, "a positive joint margin [rad] or null")
-        if not isinstance(self.simplify, bool):
-            raise ConfigError("planner.simplify", f"must be true or false, got {self.simplify!r}")
+            object.__setattr__(self, "max_milestones",
+                               validate.integer("planner.max_milestones", self.max_milestones, lo=1))
+        object.__setattr__(self, "collision_step",
+                           num("planner.collision_step", self.collision_step, lo=0.0, lo_open=True, hi=0.5))
+        for attr in ("max_edge", "bounds_margin"):          # [rad] or None (no limit)
+            if getattr(self, attr) is not None:
+                object.__setattr__(self, attr, num(f"planner.{attr}", getattr(self, attr), lo=0.0, lo_open=True))
+        validate.boolean("planner.simplify", self.simplify)
         valid_params = planner_parameters(name)
         for key, value in dict(self.params).items():
             if key not in valid_params:
@@ -127,10 +122,8 @@ class PlannerSpec:
                     f"planner.{key}",
                     f"unknown parameter for {name}; valid: {', '.join(sorted(valid_params))}",
                 )
-            if not isinstance(value, (bool, int, float)) or (
-                isinstance(value, float) and not math.isfinite(value)
-            ):
-                raise ConfigError(f"planner.{key}", f"must be a finite number or boolean, got {value!r}")
+            if not isinstance(value, bool):     # an OMPL setter takes a bool or a number
+                validate.number(f"planner.{key}", value)
         object.__setattr__(self, "params", dict(self.params))
 
     @property

@@ -34,7 +34,6 @@ from the state space's sampler and do not.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -42,7 +41,6 @@ from numpy.typing import NDArray
 from ompl import base as ob
 
 from .. import validate
-from ..errors import ConfigError
 
 SAMPLER_TYPES: tuple[str, ...] = ("uniform", "belief", "goal")
 
@@ -69,23 +67,14 @@ class SamplerOptions:
     attempts: int = 100
 
     def __post_init__(self) -> None:
-        if self.type not in SAMPLER_TYPES:
-            raise ConfigError("sampler.type", f"unknown sampler {self.type!r}; valid: {', '.join(SAMPLER_TYPES)}")
+        validate.choice("sampler.type", self.type, SAMPLER_TYPES)
         for f in fields(self):
             if f.name in ("type", "attempts", "spread"):
                 continue
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise ConfigError(f"sampler.{f.name}", f"must be a finite number >= 0, got {v!r}")
-            object.__setattr__(self, f.name, float(v))
-        if self.fraction > 1.0:
-            raise ConfigError("sampler.fraction", f"must be in [0, 1], got {self.fraction}")
-        sp = self.spread
-        if (not isinstance(sp, (tuple, list)) or len(sp) != 3
-                or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0 for v in sp)):
-            raise ConfigError("sampler.spread", f"must be 3 finite numbers >= 0 [m], got {sp!r}")
-        object.__setattr__(self, "spread", tuple(float(v) for v in sp))
-        validate.integer("sampler.attempts", self.attempts, lo=1)
+            hi = 1.0 if f.name == "fraction" else None
+            object.__setattr__(self, f.name, validate.number(f"sampler.{f.name}", getattr(self, f.name), lo=0.0, hi=hi))
+        object.__setattr__(self, "spread", validate.vector("sampler.spread", self.spread, 3, lo=0.0))
+        object.__setattr__(self, "attempts", validate.integer("sampler.attempts", self.attempts, lo=1))
 
 
 def damped_pinv(jac: NDArray[np.float64], damping: float = 1e-3) -> NDArray[np.float64]:

@@ -242,8 +242,6 @@ def parse_config(raw: Any, base_dir: str | Path | None = None) -> RunConfig:
     scene.build()  # value checks (positive sizes, known shape, a readable closed mesh)
 
     b = _mapping(raw.get("belief"), "belief", ("k", "std", "axes_yaw", "yaw_std"))
-    if "std" in b:
-        validate.vector("belief.std", b["std"], 3)
     belief = _options(BeliefOptions, {**b, "seed": seed}, "belief")
 
     observation = _options(ObservationModel, _mapping(raw.get("observation"), "observation", ("eta", "lambda", "d_max", "noise_std")), "observation", {"lam": "lambda"})
