@@ -1,4 +1,4 @@
-"""Time the sensor/object distances per configuration: closed form vs a coal loop, + broad phase.
+"""Time the sensor/object distances per configuration: closed form vs a coal loop, and J.
 
 Run: /work/venv/bin/python benchmarks/bench_distances.py [--reps N]
 Prints microseconds per configuration (a batch of W waypoints timed, divided by W) for all
@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,15 +18,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a check
 
 from ompl_infograsp.belief.particles import BeliefOptions, PoseBelief
 from ompl_infograsp.geometry.distances import sensor_object_distances, sensor_object_distances_coal
-from ompl_infograsp.belief.observation import ObservationModel, may_touch
-
-try:
-    from ompl_infograsp.model.scene import Cylinder  # type: ignore[attr-defined]
-except Exception:  # until scene.py lands
-    @dataclass(frozen=True)
-    class Cylinder:  # type: ignore[no-redef]
-        radius: float
-        height: float
+from ompl_infograsp.belief.observation import ObservationModel
+from ompl_infograsp.model.scene import Cylinder
 
 
 def best_time(fn, reps: int, repeat: int = 5) -> float:
@@ -56,25 +48,21 @@ def main() -> None:
     model = ObservationModel()
     print(f"W = {w} waypoints, S = {s} sensors; microseconds per configuration (batch / W)")
     print(f"{'k':>5} {'closed form':>12} {'coal loop':>12} {'speed-up':>9} "
-          f"{'J (near)':>10} {'broad: far':>11} {'broad: near':>12}")
+          f"{'J (near)':>10}")
     for k in (16, 64, 256):
         bel = PoseBelief.sample(mean, BeliefOptions(k=k, std=(0.04, 0.0025, 0.0), yaw_std=0.1),
                                 rng)
         rot, tr = np.asarray(bel.rotations), np.asarray(bel.translations)
         near = mean.translation + rng.uniform(-0.12, 0.12, (w, s, 3))
-        far = near + np.array([1.0, 0.0, 0.0])
         t_cf = best_time(lambda: sensor_object_distances(near, radii, rot, tr, cyl), args.reps)
         t_coal = best_time(lambda: sensor_object_distances_coal(near, radii, rot, tr, cyl),
                            max(1, args.reps // 100), repeat=2)
-        t_j = best_time(lambda: model.information_factor_from_centers(near, radii, rot, tr, cyl),
+        t_j = best_time(lambda: model.information_factor(sensor_object_distances(near, radii, rot, tr, cyl)),
                         args.reps)
-        t_bf = best_time(lambda: may_touch(far, radii, tr, cyl, model.d_max), args.reps)
-        t_bn = best_time(lambda: may_touch(near, radii, tr, cyl, model.d_max), args.reps)
         us = 1e6 / w
         print(f"{k:>5} {t_cf * us:>12.2f} {t_coal * us:>12.1f} {t_coal / t_cf:>8.0f}x "
-              f"{t_j * us:>10.2f} {t_bf * us:>11.2f} {t_bn * us:>12.2f}")
-    print("J (near): broad phase + distances + Eq. 3, per configuration; "
-          "broad: far = rejected at the first level, near = needs the per-particle level")
+              f"{t_j * us:>10.2f}")
+    print("J (near): distances + Eq. 3, per configuration")
 
 
 if __name__ == "__main__":

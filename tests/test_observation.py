@@ -1,28 +1,26 @@
-"""Observation model h (Sec. II.A), Phi and J (Eq. 3), broad phase, against hand computation."""
+"""Observation model h (Sec. II.A), Phi and J (Eq. 3), against hand computation."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
 
 from ompl_infograsp.geometry.distances import sensor_object_distances
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.belief.observation import J_MIN, ObservationModel, may_touch
+from ompl_infograsp.belief.observation import J_MIN, ObservationModel
 
-try:
-    from ompl_infograsp.model.scene import Cylinder  # type: ignore[attr-defined]
-except Exception:  # pragma: no cover - until scene.py exists
-    @dataclass(frozen=True)
-    class Cylinder:  # type: ignore[no-redef]
-        radius: float
-        height: float
+from ompl_infograsp.model.scene import Cylinder
 
 
 M = ObservationModel(eta=1.0, lam=50.0, d_max=0.05, noise_std=0.1)
 FAR = 0.2
+
+
+def j_from_centers(centers, radii, rotations, translations, shape) -> float:
+    """J (Eq. 3) from sensor-sphere centres (W, S, 3) along an edge, through the exact distances."""
+    return M.information_factor(sensor_object_distances(centers, radii, rotations, translations, shape))
 
 
 def wsk(*columns):
@@ -110,8 +108,7 @@ def test_j_is_one_when_all_particles_coincide():
     tr = np.tile([0.5, 0.0, 0.1], (5, 1))
     centers = tr[0] + rng.uniform(-0.1, 0.1, (9, 6, 3))
     radii = np.full(6, 0.01)
-    assert may_touch(centers, radii, tr, cyl, M.d_max)
-    assert M.information_factor_from_centers(centers, radii, rot, tr, cyl) == 1.0
+    assert j_from_centers(centers, radii, rot, tr, cyl) == 1.0
 
 
 def test_k_one_gives_one():
@@ -119,8 +116,7 @@ def test_k_one_gives_one():
     assert M.information_factor(d) == 1.0
     assert M.phi(d).shape == (0,)
     cyl = Cylinder(0.04, 0.2)
-    assert M.information_factor_from_centers(np.zeros((3, 2, 3)), np.full(2, 0.01),
-                                             np.eye(3)[None], np.zeros((1, 3)), cyl) == 1.0
+    assert j_from_centers(np.zeros((3, 2, 3)), np.full(2, 0.01), np.eye(3)[None], np.zeros((1, 3)), cyl) == 1.0
 
 
 def test_j_in_unit_interval_on_random_inputs_and_never_zero():
@@ -148,9 +144,8 @@ def test_geometric_scenario_sweep_near_other_particle():
         return np.stack([np.full_like(ys, x0), ys, np.zeros_like(ys)], axis=1)[:, None, :]
 
     far = sweep(0.5)
-    assert not may_touch(far, radii, tr, cyl, M.d_max)
-    assert M.information_factor_from_centers(far, radii, rot, tr, cyl) == 1.0
-    js = [M.information_factor_from_centers(sweep(x0), radii, rot, tr, cyl)
+    assert j_from_centers(far, radii, rot, tr, cyl) == 1.0
+    js = [j_from_centers(sweep(x0), radii, rot, tr, cyl)
           for x0 in (0.18, 0.17, 0.16, 0.15)]
     # 0.18: sensor surface 0.045 m from p^2 (in range), 0.145 m from p^1
     assert js[0] < 1.0
@@ -158,49 +153,6 @@ def test_geometric_scenario_sweep_near_other_particle():
     # exactly what the exact distances give
     d = sensor_object_distances(sweep(0.16), radii, rot, tr, cyl)
     assert js[2] == M.information_factor(d)
-
-
-def test_broad_phase_is_conservative_and_consistent():
-    rng = np.random.default_rng(2)
-    cyl = Cylinder(0.04, 0.25)
-    n_false = n_true = 0
-    for _ in range(300):
-        k = int(rng.integers(1, 20))
-        q = rng.standard_normal((k, 4))
-        q /= np.linalg.norm(q, axis=1, keepdims=True)
-        w_, x, y, z = q.T
-        rot = np.stack([
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w_), 2 * (x * z + y * w_)], -1),
-            np.stack([2 * (x * y + z * w_), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w_)], -1),
-            np.stack([2 * (x * z - y * w_), 2 * (y * z + x * w_), 1 - 2 * (x * x + y * y)], -1),
-        ], axis=1)
-        tr = rng.uniform(-0.1, 0.1, (k, 3))
-        centers = rng.uniform(-0.45, 0.45, (int(rng.integers(1, 8)), 6, 3))
-        radii = rng.uniform(0.0, 0.02, 6)
-        d = sensor_object_distances(centers, radii, rot, tr, cyl)
-        touch = may_touch(centers, radii, tr, cyl, M.d_max)
-        if d.min() <= M.d_max:
-            assert touch
-        if not touch:
-            n_false += 1
-            assert M.information_factor_from_centers(centers, radii, rot, tr, cyl) == 1.0
-        else:
-            n_true += 1
-            assert (M.information_factor_from_centers(centers, radii, rot, tr, cyl)
-                    == M.information_factor(d))
-    assert n_false > 20 and n_true > 20    # both branches exercised
-
-
-def test_broad_phase_boundary():
-    """A sensor exactly at d_max from the bounding sphere counts; slightly beyond does not."""
-    cyl = Cylinder(0.03, 0.08)
-    rb = math.hypot(0.03, 0.04)       # 0.05
-    tr = np.zeros((1, 3))
-    radii = np.array([0.01])
-    at = np.array([[[rb + 0.01 + M.d_max, 0.0, 0.0]]])
-    beyond = np.array([[[rb + 0.01 + M.d_max + 1e-6, 0.0, 0.0]]])
-    assert may_touch(at, radii, tr, cyl, M.d_max)
-    assert not may_touch(beyond, radii, tr, cyl, M.d_max)
 
 
 @pytest.mark.parametrize("kwargs,key", [

@@ -9,6 +9,7 @@ import pytest
 
 from ompl_infograsp.experiments import sweep as sw
 from ompl_infograsp.errors import ConfigError
+from sweep_jobs import crash_probe, rng_probe
 
 SEEDS = [11, 12, 11, 13, 12]
 JOBS = [{"seed": s, "n": 4} for s in SEEDS]
@@ -16,7 +17,7 @@ JOBS = [{"seed": s, "n": 4} for s in SEEDS]
 
 @pytest.fixture(scope="module")
 def sequential() -> list[sw.JobRecord]:
-    return sw.run_sweep(sw.rng_probe, JOBS, sw.SweepOptions(backend="sequential", progress=False))
+    return sw.run_sweep(rng_probe, JOBS, sw.SweepOptions(backend="sequential", progress=False))
 
 
 def _check(records: list[sw.JobRecord]) -> list[tuple[float, ...]]:
@@ -43,7 +44,7 @@ def test_sequential_runs_each_job_in_a_fresh_process(sequential) -> None:
 
 
 def test_process_pool_matches_sequential(sequential, capfd) -> None:
-    records = sw.run_sweep(sw.rng_probe, JOBS, sw.SweepOptions(workers=2, description="rng"))
+    records = sw.run_sweep(rng_probe, JOBS, sw.SweepOptions(workers=2, description="rng"))
     assert _check(records) == _check(sequential)
     assert len({r.pid for r in records}) == len(JOBS)  # one job per fresh process
     assert "rng" in capfd.readouterr().err  # the tqdm bar goes to stderr
@@ -54,12 +55,12 @@ def test_dask_local_cluster_matches_sequential(sequential) -> None:
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         worker_pids = set(client.run(os.getpid).values())
-        records = sw.run_sweep(sw.rng_probe, JOBS, sw.SweepOptions(backend="dask", progress=False), client=client)
+        records = sw.run_sweep(rng_probe, JOBS, sw.SweepOptions(backend="dask", progress=False), client=client)
         assert _check(records) == _check(sequential)
         assert len({r.pid for r in records}) == len(JOBS)  # isolated: a fresh process per job
         assert not worker_pids & {r.pid for r in records}
         # by address, not isolated: runs inside the (reused) worker processes
-        records = sw.run_sweep(sw._crash_probe, [{"seed": 1}, {"seed": 2, "mode": "raise"}],
+        records = sw.run_sweep(crash_probe, [{"seed": 1}, {"seed": 2, "mode": "raise"}],
                                sw.SweepOptions(backend="dask", address=cluster.scheduler_address,
                                                isolate=False, progress=False))
         assert [r.value for r in records] == [1, None]
@@ -73,12 +74,12 @@ def test_dask_local_cluster_matches_sequential(sequential) -> None:
 ])
 def test_failing_jobs_give_error_records(options) -> None:
     jobs = [{"seed": 1}, {"seed": 2, "mode": "raise"}, {"seed": 3, "mode": "abort"}, {"seed": 4}, {"seed": 5}]
-    records = sw.run_sweep(sw._crash_probe, jobs, options)
+    records = sw.run_sweep(crash_probe, jobs, options)
     assert [r.index for r in records] == [0, 1, 2, 3, 4]
     assert [r.value for r in records] == [1, None, None, 4, 5]
     assert [r.ok for r in records] == [True, False, False, True, True]
     assert records[1].error == "RuntimeError: job 2 failed on purpose"
-    assert "_crash_probe" in records[1].traceback
+    assert "crash_probe" in records[1].traceback
     assert records[2].error.startswith("WorkerDied") and "SIGABRT" in records[2].error
 
 
@@ -88,8 +89,8 @@ def test_options_and_inputs_are_validated(monkeypatch) -> None:
     with pytest.raises(ConfigError):
         sw.SweepOptions(workers=0)
     with pytest.raises(ConfigError):
-        sw.run_sweep(sw.rng_probe, [{"seed": 1}, {"n": 2}], sw.SweepOptions(progress=False))
-    assert sw.run_sweep(sw.rng_probe, [], sw.SweepOptions(progress=False)) == []
+        sw.run_sweep(rng_probe, [{"seed": 1}, {"n": 2}], sw.SweepOptions(progress=False))
+    assert sw.run_sweep(rng_probe, [], sw.SweepOptions(progress=False)) == []
     monkeypatch.setitem(sys.modules, "distributed", None)  # as if not installed
     with pytest.raises(sw.MissingDependencyError, match="distributed"):
-        sw.run_sweep(sw.rng_probe, JOBS, sw.SweepOptions(backend="dask", address="tcp://127.0.0.1:1"))
+        sw.run_sweep(rng_probe, JOBS, sw.SweepOptions(backend="dask", address="tcp://127.0.0.1:1"))

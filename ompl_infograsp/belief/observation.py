@@ -26,10 +26,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..geometry.distances import bounding_radius, particle_sphere, sensor_object_distances
 from .. import validate
 
-__all__ = ["ObservationModel", "may_touch", "J_MIN"]
+__all__ = ["ObservationModel", "J_MIN"]
 
 #: Smallest value :meth:`ObservationModel.information_factor` returns (J stays in (0, 1] even
 #: when every ``exp(-Phi_i)`` underflows to 0.0).
@@ -123,61 +122,9 @@ class ObservationModel:
         j = total / (k - 1)
         return max(min(j, 1.0), J_MIN)
 
-    def information_factor_from_centers(self, centers: ArrayLike, radii: ArrayLike,
-                                        rotations: ArrayLike, translations: ArrayLike,
-                                        shape: Any) -> float:
-        """``J`` (Eq. 3) straight from the sensor-sphere centres (W, S, 3) along an edge.
-
-        Broad phase first (:func:`may_touch`): if no sensor can come within ``d_max`` of any
-        particle, every ``h`` is 0, every ``Phi_i`` is 0 and ``J = 1`` without distance work.
-        Otherwise the exact distances (:func:`~ompl_infograsp.geometry.distances.sensor_object_distances`)
-        feed :meth:`information_factor`.
-        """
-        tr = np.asarray(translations, dtype=float)
-        if tr.shape[0] <= 1:
-            return 1.0
-        if not may_touch(centers, radii, tr, shape, self.d_max):
-            return 1.0
-        d = sensor_object_distances(centers, radii, rotations, tr, shape)
-        return self.information_factor(d)
-
 
 def _as_wsk(distances: ArrayLike) -> NDArray[np.float64]:
     d = np.asarray(distances, dtype=float)
     if d.ndim != 3 or d.shape[2] < 1:
         raise ValueError(f"distances must have shape (W, S, K) with K >= 1, got {d.shape}")
     return d
-
-
-def may_touch(centers: ArrayLike, radii: ArrayLike, translations: ArrayLike, shape: Any,
-              d_max: float) -> bool:
-    """Conservative broad phase: False only if no sensor sphere comes within ``d_max`` of the
-    object at any particle pose (then ``h = 0`` everywhere and ``J = 1``).
-
-    Uses the object's bounding sphere about its origin (cylinder: ``sqrt(r^2 + (h/2)^2)``),
-    so it ignores rotations: the true signed distance is at least
-    ``|c - t_k| - r_sensor - R_bound``. Two levels: one sphere around all particle positions
-    (O(W*S)), then, if that cannot decide, every particle (O(W*S*K), squared norms only).
-    May return True when no sensor actually comes that close; never returns False when one does.
-    """
-    c = np.asarray(centers, dtype=float)
-    r = np.asarray(radii, dtype=float)
-    t = np.asarray(translations, dtype=float)
-    if c.ndim != 3 or c.shape[2] != 3 or r.shape != (c.shape[1],):
-        raise ValueError(f"centers (W, S, 3) and radii (S,) expected, got {c.shape}, {r.shape}")
-    if t.ndim != 2 or t.shape[1] != 3:
-        raise ValueError(f"translations must have shape (K, 3), got {t.shape}")
-    # reach[s]: a sensor centre farther than this from a particle origin cannot be in range
-    # (small relative slack keeps rounding on the conservative side)
-    reach = (float(d_max) + bounding_radius(shape) + r) * (1.0 + 1e-9) + 1e-12   # (S,)
-    pts = c.reshape(-1, 3)
-    reach_p = np.broadcast_to(reach, c.shape[:2]).reshape(-1)                    # (W*S,)
-    m, rho = particle_sphere(t)
-    dm = np.sqrt(np.sum((pts - m) ** 2, axis=1))
-    if np.all(dm > reach_p + rho):
-        return False
-    # per particle: |c - t|^2 = |c - m|^2 + |t - m|^2 - 2 (c - m).(t - m), centred for accuracy
-    pc = pts - m
-    tc = t - m
-    d2 = (pc * pc).sum(1)[:, None] + (tc * tc).sum(1)[None, :] - 2.0 * (pc @ tc.T)
-    return bool(np.any(d2 <= (reach_p * reach_p)[:, None] + 1e-12))

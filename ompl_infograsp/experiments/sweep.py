@@ -46,7 +46,6 @@ __all__ = [
     "JobRecord",
     "MissingDependencyError",
     "run_sweep",
-    "rng_probe",
 ]
 
 BACKENDS: tuple[str, ...] = ("sequential", "processes", "dask")
@@ -374,24 +373,3 @@ def run_sweep(
         if options.backend == "processes":
             return _run_processes(fn, jobs, options.workers, bar, on_record)
         return _run_dask(fn, jobs, client, options.address, options.isolate, bar, on_record)
-
-
-def rng_probe(seed: int, n: int = 3) -> dict[str, Any]:
-    """A tiny real job: seed OMPL's RNG in this process, return ``n`` uniform draws and the pid.
-
-    Used to check that a backend gives every job a fresh, reproducibly seeded OMPL RNG.
-    """
-    from ompl import util as ou
-
-    ou.RNG.setSeed(int(seed))
-    rng = ou.RNG()
-    return {"seed": int(seed), "draws": [rng.uniform01() for _ in range(int(n))], "pid": os.getpid()}
-
-
-def _crash_probe(seed: int, mode: str = "ok") -> int:
-    """Test helper: ``mode="raise"`` raises, ``"abort"`` kills the process, else returns seed."""
-    if mode == "raise":
-        raise RuntimeError(f"job {seed} failed on purpose")
-    if mode == "abort":
-        os.abort()
-    return int(seed)

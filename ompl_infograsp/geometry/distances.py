@@ -91,7 +91,7 @@ def bounding_radius(shape: Any) -> float:
     """Radius of the smallest sphere about the shape's local origin that contains it.
 
     Cylinder: ``sqrt(r^2 + (h/2)^2)``; box: half its diagonal; sphere: its radius.
-    Used by the broad phase (``observation.may_touch``).
+    Used by the objective's broad phase.
     """
     kind = shape_kind(shape)
     if kind == "cylinder":
@@ -107,7 +107,7 @@ def bounding_radius(shape: Any) -> float:
 
 def particle_sphere(translations: ArrayLike) -> tuple[NDArray[np.float64], float]:
     """A sphere holding every particle origin: centre (the middle of their bounding box) and
-    radius. The first level of the broad phases (``observation.may_touch``, the objective's)."""
+    radius. The first level of the objective's broad phase."""
     t = np.asarray(translations, dtype=float)
     lo, hi = t.min(axis=0), t.max(axis=0)
     centre = 0.5 * (lo + hi)
