@@ -83,13 +83,10 @@ def _check_pose(key: str, pose: pin.SE3) -> pin.SE3:
 def pose_from_xyz_rpy(xyz: tuple[float, float, float] | np.ndarray,
                       rpy: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0),
                       key: str = "position") -> pin.SE3:
-    """An SE3 from a position and roll-pitch-yaw [rad]; ConfigError naming ``key`` if not finite."""
-    p = np.asarray(xyz, dtype=float)
-    a = np.asarray(rpy, dtype=float)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
-        raise ConfigError(key, f"must be 3 finite numbers, got {xyz!r}")
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise ConfigError("rpy", f"must be 3 finite numbers, got {rpy!r}")
+    """An SE3 from a position and roll-pitch-yaw [rad]; ConfigError naming ``key`` (``rpy``) if
+    either is not 3 finite numbers."""
+    p = np.array(validate.vector(key, xyz, 3))
+    a = validate.vector("rpy", rpy, 3)
     return pin.SE3(pin.rpy.rpyToMatrix(*a), p)
 
 
