@@ -2,8 +2,8 @@
 
 Structure (unknown keys, types, missing sections) is checked here; value constraints are checked
 by the option dataclasses themselves (``BeliefOptions``, ``ObservationModel``,
-``ObjectiveWeights``, ``PlannerSpec``, ``GraspOptions``), whose ``ConfigError`` keys are the same
-dotted config keys. Every key is documented in the README ("Configuration").
+``ObjectiveWeights``, ``PlannerSpec``, ``GraspOptions``, ...), all with the rules of
+:mod:`ompl_infograsp.validate`, whose ``ConfigError`` keys are the same dotted config keys. Every key is documented in the README ("Configuration").
 """
 
 from __future__ import annotations
