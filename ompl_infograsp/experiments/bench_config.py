@@ -25,15 +25,14 @@ config included; :mod:`.bench` runs the jobs and :mod:`.bench_report` writes the
 
 from __future__ import annotations
 
-import math
 import os
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from numbers import Integral, Real
 from pathlib import Path
 from typing import Any
 
+from .. import validate
 from ..errors import ConfigError
 from ..planning.objective import OBJECTIVE_NAMES
 from ..planning.planner import PLANNER_TYPES
@@ -98,17 +97,13 @@ class BenchConfig:
         names = [s.name for s in self.scenarios]
         if len(set(names)) != len(names):
             raise ConfigError("scenarios", f"scenario names must be unique, got {names} (give each a name:)")
-        if isinstance(self.runs, bool) or not isinstance(self.runs, Integral) or self.runs < 1:
-            raise ConfigError("runs", f"must be an integer >= 1, got {self.runs!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, Integral) or self.seed < 0:
-            raise ConfigError("seed", f"must be an integer >= 0, got {self.seed!r}")
-        if self.time is not None and (
-            isinstance(self.time, bool) or not isinstance(self.time, Real) or not math.isfinite(self.time) or self.time <= 0
-        ):
-            raise ConfigError("time", f"must be a positive number of seconds, got {self.time!r}")
-        m = self.max_milestones
-        if m is not None and (isinstance(m, bool) or not isinstance(m, Integral) or m < 1):
-            raise ConfigError("max_milestones", f"must be a positive integer, got {m!r}")
+        object.__setattr__(self, "runs", validate.integer("runs", self.runs, lo=1, hi=100_000))
+        object.__setattr__(self, "seed", validate.integer("seed", self.seed, lo=0, hi=2**32 - 1))
+        if self.time is not None:
+            object.__setattr__(self, "time", validate.number("time", self.time, lo=0.0, lo_open=True))
+        if self.max_milestones is not None:
+            object.__setattr__(self, "max_milestones", validate.integer("max_milestones", self.max_milestones, lo=1,
+                                                                        hi=validate.LIMITS["planner.max_milestones"]))
         if not isinstance(self.overrides, Mapping):
             raise ConfigError("overrides", f"must be a mapping of config sections, got {self.overrides!r}")
         for k in self.overrides:

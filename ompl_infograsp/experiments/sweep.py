@@ -32,12 +32,12 @@ import time
 import traceback as _tb
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from numbers import Integral
 from pathlib import Path
 from typing import Any
 
 from tqdm import tqdm
 
+from .. import validate
 from ..errors import ConfigError, InfograspError
 
 __all__ = [
@@ -46,7 +46,6 @@ __all__ = [
     "JobRecord",
     "MissingDependencyError",
     "run_sweep",
-    "rng_probe",
 ]
 
 BACKENDS: tuple[str, ...] = ("sequential", "processes", "dask")
@@ -76,12 +75,15 @@ class SweepOptions:
     description: str = "sweep"
 
     def __post_init__(self) -> None:
-        if self.backend not in BACKENDS:
-            raise ConfigError("sweep.backend", f"must be one of {BACKENDS}, got {self.backend!r}")
-        if isinstance(self.workers, bool) or not isinstance(self.workers, Integral) or self.workers < 1:
-            raise ConfigError("sweep.workers", f"must be an int >= 1, got {self.workers!r}")
-        if self.address is not None and (not isinstance(self.address, str) or not self.address):
-            raise ConfigError("sweep.address", f"must be a non-empty string or None, got {self.address!r}")
+        validate.choice("sweep.backend", self.backend, BACKENDS)
+        object.__setattr__(self, "workers", validate.integer("sweep.workers", self.workers, lo=1))
+        if self.address is not None:
+            validate.string("sweep.address", self.address)
+        validate.boolean("sweep.isolate", self.isolate)
+        if self.seed_key is not None:
+            validate.string("sweep.seed_key", self.seed_key)
+        validate.boolean("sweep.progress", self.progress)
+        validate.string("sweep.description", self.description)
 
 
 @dataclass(frozen=True)
@@ -357,9 +359,7 @@ def run_sweep(
     jobs = [dict(j) for j in jobs]
     if options.seed_key is not None:
         for i, job in enumerate(jobs):
-            seed = job.get(options.seed_key)
-            if isinstance(seed, bool) or not isinstance(seed, Integral):
-                raise ConfigError(f"jobs[{i}].{options.seed_key}", f"every job must carry an int seed, got {seed!r}")
+            validate.integer(f"jobs[{i}].{options.seed_key}", job.get(options.seed_key))
     if options.backend != "dask" and client is not None:
         raise ConfigError("sweep.backend", "a client was given but the backend is not 'dask'")
     if options.backend == "dask":
@@ -373,24 +373,3 @@ def run_sweep(
         if options.backend == "processes":
             return _run_processes(fn, jobs, options.workers, bar, on_record)
         return _run_dask(fn, jobs, client, options.address, options.isolate, bar, on_record)
-
-
-def rng_probe(seed: int, n: int = 3) -> dict[str, Any]:
-    """A tiny real job: seed OMPL's RNG in this process, return ``n`` uniform draws and the pid.
-
-    Used to check that a backend gives every job a fresh, reproducibly seeded OMPL RNG.
-    """
-    from ompl import util as ou
-
-    ou.RNG.setSeed(int(seed))
-    rng = ou.RNG()
-    return {"seed": int(seed), "draws": [rng.uniform01() for _ in range(int(n))], "pid": os.getpid()}
-
-
-def _crash_probe(seed: int, mode: str = "ok") -> int:
-    """Test helper: ``mode="raise"`` raises, ``"abort"`` kills the process, else returns seed."""
-    if mode == "raise":
-        raise RuntimeError(f"job {seed} failed on purpose")
-    if mode == "abort":
-        os.abort()
-    return int(seed)

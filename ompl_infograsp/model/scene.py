@@ -7,37 +7,29 @@ be an object, a closed-form distance in ``distances.py``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from typing import Union
+from typing import ClassVar, Union
 
 import coal
 import numpy as np
 import pinocchio as pin
 
+from .. import validate
 from ..errors import ConfigError
-
-
-def _positive(key: str, value: float) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(key, f"must be a number, got {value!r}") from None
-    if not math.isfinite(v) or v <= 0.0:
-        raise ConfigError(key, f"must be a finite number > 0, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
 class Cylinder:
     """A solid cylinder, axis = local z, centred on its frame origin."""
 
+    kind: ClassVar[str] = "cylinder"
+
     radius: float
     height: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "radius", _positive("radius", self.radius))
-        object.__setattr__(self, "height", _positive("height", self.height))
+        object.__setattr__(self, "radius", validate.number("radius", self.radius, lo=0.0, lo_open=True))
+        object.__setattr__(self, "height", validate.number("height", self.height, lo=0.0, lo_open=True))
 
     def to_coal(self) -> coal.Cylinder:
         """The coal geometry (coal.Cylinder takes radius and full length)."""
@@ -48,16 +40,12 @@ class Cylinder:
 class Box:
     """A box of full side lengths ``size`` (x, y, z), centred on its frame origin."""
 
+    kind: ClassVar[str] = "box"
+
     size: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        try:
-            values = tuple(self.size)
-        except TypeError:
-            raise ConfigError("size", f"must be 3 numbers, got {self.size!r}") from None
-        if len(values) != 3:
-            raise ConfigError("size", f"must be 3 numbers, got {self.size!r}")
-        object.__setattr__(self, "size", tuple(_positive(f"size[{i}]", v) for i, v in enumerate(values)))
+        object.__setattr__(self, "size", validate.vector("size", self.size, 3, lo=0.0, lo_open=True))
 
     def to_coal(self) -> coal.Box:
         return coal.Box(*self.size)
@@ -67,10 +55,12 @@ class Box:
 class Sphere:
     """A solid sphere centred on its frame origin."""
 
+    kind: ClassVar[str] = "sphere"
+
     radius: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "radius", _positive("radius", self.radius))
+        object.__setattr__(self, "radius", validate.number("radius", self.radius, lo=0.0, lo_open=True))
 
     def to_coal(self) -> coal.Sphere:
         return coal.Sphere(self.radius)
@@ -93,13 +83,10 @@ def _check_pose(key: str, pose: pin.SE3) -> pin.SE3:
 def pose_from_xyz_rpy(xyz: tuple[float, float, float] | np.ndarray,
                       rpy: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0),
                       key: str = "position") -> pin.SE3:
-    """An SE3 from a position and roll-pitch-yaw [rad]; ConfigError naming ``key`` if not finite."""
-    p = np.asarray(xyz, dtype=float)
-    a = np.asarray(rpy, dtype=float)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
-        raise ConfigError(key, f"must be 3 finite numbers, got {xyz!r}")
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise ConfigError("rpy", f"must be 3 finite numbers, got {rpy!r}")
+    """An SE3 from a position and roll-pitch-yaw [rad]; ConfigError naming ``key`` (``rpy``) if
+    either is not 3 finite numbers."""
+    p = np.array(validate.vector(key, xyz, 3))
+    a = validate.vector("rpy", rpy, 3)
     return pin.SE3(pin.rpy.rpyToMatrix(*a), p)
 
 
