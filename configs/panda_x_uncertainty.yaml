@@ -4,8 +4,9 @@ name: panda_x_uncertainty
 seed: 1
 robot:
   description: panda
-  # the pre-grasp IK solution moved back: palm 6.5 cm behind and 2 cm above the pre-grasp
-  start: [0.6806, 0.2494, -0.493, -3.0008, -2.8973, 1.6828, 1.0647]
+  # hand 25 cm behind and 12 cm above the pre-grasp, same orientation (IK continuation:
+  # python robots/scenario_start.py configs/panda_x_uncertainty.yaml)
+  start: [-0.5111, 0.24, -0.7045, -2.5721, 1.2291, 1.2847, 1.0882]
 scene:
   table: {size: [1.0, 1.2, 0.05], position: [0.7, 0.0, -0.025]}
   object: {shape: cylinder, radius: 0.03, height: 0.2, position: [0.5, 0.0, 0.1], rpy: [0.0, 0.0, 0.0]}
@@ -33,5 +34,7 @@ planner:
 # PRM's milestones: half uniform, half around the grasp hypotheses (the goal moved with the palm to
 # each particle, README "Roadmap sampling"): the sweeps J rewards must be in the roadmap to be chosen.
 sampler: {type: belief, fraction: 0.5}
-grasp: {standoff: 0.05, grasp_standoff: 0.007, approach_yaw: 0.0, candidates: 2}   # jaws centred on the axis at grasp_standoff
+# side grasp from 45 deg as the UR5's (head-on, approach_yaw 0, the elbow is folded near its limit at
+# the pre-grasp and the hand cannot start 25 cm further back); jaws centred on the axis at grasp_standoff
+grasp: {standoff: 0.05, grasp_standoff: 0.007, approach_yaw: 0.7854, candidates: 2}
 output: {dir: out/panda_x_uncertainty, figure: true, html: true}

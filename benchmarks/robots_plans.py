@@ -1,0 +1,112 @@
+#!/usr/bin/env python3
+"""Plan every shipped robot with ``information`` and ``path_length`` on 4 seeds (README "Robots").
+
+    python benchmarks/robots_plans.py [--seeds 1 2 3 4] [--robots ur5_fivefinger ur5_allegro panda]
+                                      [--json benchmarks/robots_plans.json]
+
+Each run is ``ompl-infograsp plan <config> --objective O --seed S`` in a fresh process (OMPL's
+RNG seed is process-global), one after the other. The configs: ``configs/x_uncertainty.yaml``
+(ur5_fivefinger), ``configs/ur5_allegro_x_uncertainty.yaml``, ``configs/panda_x_uncertainty.yaml``
+(x uncertainty, k = 32, PRM with 2,000 milestones). Reported per run: status, whether every
+finger / jaw closed onto the object on the true pose (= p^1: ``plan`` closes on the most likely
+pose), the largest penetration, and the particle coverage (fraction of particles some sensor
+comes within d_max of along the path). Prints a Markdown table: per robot and objective, exact
+runs / seeds, closed runs, mean coverage, and the information / path_length coverage ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIGS = {"ur5_fivefinger": "x_uncertainty.yaml",
+           "ur5_allegro": "ur5_allegro_x_uncertainty.yaml",
+           "panda": "panda_x_uncertainty.yaml"}
+OBJECTIVES = ("information", "path_length")
+
+
+def run_one(robot: str, objective: str, seed: int, out: Path) -> dict:
+    """One ``plan`` in a subprocess; the summary of its result.json."""
+    cmd = [sys.executable, "-m", "ompl_infograsp", "plan", str(ROOT / "configs" / CONFIGS[robot]),
+           "--objective", objective, "--seed", str(seed), "--out", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    row: dict = {"robot": robot, "objective": objective, "seed": seed}
+    if proc.returncode != 0:
+        row.update(status=f"rc {proc.returncode}",
+                   error=proc.stderr.strip().splitlines()[-1:] if proc.stderr else [])
+        return row
+    r = json.loads((out / "result.json").read_text())
+    closure = (r.get("grasp") or {}).get("closure") or {}
+    contact = closure.get("contact", [])
+    row.update(status=r["status"], contacts=int(sum(contact)), fingers=len(contact),
+               closed=bool(contact) and all(contact),
+               max_penetration=closure.get("max_penetration"),
+               coverage=r["metrics"]["particle_coverage"],
+               joint_path_length=r["metrics"]["joint_path_length"],
+               planning_time=(r.get("timing") or {}).get("planning"))
+    return row
+
+
+def run_all(robots: tuple[str, ...] = tuple(CONFIGS), seeds: tuple[int, ...] = (1, 2, 3, 4)) -> list[dict]:
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for robot in robots:
+            for objective in OBJECTIVES:
+                for seed in seeds:
+                    rows.append(run_one(robot, objective, seed, Path(tmp) / f"{robot}_{objective}_{seed}"))
+                    print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
+    return rows
+
+
+def summary(rows: list[dict]) -> list[dict]:
+    out = []
+    for robot in dict.fromkeys(r["robot"] for r in rows):
+        s: dict = {"robot": robot}
+        for objective in OBJECTIVES:
+            rs = [r for r in rows if r["robot"] == robot and r["objective"] == objective]
+            ok = [r for r in rs if r["status"] == "exact"]
+            s[objective] = {"exact": len(ok), "runs": len(rs),
+                            "closed": sum(1 for r in ok if r["closed"]),
+                            "max_penetration": max((r["max_penetration"] or 0.0 for r in ok), default=0.0),
+                            "coverage": sum(r["coverage"] for r in ok) / len(ok) if ok else float("nan"),
+                            "coverage_per_seed": [round(r["coverage"], 3) for r in ok]}
+        pl = s["path_length"]["coverage"]
+        s["ratio"] = s["information"]["coverage"] / pl if pl > 0 else float("inf")
+        out.append(s)
+    return out
+
+
+def table(summ: list[dict]) -> str:
+    lines = ["| robot | information exact / closed | path_length exact / closed | "
+             "coverage information (per seed) | coverage path_length (per seed) | ratio |",
+             "|---|---|---|---|---|---|"]
+    for s in summ:
+        i, p = s["information"], s["path_length"]
+        lines.append(f"| {s['robot']} | {i['exact']}/{i['runs']} / {i['closed']} | "
+                     f"{p['exact']}/{p['runs']} / {p['closed']} | "
+                     f"{i['coverage']:.3f} ({', '.join(f'{c:.2f}' for c in i['coverage_per_seed'])}) | "
+                     f"{p['coverage']:.3f} ({', '.join(f'{c:.2f}' for c in p['coverage_per_seed'])}) | "
+                     f"{s['ratio']:.2f} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4])
+    ap.add_argument("--robots", nargs="+", default=list(CONFIGS), choices=list(CONFIGS))
+    ap.add_argument("--json", help="also write the rows and the summary here")
+    a = ap.parse_args()
+    rows = run_all(tuple(a.robots), tuple(a.seeds))
+    summ = summary(rows)
+    if a.json:
+        Path(a.json).write_text(json.dumps({"rows": rows, "summary": summ}, indent=1) + "\n")
+    print(table(summ))
+
+
+if __name__ == "__main__":
+    main()

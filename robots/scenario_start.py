@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""The scenario start of a config: the hand ``--back`` m behind and ``--up`` m above the
+pre-grasp, same orientation, found by IK continuation (README "The scenario configs fix what
+the paper leaves open").
+
+    python robots/scenario_start.py configs/panda_x_uncertainty.yaml [--back 0.25] [--up 0.12]
+
+The pre-grasp IK is seeded with the start (``find_pregrasp``), so the two are iterated to a
+fixed point: pre-grasp from the current start, start from that pre-grasp, until the pre-grasp
+no longer moves (``--iterations``; a redundant arm such as the Panda drifts along its self-motion
+by about 0.008 rad per iteration and never settles: the pose is the same, so one is enough). Prints the start (arm joints) for ``robot.start``, its clearance, and the
+palm's offset from the pre-grasp.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import pinocchio as pin
+
+from ompl_infograsp.grasp.pregrasp import find_pregrasp, solve_ik
+from ompl_infograsp.run.config import load_config
+from ompl_infograsp.run.pipeline import build_setup
+from ompl_infograsp.seeding import Stream, generator
+
+
+def continuation(setup, q_goal: np.ndarray, back: float, up: float, step: float = 0.005) -> np.ndarray | None:
+    """Arm configuration with the palm moved from its pre-grasp pose by ``-back`` along the palm
+    normal and ``+up`` along world z, in ``step`` m increments, each IK seeded by the last."""
+    robot, opt = setup.robot, None
+    M = robot.frame_placement(robot.full_q(q_goal), robot.palm_frame)
+    offset = -back * M.rotation[:, 2] + np.array([0.0, 0.0, up])
+    n = max(1, int(np.ceil(np.linalg.norm(offset) / step)))
+    q = np.asarray(q_goal, dtype=float)
+    for s in np.linspace(0.0, 1.0, n + 1)[1:]:
+        target = pin.SE3(M.rotation, M.translation + s * offset)
+        qi, pe, re, conv = solve_ik(robot, target, q, opt, n_seeds=1)
+        if not conv:
+            return None
+        q = q + (qi - q + np.pi) % (2 * np.pi) - np.pi
+        q = np.clip(q, robot.arm_lower, robot.arm_upper)
+    return q
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("config")
+    ap.add_argument("--back", type=float, default=0.25)
+    ap.add_argument("--up", type=float, default=0.12)
+    ap.add_argument("--iterations", type=int, default=1)
+    a = ap.parse_args()
+    cfg = load_config(a.config)
+    setup = build_setup(cfg)
+    robot = setup.robot
+    q_start = np.array(cfg.robot.start) if cfg.robot.start is not None else robot.q_start[robot.arm_idx_q]
+    q_goal_prev = None
+    for it in range(a.iterations):
+        cands = find_pregrasp(robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, Stream.GRASP), q_start)
+        q_goal = np.asarray(cands[0].q_arm, dtype=float)
+        q_new = continuation(setup, q_goal, a.back, a.up)
+        if q_new is None:
+            raise SystemExit(f"iteration {it}: IK continuation did not converge")
+        moved = None if q_goal_prev is None else float(np.max(np.abs(q_goal - q_goal_prev)))
+        print(f"iteration {it}: goal {np.round(q_goal, 4).tolist()} moved {moved}")
+        q_start, q_goal_prev = q_new, q_goal
+        if moved is not None and moved < 1e-3:
+            break
+    free = setup.checker.is_valid_arm(q_start)
+    Mg = robot.frame_placement(robot.full_q(q_goal), robot.palm_frame)
+    Ms = robot.frame_placement(robot.full_q(q_start), robot.palm_frame)
+    d = Ms.translation - Mg.translation
+    print(f"start: {np.round(q_start, 4).tolist()}")
+    print(f"valid: {free}; palm offset: back {-float(d @ Mg.rotation[:, 2]):.3f} m, up {d[2]:.3f} m, "
+          f"rotation error {float(np.linalg.norm(pin.log3(Ms.rotation.T @ Mg.rotation))):.2e} rad; "
+          f"joint distance to the goal {float(np.linalg.norm(q_start - q_goal)):.3f} rad")
+
+
+if __name__ == "__main__":
+    main()
