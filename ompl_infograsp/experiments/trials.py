@@ -61,7 +61,7 @@ from ..geometry.distances import sensor_object_distances
 from ..errors import ConfigError
 from ..belief.filter import contact_likelihood, no_contact_likelihood, observation_likelihood, pose_error, update, yaw_of
 from ..grasp.pregrasp import close_fingers, find_pregrasp, reach_in
-from ..grasp.quality import GraspVerdict, judge_grasp
+from ..grasp.quality import GraspVerdict, judge_robot_grasp
 from ..planning.objective import OBJECTIVE_NAMES, InformationGainObjective, make_objective
 from ..storage.folders import claim, fingerprint
 from ..planning.planner import RoadmapSession
@@ -176,8 +176,8 @@ class ObjectiveTrial:
         robot = self.setup.robot
         closure = close_fingers(robot, self.true_pose, self.setup.scene.object_shape, ex.dense[-1], self.cfg.grasp)
         s_pos = robot.sensor_positions(closure.q)
-        verdict = judge_grasp(s_pos, robot.sensor_names, robot.sensor_radii, self.r_true, self.t_true,
-                              self.setup.scene.object_shape, self.cfg.grasp_quality)
+        verdict = judge_robot_grasp(robot, s_pos, self.r_true, self.t_true,
+                                    self.setup.scene.object_shape, self.cfg.grasp_quality)
         self.closings.append(bool(verdict.success))
         self.reasons.append(verdict.reason)
         return verdict, s_pos

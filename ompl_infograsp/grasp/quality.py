@@ -264,3 +264,149 @@ def judge_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str],
         deepest_sensor=deepest,
         opposition_angle=angle,
     )
+
+
+# ------------------------------------------------------------------------------ two-jaw gripper
+# A parallel gripper has no thumb: its grasp is two pads squeezing the object from opposite
+# sides. Criterion (thresholds: :class:`GripperCriterion`, config section ``grasp_quality`` keys
+# ``contact_tol`` and ``penetration_tol`` shared with the hand criterion):
+#
+# 1. **Both jaws in contact.** Each jaw-pad sensor's signed distance is ``<= contact_tol``, on a
+#    lateral face (outward normal at least 60 deg from the object's vertical axis, as above: an
+#    end cap gives no squeeze about the axis).
+# 2. **Antipodal.** With c_L, c_R the nearest surface points and n_L, n_R the outward normals,
+#    the squeeze line c_R - c_L must lie inside each contact's friction cone: the angle between
+#    the inward normal -n_L and (c_R - c_L), and between -n_R and (c_L - c_R), is at most
+#    ``max_cone_angle`` (default 30 deg, the friction cone of mu = tan 30 deg ~ 0.58, the same
+#    bound the hand criterion's 120 deg opposition stands for). Two pads on one side of the
+#    object, or pads meeting a cylinder off its diameter, fail.
+# 3. **No deep penetration** of any sensor (pads, palm) beyond ``penetration_tol``.
+
+
+@dataclass(frozen=True)
+class GripperCriterion:
+    """Thresholds of the two-jaw criterion (see the comment above).
+
+    Attributes:
+        jaw_sensors: the two jaw-pad sensor names; None: the robot description's
+            ``grasp.jaws`` or, failing that, the two sensors whose names end with ``_pad``.
+        max_cone_angle: [rad] in [0, pi/2], friction-cone half angle for the squeeze line.
+        contact_tol, penetration_tol: [m] as :class:`GraspCriterion`'s.
+    """
+
+    jaw_sensors: tuple[str, str] | None = None
+    max_cone_angle: float = math.radians(30.0)
+    contact_tol: float = 0.005
+    penetration_tol: float = 0.005
+
+
+def gripper_criterion(robot: Any, hand_criterion: GraspCriterion | None = None) -> GripperCriterion | None:
+    """The two-jaw criterion for ``robot`` if its description selects it (``grasp: {criterion:
+    gripper, jaws: [left, right]}``), else None (the thumb-and-fingers criterion applies).
+    Tolerances are taken from ``hand_criterion`` (the config's ``grasp_quality``)."""
+    spec = (getattr(robot, "spec", None) or {}).get("grasp") or {}
+    if not isinstance(spec, dict):
+        raise ConfigError("grasp", f"robot description key grasp must be a mapping, got {spec!r}")
+    kind = spec.get("criterion", "hand")
+    if kind not in ("hand", "gripper"):
+        raise ConfigError("grasp.criterion", f"must be 'hand' or 'gripper', got {kind!r}")
+    if kind == "hand":
+        return None
+    hc = hand_criterion or GraspCriterion()
+    jaws = spec.get("jaws")
+    if jaws is not None:
+        if isinstance(jaws, str) or len(jaws) != 2 or not all(isinstance(j, str) for j in jaws):
+            raise ConfigError("grasp.jaws", f"must be two sensor names, got {jaws!r}")
+        jaws = (str(jaws[0]), str(jaws[1]))
+    cone = spec.get("max_cone_angle_deg", 30.0)
+    return GripperCriterion(jaws, math.radians(_real("grasp.max_cone_angle_deg", cone, 0.0, 90.0)),
+                            hc.contact_tol, hc.penetration_tol)
+
+
+def judge_gripper_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str],
+                        sensor_radii: ArrayLike, true_rotation: ArrayLike,
+                        true_translation: ArrayLike, shape: Any,
+                        options: GripperCriterion | None = None) -> GraspVerdict:
+    """Judge a closed two-jaw gripper against the TRUE object pose (criterion: the comment above
+    :class:`GripperCriterion`). The verdict's ``opposition_angle`` is the angle between the two
+    outward contact normals (pi: exactly opposed; NaN unless both jaws touch laterally)."""
+    from ..model.shapes import nearest_surface
+
+    opts = GripperCriterion() if options is None else options
+    pos = np.asarray(sensor_positions, dtype=float)
+    names = tuple(str(n) for n in sensor_names)
+    radii = np.asarray(sensor_radii, dtype=float)
+    rot = np.asarray(true_rotation, dtype=float)
+    tr = np.asarray(true_translation, dtype=float).reshape(-1)
+    if pos.ndim != 2 or pos.shape[1] != 3 or len(names) != pos.shape[0] or radii.shape != (pos.shape[0],):
+        raise ValueError(f"sensor_positions (S, 3), sensor_names (S,) and sensor_radii (S,) "
+                         f"disagree: {pos.shape}, {len(names)}, {radii.shape}")
+    if rot.shape != (3, 3) or tr.shape != (3,):
+        raise ValueError("true_rotation must be (3, 3) and true_translation (3,)")
+    jaws = opts.jaw_sensors or tuple(n for n in names if n.endswith("_pad"))
+    if len(jaws) != 2 or any(j not in names for j in jaws):
+        raise ConfigError("grasp.jaws", f"need exactly two jaw-pad sensors, got {list(jaws)}; "
+                          f"sensors: {list(names)}")
+
+    d = sensor_object_distances(pos[None], radii, rot[None], tr[None], shape)[0, :, 0]
+    touch = d <= opts.contact_tol
+    idx = {n: i for i, n in enumerate(names)}
+    ji = [idx[j] for j in jaws]
+    near, normals, _ = nearest_surface(shape, rot, tr, pos[ji])
+    axis = rot[:, 2]
+    lateral_j = np.abs(normals @ axis) <= 0.5
+    lateral_names = tuple(j for j, k, lat in zip(jaws, ji, lateral_j) if touch[k] and lat)
+    cap_names = tuple(j for j, k, lat in zip(jaws, ji, lateral_j) if touch[k] and not lat)
+    touching = tuple(n for n, t in zip(names, touch) if t)
+    i_deep = int(np.argmin(d))
+    max_pen = float(max(0.0, -d[i_deep]))
+    deepest = names[i_deep] if max_pen > 0.0 else None
+
+    failures: list[str] = []
+    if max_pen > opts.penetration_tol:
+        failures.append(f"penetration {max_pen * 1e3:.1f} mm by {deepest} > "
+                        f"{opts.penetration_tol * 1e3:.1f} mm")
+    for j in jaws:
+        if j not in lateral_names:
+            where = " (on the cap/rim)" if j in cap_names else ""
+            failures.append(f"jaw {j} not in lateral contact{where}")
+    angle = float("nan")
+    if len(lateral_names) == 2:
+        angle = float(np.arccos(np.clip(float(normals[0] @ normals[1]), -1.0, 1.0)))
+        line = near[1] - near[0]
+        n_line = float(np.linalg.norm(line))
+        if n_line < 1e-6:
+            failures.append("the jaws touch the object at one point")
+        else:
+            u = line / n_line
+            cones = (float(np.arccos(np.clip(-normals[0] @ u, -1.0, 1.0))),
+                     float(np.arccos(np.clip(normals[1] @ u, -1.0, 1.0))))
+            if max(cones) > opts.max_cone_angle:
+                failures.append(f"not antipodal: squeeze line {math.degrees(max(cones)):.0f} deg "
+                                f"from a contact normal > {math.degrees(opts.max_cone_angle):.0f} deg")
+    return GraspVerdict(
+        success=not failures,
+        reason="ok" if not failures else "; ".join(failures),
+        touching=touching,
+        lateral_contacts=lateral_names,
+        cap_contacts=cap_names,
+        max_penetration=max_pen,
+        deepest_sensor=deepest,
+        opposition_angle=angle,
+    )
+
+
+def judge_robot_grasp(robot: Any, sensor_positions: ArrayLike, true_rotation: ArrayLike,
+                      true_translation: ArrayLike, shape: Any,
+                      options: GraspCriterion | None = None) -> GraspVerdict:
+    """:func:`judge_gripper_grasp` if ``robot``'s description selects the gripper criterion
+    (:func:`gripper_criterion`), else :func:`judge_grasp`; sensors are the robot's."""
+    gripper = gripper_criterion(robot, options)
+    if gripper is not None:
+        return judge_gripper_grasp(sensor_positions, robot.sensor_names, robot.sensor_radii,
+                                   true_rotation, true_translation, shape, gripper)
+    return judge_grasp(sensor_positions, robot.sensor_names, robot.sensor_radii,
+                       true_rotation, true_translation, shape, options)
+
+
+__all__ += ["GripperCriterion", "gripper_criterion", "judge_gripper_grasp", "judge_robot_grasp"]

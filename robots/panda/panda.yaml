@@ -26,3 +26,4 @@ sensors:
 - {name: palm_center, frame: palm_center, radius: 0.015}
 collision: panda_collision.yaml
 srdf: panda.srdf
+grasp: {criterion: gripper, jaws: [left_pad, right_pad]}   # two-jaw criterion (grasp/quality.py)
