@@ -8,13 +8,19 @@ line naming the key, no traceback, nothing written); 130 / 143 stopped by SIGINT
 from __future__ import annotations
 
 import argparse
+import math
 import os
+import re
 import sys
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
 from pathlib import Path
 
 from . import interrupts
-from .errors import InfograspError
+from .errors import ConfigError, InfograspError
+
+if TYPE_CHECKING:
+    from .model.robot_init import InitOptions
 
 EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -81,10 +87,93 @@ def _bench(args: argparse.Namespace) -> int:
     return EXIT_OK if res.errors == 0 else EXIT_NO_PATH
 
 
-def _robot_init(args: argparse.Namespace) -> int:
-    from .model.robot_init import main_init
+# ------------------------------------------------------------------------------ robot init
+def _floats(key: str, text: str, n: int | None = None) -> tuple[float, ...]:
+    try:
+        vals = tuple(float(v) for v in text.split(",") if v.strip() != "")
+    except ValueError:
+        raise ConfigError(key, f"must be comma-separated numbers, got {text!r}") from None
+    if n is not None and len(vals) != n:
+        raise ConfigError(key, f"needs {n} numbers, got {text!r}")
+    if not all(math.isfinite(v) for v in vals):
+        raise ConfigError(key, f"must be finite, got {text!r}")
+    return vals
 
-    return main_init(args)
+
+def _assignments(key: str, text: str | None) -> tuple[tuple[str, float], ...]:
+    if not text:
+        return ()
+    out = []
+    for item in text.split(","):
+        name, sep, val = item.partition("=")
+        if not sep or not name.strip():
+            raise ConfigError(key, f"expected joint=value[,joint=value...], got {item!r}")
+        out.append((name.strip(), _floats(key, val, 1)[0]))
+    return tuple(out)
+
+
+def _frame(key: str, text: str) -> dict[str, Any]:
+    """``NAME=PARENT:x,y,z[:r,p,y]`` -> a frames entry."""
+    name, sep, rest = text.partition("=")
+    parts = rest.split(":")
+    if not sep or not name or len(parts) not in (2, 3) or not parts[0]:
+        raise ConfigError(key, f"expected NAME=PARENT:x,y,z[:roll,pitch,yaw], got {text!r}")
+    xyz = _floats(key, parts[1], 3)
+    rpy = _floats(key, parts[2], 3) if len(parts) == 3 else (0.0, 0.0, 0.0)
+    return {"name": name, "parent": parts[0], "xyz": list(xyz), "rpy": list(rpy)}
+
+
+def _init_options(args: argparse.Namespace) -> "InitOptions":
+    """InitOptions from the ``robot init`` command line (ConfigError naming the flag)."""
+    from .model.robot_init import InitOptions
+
+    sensors = []
+    for item in (args.sensors or "").split(","):
+        if not item.strip():
+            continue
+        pattern, sep, radius = item.rpartition(":")
+        if not sep or not pattern:
+            raise ConfigError("--sensors", f"expected 'regex:radius', got {item!r}")
+        r = _floats("--sensors", radius, 1)[0]
+        if r <= 0:
+            raise ConfigError("--sensors", f"radius must be > 0, got {item!r}")
+        try:
+            re.compile(pattern)
+        except re.error as exc:
+            raise ConfigError("--sensors", f"bad regex {pattern!r}: {exc}") from None
+        sensors.append((pattern, r))
+    frames = [_frame("--frame", f) for f in (args.frame or [])]
+    palm = args.palm_frame
+    if "=" in palm:
+        frames.append(_frame("--palm-frame", palm))
+        palm = palm.split("=", 1)[0]
+    for key, path in (("--arm-urdf", args.arm_urdf), ("--hand-urdf", args.hand_urdf), ("--arm-srdf", args.arm_srdf)):
+        if path is not None and not Path(path).is_file():
+            raise ConfigError(key, f"no such file: {path}")
+    name = args.name or Path(args.out).name
+    return InitOptions(
+        name=name, arm_urdf=args.arm_urdf, palm_frame=palm, sensors=tuple(sensors),
+        hand_urdf=args.hand_urdf, mount_frame=args.mount_frame,
+        mount_xyz=_floats("--mount-xyz", args.mount_xyz, 3), mount_rpy=_floats("--mount-rpy", args.mount_rpy, 3),
+        arm_srdf=args.arm_srdf,
+        hand_joints=tuple(j for j in (args.hand_joints or "").split(",") if j),
+        arm_joints=tuple(j for j in (args.arm_joints or "").split(",") if j),
+        frames=tuple(frames), hand_open=_assignments("--hand-open", args.hand_open),
+        hand_closed=_assignments("--hand-closed", args.hand_closed),
+        start=_floats("--start", args.start) if args.start else None,
+        samples=args.samples, fit=not args.no_fit, seed=args.seed,
+        grasp_criterion=args.grasp_criterion)
+
+
+def _robot_init(args: argparse.Namespace) -> int:
+    from .model.robot_init import create_robot
+
+    opts = _init_options(args)
+    path, summary = create_robot(opts, args.out)
+    print(f"wrote {path}: {summary['dof']} joints ({summary['arm_dof']} arm), "
+          f"{summary['geometries']} collision primitives, {summary['self_pairs']} self pairs checked, "
+          f"disabled {summary['disabled']}, {summary['sensors']} sensors")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -135,6 +224,8 @@ def build_parser() -> argparse.ArgumentParser:
     ri.add_argument("--samples", type=int, default=10000, help="random configurations for the disabled pairs")
     ri.add_argument("--no-fit", action="store_true", help="plan with the URDF's meshes (no fitted primitives)")
     ri.add_argument("--seed", type=int, default=0)
+    ri.add_argument("--grasp-criterion", choices=("hand", "gripper"), default="hand",
+                    help="grasp test: thumb + fingers (hand) or two jaw pads '*_pad' (gripper)")
     ri.add_argument("--name", help="description name (default: the --out folder's name)")
     ri.add_argument("--out", required=True, help="new or empty folder to write")
     ri.set_defaults(func=_robot_init)

@@ -36,7 +36,7 @@ import yaml
 from ..errors import ConfigError, ModelError
 from .resources import example_robot_data_share
 
-__all__ = ["fit_vertices", "fit_link_geometry", "disabled_pairs", "InitOptions", "init_robot"]
+__all__ = ["fit_vertices", "fit_link_geometry", "disabled_pairs", "InitOptions", "init_robot", "create_robot"]
 
 
 # ------------------------------------------------------------------------------ primitive fitting
@@ -227,6 +227,7 @@ class InitOptions:
     fit: bool = True
     margin: float = 5e-4
     seed: int = 0
+    grasp_criterion: str = "hand"                     # "gripper": the two-jaw criterion (grasp/quality.py)
 
     def __post_init__(self) -> None:
         if not re.fullmatch(r"[A-Za-z0-9_.-]+", self.name):
@@ -268,6 +269,8 @@ def _spec(o: InitOptions) -> dict[str, Any]:
     if o.hand_closed:
         spec["hand_closed"] = {j: float(v) for j, v in o.hand_closed}
     spec["palm_frame"] = o.palm_frame
+    if o.grasp_criterion != "hand":
+        spec["grasp"] = {"criterion": o.grasp_criterion}
     return spec
 
 
@@ -348,95 +351,19 @@ def _load(path: Path, spec: dict[str, Any], lenient_start: bool = False):
     return RobotModel(path)
 
 
-# ------------------------------------------------------------------------------ CLI parsing
-def _floats(key: str, text: str, n: int | None = None) -> tuple[float, ...]:
-    try:
-        vals = tuple(float(v) for v in text.split(",") if v.strip() != "")
-    except ValueError:
-        raise ConfigError(key, f"must be comma-separated numbers, got {text!r}") from None
-    if n is not None and len(vals) != n:
-        raise ConfigError(key, f"needs {n} numbers, got {text!r}")
-    if not all(math.isfinite(v) for v in vals):
-        raise ConfigError(key, f"must be finite, got {text!r}")
-    return vals
-
-
-def _assignments(key: str, text: str | None) -> tuple[tuple[str, float], ...]:
-    if not text:
-        return ()
-    out = []
-    for item in text.split(","):
-        name, sep, val = item.partition("=")
-        if not sep or not name.strip():
-            raise ConfigError(key, f"expected joint=value[,joint=value...], got {item!r}")
-        out.append((name.strip(), _floats(key, val, 1)[0]))
-    return tuple(out)
-
-
-def _frame(key: str, text: str) -> dict[str, Any]:
-    """``NAME=PARENT:x,y,z[:r,p,y]`` -> a frames entry."""
-    name, sep, rest = text.partition("=")
-    parts = rest.split(":")
-    if not sep or not name or len(parts) not in (2, 3) or not parts[0]:
-        raise ConfigError(key, f"expected NAME=PARENT:x,y,z[:roll,pitch,yaw], got {text!r}")
-    xyz = _floats(key, parts[1], 3)
-    rpy = _floats(key, parts[2], 3) if len(parts) == 3 else (0.0, 0.0, 0.0)
-    return {"name": name, "parent": parts[0], "xyz": list(xyz), "rpy": list(rpy)}
-
-
-def options_from_args(args: Any) -> InitOptions:
-    """InitOptions from the ``robot init`` command line (ConfigError naming the flag)."""
-    sensors = []
-    for item in (args.sensors or "").split(","):
-        if not item.strip():
-            continue
-        pattern, sep, radius = item.rpartition(":")
-        if not sep or not pattern:
-            raise ConfigError("--sensors", f"expected 'regex:radius', got {item!r}")
-        r = _floats("--sensors", radius, 1)[0]
-        if r <= 0:
-            raise ConfigError("--sensors", f"radius must be > 0, got {item!r}")
-        try:
-            re.compile(pattern)
-        except re.error as exc:
-            raise ConfigError("--sensors", f"bad regex {pattern!r}: {exc}") from None
-        sensors.append((pattern, r))
-    frames = [_frame("--frame", f) for f in (args.frame or [])]
-    palm = args.palm_frame
-    if "=" in palm:
-        frames.append(_frame("--palm-frame", palm))
-        palm = palm.split("=", 1)[0]
-    for key, path in (("--arm-urdf", args.arm_urdf), ("--hand-urdf", args.hand_urdf), ("--arm-srdf", args.arm_srdf)):
-        if path is not None and not Path(path).is_file():
-            raise ConfigError(key, f"no such file: {path}")
-    name = args.name or Path(args.out).name
-    return InitOptions(
-        name=name, arm_urdf=args.arm_urdf, palm_frame=palm, sensors=tuple(sensors),
-        hand_urdf=args.hand_urdf, mount_frame=args.mount_frame,
-        mount_xyz=_floats("--mount-xyz", args.mount_xyz, 3), mount_rpy=_floats("--mount-rpy", args.mount_rpy, 3),
-        arm_srdf=args.arm_srdf,
-        hand_joints=tuple(j for j in (args.hand_joints or "").split(",") if j),
-        arm_joints=tuple(j for j in (args.arm_joints or "").split(",") if j),
-        frames=tuple(frames), hand_open=_assignments("--hand-open", args.hand_open),
-        hand_closed=_assignments("--hand-closed", args.hand_closed),
-        start=_floats("--start", args.start) if args.start else None,
-        samples=args.samples, fit=not args.no_fit, seed=args.seed)
-
-
-def main_init(args: Any) -> int:
-    """``ompl-infograsp robot init``: validate, claim ``--out``, write into a staging folder and
-    publish it whole (nothing is left behind on a failure)."""
+# ------------------------------------------------------------------------------ the typed entry point
+def create_robot(options: InitOptions, out: str | Path) -> tuple[Path, dict[str, Any]]:
+    """``robot init`` without the command line: claim ``out`` (new or empty, else ConfigError
+    naming ``--out``), write the description into a staging folder and publish it whole
+    (nothing is left behind on a failure). Returns the description's path and the summary of
+    :func:`init_robot`."""
     from ..storage.folders import claim, publish, staging
 
-    opts = options_from_args(args)
-    target = claim(args.out, "robot-init", "--out")
+    target = claim(str(out), "robot-init", "--out")
     with staging(target) as tmp:
         try:
-            summary = init_robot(opts, tmp)
+            summary = init_robot(options, tmp)
         except ModelError as exc:
             raise ConfigError("--arm-urdf", str(exc)) from None
         publish(tmp, target)
-    print(f"wrote {args.out}/{opts.name}.yaml: {summary['dof']} joints ({summary['arm_dof']} arm), "
-          f"{summary['geometries']} collision primitives, {summary['self_pairs']} self pairs checked, "
-          f"disabled {summary['disabled']}, {summary['sensors']} sensors")
-    return 0
+    return Path(out) / f"{options.name}.yaml", summary
