@@ -1,6 +1,6 @@
 """Validity-check benchmark: microseconds per check and states/s through OMPL's checkMotion.
 
-Run: ``/work/venv/bin/python benchmarks/bench_validity.py [--n 20000] [--pairs 2000]``.
+Run: ``python benchmarks/bench_validity.py [--robot NAME] [--n 20000] [--pairs 2000] [--mesh]``.
 Prints figures; asserts nothing.
 """
 
@@ -24,6 +24,8 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=20000, help="random configurations to check")
     ap.add_argument("--pairs", type=int, default=2000, help="random valid motions for checkMotion")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--mesh", action="store_true",
+                    help="also time checkMotion with the URDF meshes (a tenth of the pairs)")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
     robot = load_robot(args.robot)
@@ -84,6 +86,31 @@ def main() -> None:
         si.checkMotion(sa, sb)
     dt = time.perf_counter() - t
     print(f"checkMotion without the wrapper: {calls[0] / dt:,.0f} states/s")
+    fitted = calls[0] / dt
+    if args.mesh:
+        # The same motions with the URDF's collision meshes (no fitted primitives).
+        mesh_robot = load_robot(args.robot, use_overlay=False)
+        mesh_checker = CollisionChecker(mesh_robot, default_scene())
+        si_m = make_space_information(mesh_robot, mesh_checker)
+        n_m = max(1, args.pairs // 10)
+        states_m = [(arm_state(si_m, valid[i]), arm_state(si_m, valid[j])) for i, j in idx[:n_m]]
+        cm = [0]
+        inner_m = mesh_checker.is_valid_arm
+
+        def counting_m(q):
+            cm[0] += 1
+            return inner_m(q)
+        mesh_checker.is_valid_arm = counting_m
+        si_mc = make_space_information(mesh_robot, mesh_checker)
+        for i, j in idx[:n_m]:
+            si_mc.checkMotion(arm_state(si_mc, valid[i]), arm_state(si_mc, valid[j]))
+        mesh_checker.is_valid_arm = inner_m
+        t = time.perf_counter()
+        for sa, sb in states_m:
+            si_m.checkMotion(sa, sb)
+        dt = time.perf_counter() - t
+        print(f"checkMotion with the URDF meshes ({n_m} of the pairs, {mesh_checker.n_pairs_arm} pairs): "
+              f"{cm[0] / dt:,.0f} states/s; fitted / mesh = {fitted / (cm[0] / dt):.1f}x")
     del a, b
 
 

@@ -10,8 +10,9 @@ RNG seed is process-global), one after the other. The configs: ``configs/x_uncer
 (x uncertainty, k = 32, PRM with 2,000 milestones). Reported per run: status, whether every
 finger / jaw closed onto the object on the true pose (= p^1: ``plan`` closes on the most likely
 pose), the largest penetration, and the particle coverage (fraction of particles some sensor
-comes within d_max of along the path). Prints a Markdown table: per robot and objective, exact
-runs / seeds, closed runs, mean coverage, and the information / path_length coverage ratio.
+comes within d_max of along the path), and the robot's grasp criterion on the closed posture
+(``judge_robot_grasp``: thumb + two fingers opposed, or the two-jaw test). Prints a Markdown table: per robot and objective, exact
+runs / seeds, runs with every finger / jaw touching, runs passing the criterion, mean coverage, and the information / path_length coverage ratio.
 """
 
 from __future__ import annotations
@@ -21,13 +22,36 @@ import json
 import subprocess
 import sys
 import tempfile
+from functools import lru_cache
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = {"ur5_fivefinger": "x_uncertainty.yaml",
            "ur5_allegro": "ur5_allegro_x_uncertainty.yaml",
            "panda": "panda_x_uncertainty.yaml"}
 OBJECTIVES = ("information", "path_length")
+
+
+@lru_cache(maxsize=None)
+def _judge_setup(robot: str):
+    from ompl_infograsp.model.robot import load_robot
+    from ompl_infograsp.run.config import load_config
+
+    cfg = load_config(ROOT / "configs" / CONFIGS[robot])
+    return load_robot(cfg.robot.description), cfg.scene.build(), cfg.grasp_quality
+
+
+def judge(robot: str, q: list[float]) -> dict:
+    """The robot's grasp criterion (``judge_robot_grasp``: thumb + fingers, or two jaws) on the
+    closed posture ``q`` against the configured (= most likely) object pose."""
+    from ompl_infograsp.grasp.quality import judge_robot_grasp
+
+    model, scene, quality = _judge_setup(robot)
+    v = judge_robot_grasp(model, model.sensor_positions(np.asarray(q)), scene.object_pose.rotation,
+                          scene.object_pose.translation, scene.object_shape, quality)
+    return {"grasp_ok": bool(v.success), "grasp_reason": v.reason}
 
 
 def run_one(robot: str, objective: str, seed: int, out: Path) -> dict:
@@ -49,6 +73,8 @@ def run_one(robot: str, objective: str, seed: int, out: Path) -> dict:
                coverage=r["metrics"]["particle_coverage"],
                joint_path_length=r["metrics"]["joint_path_length"],
                planning_time=(r.get("timing") or {}).get("planning"))
+    if closure.get("q"):
+        row.update(judge(robot, closure["q"]))
     return row
 
 
@@ -72,6 +98,7 @@ def summary(rows: list[dict]) -> list[dict]:
             ok = [r for r in rs if r["status"] == "exact"]
             s[objective] = {"exact": len(ok), "runs": len(rs),
                             "closed": sum(1 for r in ok if r["closed"]),
+                            "grasp_ok": sum(1 for r in ok if r.get("grasp_ok")),
                             "max_penetration": max((r["max_penetration"] or 0.0 for r in ok), default=0.0),
                             "coverage": sum(r["coverage"] for r in ok) / len(ok) if ok else float("nan"),
                             "coverage_per_seed": [round(r["coverage"], 3) for r in ok]}
@@ -82,13 +109,13 @@ def summary(rows: list[dict]) -> list[dict]:
 
 
 def table(summ: list[dict]) -> str:
-    lines = ["| robot | information exact / closed | path_length exact / closed | "
+    lines = ["| robot | information exact / all closed / criterion | path_length exact / all closed / criterion | "
              "coverage information (per seed) | coverage path_length (per seed) | ratio |",
              "|---|---|---|---|---|---|"]
     for s in summ:
         i, p = s["information"], s["path_length"]
-        lines.append(f"| {s['robot']} | {i['exact']}/{i['runs']} / {i['closed']} | "
-                     f"{p['exact']}/{p['runs']} / {p['closed']} | "
+        lines.append(f"| {s['robot']} | {i['exact']}/{i['runs']} / {i['closed']} / {i['grasp_ok']} | "
+                     f"{p['exact']}/{p['runs']} / {p['closed']} / {p['grasp_ok']} | "
                      f"{i['coverage']:.3f} ({', '.join(f'{c:.2f}' for c in i['coverage_per_seed'])}) | "
                      f"{p['coverage']:.3f} ({', '.join(f'{c:.2f}' for c in p['coverage_per_seed'])}) | "
                      f"{s['ratio']:.2f} |")

@@ -35,3 +35,5 @@ planner:
 sampler: {type: belief, fraction: 0.5}
 grasp: {standoff: 0.05, grasp_standoff: 0.02, approach_yaw: 1.1345, candidates: 2}   # side grasp from 65 deg (from 45 deg the open thumb meets the forearm)
 output: {dir: out/ur5_allegro_x_uncertainty, figure: true, html: true}
+# the Allegro's thumb tip is link_15.0_tip; the other fingertips are the remaining *_tip sensors
+grasp_quality: {thumb_sensor: link_15.0_tip}

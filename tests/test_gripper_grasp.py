@@ -68,7 +68,14 @@ def test_pads_on_the_cap_fail() -> None:
 def test_deep_penetration_fails_shallow_passes() -> None:
     assert judge(pads(math.pi / 2, -math.pi / 2, gap=-0.004)).success
     v = judge(pads(math.pi / 2, -math.pi / 2, gap=-0.008))
-    assert not v.success and "penetration 8.0 mm" in v.reason
+    assert not v.success and "penetration 8.0 mm by left_pad" in v.reason
+    # the palm sphere may overlap the object (a detection zone), its centre may not enter it
+    ok = pads(math.pi / 2, -math.pi / 2)
+    ok[2] = T + [0.03 + 0.007, 0.0, 0.0]          # palm centre 7 mm off the surface, sphere 8 mm in
+    assert judge(ok).success
+    ok[2] = T + [0.03 - 0.007, 0.0, 0.0]          # palm centre 7 mm inside
+    v = judge(ok)
+    assert not v.success and "penetration 7.0 mm by palm_center" in v.reason
 
 
 def test_box_faces_and_a_rotated_object() -> None:

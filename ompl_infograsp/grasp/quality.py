@@ -280,7 +280,11 @@ def judge_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str],
 #    ``max_cone_angle`` (default 30 deg, the friction cone of mu = tan 30 deg ~ 0.58, the same
 #    bound the hand criterion's 120 deg opposition stands for). Two pads on one side of the
 #    object, or pads meeting a cylinder off its diameter, fail.
-# 3. **No deep penetration** of any sensor (pads, palm) beyond ``penetration_tol``.
+# 3. **No deep penetration**: neither pad sphere is deeper than ``penetration_tol`` inside the
+#    object, and no other sensor's *centre* is (a palm sensor between the jaws is a detection
+#    sphere reaching past the hand's solid: the Panda's 15 mm palm sphere sits 8 mm in front of
+#    the hand body, so with the jaws centred on the axis it overlaps the object by design while
+#    the hand itself is 15 mm clear).
 
 
 @dataclass(frozen=True)
@@ -358,8 +362,10 @@ def judge_gripper_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str]
     lateral_names = tuple(j for j, k, lat in zip(jaws, ji, lateral_j) if touch[k] and lat)
     cap_names = tuple(j for j, k, lat in zip(jaws, ji, lateral_j) if touch[k] and not lat)
     touching = tuple(n for n, t in zip(names, touch) if t)
-    i_deep = int(np.argmin(d))
-    max_pen = float(max(0.0, -d[i_deep]))
+    is_jaw = np.isin(np.arange(len(names)), ji)
+    depth = np.where(is_jaw, -d, -(d + radii))     # pads: the sphere; other sensors: the centre
+    i_deep = int(np.argmax(depth))
+    max_pen = float(max(0.0, depth[i_deep]))
     deepest = names[i_deep] if max_pen > 0.0 else None
 
     failures: list[str] = []
