@@ -1,6 +1,6 @@
 """Validity-check benchmark: microseconds per check and states/s through OMPL's checkMotion.
 
-Run: ``/work/venv/bin/python benchmarks/bench_validity.py [--n 20000] [--pairs 2000]``.
+Run: ``python benchmarks/bench_validity.py [--robot NAME] [--n 20000] [--pairs 2000] [--mesh]``.
 Prints figures; asserts nothing.
 """
 
@@ -24,6 +24,8 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=20000, help="random configurations to check")
     ap.add_argument("--pairs", type=int, default=2000, help="random valid motions for checkMotion")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--mesh", action="store_true",
+                    help="also time checkMotion with the URDF meshes (a tenth of the pairs)")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
     robot = load_robot(args.robot)
@@ -77,6 +79,21 @@ def main() -> None:
         si.checkMotion(sa, sb)
     dt = time.perf_counter() - t
     print(f"checkMotion, states allocated beforehand: {arm.validity.calls / dt:,.0f} states/s")
+    fitted = arm.validity.calls / dt
+    if args.mesh:
+        # The same motions with the URDF's collision meshes (no fitted primitives).
+        mesh_robot = load_robot(args.robot, use_overlay=False)
+        mesh_checker = CollisionChecker(mesh_robot, default_scene())
+        arm_m = make_space_information(mesh_robot, mesh_checker)
+        n_m = max(1, args.pairs // 10)
+        states_m = [(arm_state(arm_m.si, valid[i]), arm_state(arm_m.si, valid[j])) for i, j in idx[:n_m]]
+        t = time.perf_counter()
+        for sa, sb in states_m:
+            arm_m.si.checkMotion(sa, sb)
+        dt = time.perf_counter() - t
+        rate = arm_m.validity.calls / dt
+        print(f"checkMotion with the URDF meshes ({n_m} of the pairs, {mesh_checker.n_pairs_arm} pairs): "
+              f"{rate:,.0f} states/s; fitted / mesh = {fitted / rate:.1f}x")
     del a, b
 
 

@@ -8,7 +8,6 @@ by the option dataclasses themselves (``BeliefOptions``, ``ObservationModel``,
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass, field, fields
 from pathlib import Path

@@ -40,9 +40,20 @@ _LEGACY_PLAN_FILES = frozenset({"result.json", "trajectory.csv", "figure.png", "
 _LEGACY_SCHEMA_PREFIX = "ompl_infograsp/result/"
 
 
+def _canonical(data: Any) -> Any:
+    """JSON-ready data with every number as a float (``5`` and ``5.0`` are the same setting)."""
+    if isinstance(data, dict):
+        return {str(k): _canonical(v) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [_canonical(v) for v in data]
+    if isinstance(data, (int, float)) and not isinstance(data, bool):
+        return float(data)
+    return data
+
+
 def fingerprint(data: Any) -> str:
-    """A short stable hash of JSON-ready data (e.g. a validated config)."""
-    blob = json.dumps(data, sort_keys=True, separators=(",", ":"), default=str)
+    """A short stable hash of JSON-ready data (e.g. a validated config); numbers compare by value."""
+    blob = json.dumps(_canonical(data), sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
