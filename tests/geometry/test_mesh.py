@@ -21,7 +21,7 @@ from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.model.scene import Box, Cylinder
 from ompl_infograsp.model.shapes import Capsule, load_mesh, mesh_edges_ok, object_record, object_shape
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 OBJECTS = ROOT / "objects"
 sys.path.insert(0, str(OBJECTS))
 import generate_objects as gen  # noqa: E402

@@ -33,7 +33,7 @@ from ompl_infograsp.planning.sampler import SamplerOptions
 from ompl_infograsp.run.config import SECTIONS, RunConfig, parse_config
 from ompl_infograsp.run.trial_options import TrialOptions
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+README = Path(__file__).resolve().parents[2] / "README.md"
 
 
 class Spec:

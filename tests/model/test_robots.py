@@ -20,7 +20,7 @@ from ompl_infograsp.model.robot_init import fit_vertices
 from ompl_infograsp.seeding import generator
 
 ROBOTS = {"panda": "panda_x_uncertainty.yaml", "ur5_allegro": "ur5_allegro_x_uncertainty.yaml"}
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.parametrize("name", sorted(ROBOTS))

@@ -24,11 +24,10 @@ from ompl_infograsp.model.robot import load_robot
 from ompl_infograsp.model.scene import Box, Scene, Sphere, default_scene
 from ompl_infograsp.planning.space import make_space_information
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 from reference_objective import NumpyParticleFrames, ReferenceObjective  # noqa: E402
 from test_objective import ik_palm  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")

@@ -31,7 +31,7 @@ import yaml
 
 pytestmark = pytest.mark.slow  # about 4.5 minutes on 2 cores
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ("no_uncertainty", "x_uncertainty", "y_uncertainty")
 OBJECTIVES = ("information", "path_length")
 SEEDS_A = (1, 2, 3, 4)

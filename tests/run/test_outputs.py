@@ -21,7 +21,7 @@ from ompl_infograsp.run.config import folder_name, load_config
 from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.storage.folders import MARKER, atomic_file, claim, publish, staging
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def cli(*args: str, cwd: Path | None = None, timeout: float = 300) -> subprocess.CompletedProcess:

@@ -17,7 +17,7 @@ from ompl_infograsp import cli
 from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.experiments.sweep import SweepOptions
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TINY = ROOT / "configs" / "bench_tiny.yaml"
 OUR_COLUMNS = {c.rsplit(" ", 1)[0].replace(" ", "_") for c in BR.RUN_COLUMNS}
 

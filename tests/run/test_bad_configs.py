@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 #: (expected key in the message, the config file's text). YAML text, so .nan/.inf/strings/bools
 #: reach the validators exactly as a user's file would deliver them.

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXPECTED = {(c, int(s)): h for c, s, h in (line.split() for line in (ROOT / "tests" / "data" / "path_hashes.txt").read_text().splitlines() if line and not line.startswith("#"))}
 
 pytestmark = pytest.mark.slow  # 12 plans, about a minute on 2 cores

@@ -1,7 +1,7 @@
 """Every shipped robot plans its x-uncertainty scenario with ``information`` and ``path_length``
 on seeds 1-4 (exact), every finger / jaw closes onto the object and the robot's grasp criterion
 holds on the most likely pose, and information's particle coverage is >= 1.3x path_length's in
-the mean (issue 14, README "Robots"). 24 plans: slow (about 8 minutes)."""
+the mean (issue 14, README "Robots"). 24 plans (about 8 minutes): an experiment, not in the default test run (``pytest -m experiment``)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 ALLEGRO_THUMB = pytest.mark.xfail(
@@ -18,7 +18,7 @@ ALLEGRO_THUMB = pytest.mark.xfail(
     "grasp (3 of 4 fingertips touch, no thumb opposition); path_length's coverage is 0 on every seed")
 
 
-@pytest.mark.slow
+@pytest.mark.experiment
 @pytest.mark.parametrize("robot", ["ur5_fivefinger", pytest.param("ur5_allegro", marks=ALLEGRO_THUMB), "panda"])
 def test_robot_plans(robot: str) -> None:
     import robots_plans as rp

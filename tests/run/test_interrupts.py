@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TRIAL_CONFIG = ROOT / "benchmarks" / "trials_x_uncertainty" / "config.yaml"
 
 

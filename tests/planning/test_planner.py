@@ -14,9 +14,9 @@ import pytest
 from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.planning.planner import PLANNER_TYPES, PlannerSpec, planner_parameters
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 X_CONFIG = ROOT / "configs" / "x_uncertainty.yaml"
-SOLVE = Path(__file__).with_name("solve_once.py")
+SOLVE = Path(__file__).resolve().parents[1] / "helpers" / "solve_once.py"
 
 
 def solve_in_subprocess(*args: str, timeout: float = 60.0) -> dict:

@@ -18,7 +18,7 @@ from ompl_infograsp.planning.planner import RoadmapSession
 from ompl_infograsp.planning.sampler import HypothesisValidStateSampler, SamplerOptions, damped_pinv, install_hypothesis_sampler
 from ompl_infograsp.planning.space import state_to_array
 
-X = Path(__file__).resolve().parents[1] / "configs" / "x_uncertainty.yaml"
+X = Path(__file__).resolve().parents[2] / "configs" / "x_uncertainty.yaml"
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,6 @@
 """Every shipped object plans with ``information`` and ``path_length`` on 4 seeds (exact), the
 grasp closes with >= 3 fingertip contacts, and information's particle coverage is >= 1.3x
-path_length's in the mean (issue 13, README "Objects"). 32 plans: slow (about 15 minutes)."""
+path_length's in the mean (issue 13, README "Objects"). 32 plans (about 15 minutes): an experiment, not in the default test run (``pytest -m experiment``)."""
 
 from __future__ import annotations
 
@@ -9,11 +9,11 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 
-@pytest.mark.slow
+@pytest.mark.experiment
 @pytest.mark.parametrize("obj", ["bottle", "mug", "box", "bracket"])
 def test_object_plans(obj: str) -> None:
     import objects_plans as op
