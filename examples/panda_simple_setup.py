@@ -20,7 +20,8 @@ from ompl import base as ob
 from ompl import geometric as og
 
 from ompl_infograsp.belief.particles import BeliefOptions, PoseBelief
-from ompl_infograsp.grasp.pregrasp import pregrasp_pose, solve_ik
+from ompl_infograsp.grasp.ik import solve_ik
+from ompl_infograsp.grasp.pregrasp import pregrasp_pose
 from ompl_infograsp.belief.observation import ObservationModel
 from ompl_infograsp.model.resources import example_robot_data_share
 from ompl_infograsp.run.plugin import KinematicRobot, information_objective, path_information

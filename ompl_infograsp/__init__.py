@@ -14,7 +14,7 @@ in this list)::
     model/        robot (pinocchio), scene, collision (coal), hand kinematics, robot files
     belief/       particles p^1..p^k, observation model h / Phi / J (Eq. 3), particle filter
     planning/     problem, OMPL space, the objective c2-bar (Eq. 2), sampler, planners, roadmap
-    grasp/        pre-grasp by IK, finger closing, grasp criterion
+    grasp/        options, IK, pre-grasp goal, finger closing, grasp criterion
     viz/          figure.png and view.html from a result
     run/          config -> pipeline -> result folder
     experiments/  paired closed-loop trials, OMPL-format benchmarks, parallel sweeps
@@ -57,7 +57,9 @@ _API: dict[str, str] = {
     "RoadmapSession": "planning.planner",
     "solve": "planning.planner",
     "find_pregrasp": "grasp.pregrasp",
-    "close_fingers": "grasp.pregrasp",
+    "close_fingers": "grasp.closing",
+    "solve_ik": "grasp.ik",
+    "GraspOptions": "grasp.options",
     "judge_grasp": "grasp.quality",
 }
 

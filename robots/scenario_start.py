@@ -19,7 +19,8 @@ import argparse
 import numpy as np
 import pinocchio as pin
 
-from ompl_infograsp.grasp.pregrasp import find_pregrasp, solve_ik
+from ompl_infograsp.grasp.ik import solve_ik
+from ompl_infograsp.grasp.pregrasp import find_pregrasp
 from ompl_infograsp.run.config import load_config
 from ompl_infograsp.run.pipeline import build_setup
 from ompl_infograsp.seeding import Stream, generator

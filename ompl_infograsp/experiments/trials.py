@@ -26,7 +26,7 @@ One **trial** (:func:`run_trial`):
    configuration is in collision with the new ``p^1``), and re-plans on the cached roadmap to
    the pre-grasp of the new ``p^1``.
 5. At the pre-grasp without contact: the fingers close on the TRUE object
-   (:func:`~ompl_infograsp.grasp.pregrasp.close_fingers`: the real hand closes on the real object) and the
+   (:func:`~ompl_infograsp.grasp.closing.close_fingers`: the real hand closes on the real object) and the
    grasp is judged on the true pose (:func:`~ompl_infograsp.grasp.quality.judge_grasp`). A failed
    closing is itself an observation (the closed hand's sensors that touch, and those that do not)
    and, within the re-plan limit, the hand re-opens, retreats and re-plans.
@@ -60,7 +60,8 @@ from ..run.config import RunConfig, load_config
 from ..geometry.distances import sensor_object_distances
 from ..errors import ConfigError
 from ..belief.filter import contact_likelihood, no_contact_likelihood, observation_likelihood, pose_error, update, yaw_of
-from ..grasp.pregrasp import close_fingers, find_pregrasp, reach_in
+from ..grasp.closing import close_fingers
+from ..grasp.pregrasp import find_pregrasp, reach_in
 from ..grasp.quality import GraspVerdict, judge_robot_grasp
 from ..planning.objective import OBJECTIVE_NAMES, InformationGainObjective, make_objective
 from ..storage.folders import claim, fingerprint
@@ -295,8 +296,7 @@ def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]
     t0 = time.perf_counter()
     quiet_ompl()
     seed_ompl(seed)
-    from ..grasp import pregrasp as _grasp
-    from ..grasp import quality as _gq
+    from ..grasp import closing, pregrasp, quality
     cfg = replace(cfg, seed=int(seed))
     # the cached-roadmap query keeps the roadmap's neighbour threshold
     replan = replace(cfg.replan, max_edge=cfg.planner.max_edge)
@@ -327,7 +327,7 @@ def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]
         "roadmap_cache_time": float(roadmap.cache_seconds),
         "seconds": float(time.perf_counter() - t0),
         "code_sha1": {m.__name__.rsplit(".", 1)[-1]: hashlib.sha1(Path(m.__file__).read_bytes()).hexdigest()[:12]
-                      for m in (_grasp, _gq)},
+                      for m in (pregrasp, closing, quality)},
         "results": results,
     }
 

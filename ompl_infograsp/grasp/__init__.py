@@ -1,1 +1,1 @@
-"""The grasp: pre-grasp goal by IK, the reach-in and finger closing (``pregrasp``), and the grasp criterion (``quality``)."""
+"""The grasp: its options (``options``), arm IK to a palm target (``ik``), the pre-grasp goal and reach-in (``pregrasp``), closing the fingers (``closing``) and the grasp criterion (``quality``)."""

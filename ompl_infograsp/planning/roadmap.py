@@ -11,7 +11,7 @@ re-seeded with an old graph. Instead :class:`Roadmap` keeps, from the first buil
 
 :meth:`Roadmap.query` then recomputes only what depends on the belief and the goal -- ``J`` per
 edge (numpy over the cached palm placements, broad phase first) and ``d_Q`` per vertex -- and
-searches the graph with Dijkstra (``heapq``). The new root and goal are joined to their
+searches the graph with Dijkstra (``scipy.sparse.csgraph``). The new root and goal are joined to their
 ``connect_k`` nearest vertices by edges checked at ``check_step`` against the *current* checker.
 
 **Collision checking after the belief moved p^1.** The roadmap's edges were checked with the
@@ -28,12 +28,13 @@ The edge weights are exactly those of :class:`~ompl_infograsp.planning.objective
 
 from __future__ import annotations
 
-import heapq
 import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 from ompl import base as ob
 
 from .. import validate
@@ -191,11 +192,7 @@ class Roadmap:
             wts = edge_weight(w, jeff, self.e_bound, dq[a], dq[b], cfg[a], cfg[b])
         else:
             wts = self.e_len.copy()
-        adj: list[dict[int, float]] = [dict() for _ in range(V + 2)]
-        for (a, b), c in zip(self.edges, wts):
-            adj[a][b] = c
-            adj[b][a] = c
-        checked: set[tuple[int, int]] = set()
+        graph = _Graph(V + 2, self.edges[:, 0], self.edges[:, 1], wts)
         # connect root and goal (collision-checked now, against the current checker)
 
         def edge_cost(qa: np.ndarray, qb: np.ndarray) -> float:
@@ -209,58 +206,74 @@ class Roadmap:
             for j in np.argsort(d)[: options.connect_k]:
                 if d[j] <= reach and motion_valid(checker, q, self.vertices[j], options.check_step):
                     c = edge_cost(q, self.vertices[j]) if iv == iroot else edge_cost(self.vertices[j], q)
-                    adj[iv][int(j)] = c
-                    adj[int(j)][iv] = c
+                    graph.add(iv, int(j), c, checked=True)
         if np.linalg.norm(goal - root) <= reach and motion_valid(checker, root, goal, options.check_step):
-            c = edge_cost(root, goal)
-            adj[iroot][igoal] = c
-            adj[igoal][iroot] = c
-        for iv in (iroot, igoal):
-            for j in adj[iv]:
-                checked.add((min(iv, j), max(iv, j)))
+            graph.add(iroot, igoal, edge_cost(root, goal), checked=True)
         rejected = 0
         for _ in range(options.max_lazy_rounds):
-            seq = _dijkstra(adj, iroot, igoal)
+            seq = graph.shortest_path(iroot, igoal)
             if seq is None:
                 break
             bad = False
             for u, v in zip(seq[:-1], seq[1:]):
-                key = (min(u, v), max(u, v))
-                if key in checked:
+                if graph.checked(u, v):
                     continue
-                checked.add(key)
                 if not motion_valid(checker, allv[u], allv[v], options.check_step):
-                    adj[u].pop(v, None)
-                    adj[v].pop(u, None)
+                    graph.remove(u, v)
                     rejected += 1
                     bad = True
                     break
             if not bad:
                 path = allv[seq]
-                costs = np.array([adj[u][v] for u, v in zip(seq[:-1], seq[1:])])
+                costs = np.array([graph.cost(u, v) for u, v in zip(seq[:-1], seq[1:])])
                 return ReplanResult("exact", path, float(costs.sum()), time.perf_counter() - t0, rejected, costs)
         return ReplanResult("failed", np.zeros((0, n)), math.inf, time.perf_counter() - t0, rejected, np.zeros(0))
 
 
-def _dijkstra(adj: list[dict[int, float]], s: int, g: int) -> list[int] | None:
-    dist = {s: 0.0}
-    prev: dict[int, int] = {}
-    heap = [(0.0, s)]
-    done: set[int] = set()
-    while heap:
-        d, u = heapq.heappop(heap)
-        if u in done:
-            continue
-        if u == g:
-            seq = [g]
-            while seq[-1] != s:
-                seq.append(prev[seq[-1]])
-            return seq[::-1]
-        done.add(u)
-        for v, c in adj[u].items():
-            nd = d + c
-            if nd < dist.get(v, math.inf):
-                dist[v] = nd
-                prev[v] = u
-                heapq.heappush(heap, (nd, v))
-    return None
+class _Graph:
+    """The undirected weighted roadmap of one query: edge arrays, a liveness mask (lazy removal)
+    and ``scipy.sparse.csgraph.dijkstra`` for the shortest root-goal path."""
+
+    def __init__(self, n: int, u: np.ndarray, v: np.ndarray, w: np.ndarray) -> None:
+        self.n = n
+        self.u, self.v = list(map(int, u)), list(map(int, v))
+        self.w = list(map(float, w))
+        self.alive = [True] * len(self.w)
+        self.valid = [False] * len(self.w)  # collision-checked at the query's resolution
+        self.index = {(min(a, b), max(a, b)): i for i, (a, b) in enumerate(zip(self.u, self.v))}
+
+    def add(self, a: int, b: int, w: float, checked: bool = False) -> None:
+        self.index[(min(a, b), max(a, b))] = len(self.w)
+        self.u.append(a)
+        self.v.append(b)
+        self.w.append(float(w))
+        self.alive.append(True)
+        self.valid.append(checked)
+
+    def _edge(self, a: int, b: int) -> int:
+        return self.index[(min(a, b), max(a, b))]
+
+    def checked(self, a: int, b: int) -> bool:
+        """True once the edge a-b is known collision-free; marks it so from now on."""
+        i = self._edge(a, b)
+        was, self.valid[i] = self.valid[i], True
+        return was
+
+    def remove(self, a: int, b: int) -> None:
+        self.alive[self._edge(a, b)] = False
+
+    def cost(self, a: int, b: int) -> float:
+        return self.w[self._edge(a, b)]
+
+    def shortest_path(self, s: int, g: int) -> list[int] | None:
+        """Dijkstra from ``s`` to ``g`` over the live edges (None if unreachable)."""
+        alive = np.asarray(self.alive)
+        graph = csr_matrix((np.asarray(self.w)[alive], (np.asarray(self.u)[alive], np.asarray(self.v)[alive])),
+                           shape=(self.n, self.n))
+        dist, pred = dijkstra(graph, directed=False, indices=s, return_predecessors=True)
+        if not np.isfinite(dist[g]):
+            return None
+        seq = [g]
+        while seq[-1] != s:
+            seq.append(int(pred[seq[-1]]))
+        return seq[::-1]

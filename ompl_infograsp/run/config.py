@@ -21,7 +21,7 @@ from ..belief.particles import BeliefOptions
 from .. import validate
 from ..errors import ConfigError
 from ..belief.filter import FilterOptions
-from ..grasp.pregrasp import GraspOptions
+from ..grasp.options import GraspOptions
 from ..grasp.quality import GraspCriterion
 from ..planning.objective import OBJECTIVE_NAMES, ObjectiveWeights
 from ..belief.observation import ObservationModel

@@ -28,7 +28,8 @@ from ..model.collision import CollisionChecker
 from .config import RunConfig
 from ..geometry.distances import sensor_object_distances
 from ..errors import ConfigError, ModelError
-from ..grasp.pregrasp import GraspCandidate, close_fingers, find_pregrasp, reach_in
+from ..grasp.closing import close_fingers
+from ..grasp.pregrasp import GraspCandidate, find_pregrasp, reach_in
 from ..model.hand_kinematics import RigidHand
 from ..planning.objective import InformationGainObjective, make_objective
 from ..planning.planner import PlanResult, solve

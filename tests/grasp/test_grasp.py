@@ -13,14 +13,10 @@ import pytest
 from ompl_infograsp.model.collision import CollisionChecker
 from ompl_infograsp.geometry.distances import sensor_object_distances
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.grasp.pregrasp import (
-    GraspOptions,
-    close_fingers,
-    find_pregrasp,
-    nominal_approach_yaw,
-    pregrasp_pose,
-    solve_ik,
-)
+from ompl_infograsp.grasp.closing import close_fingers
+from ompl_infograsp.grasp.ik import solve_ik
+from ompl_infograsp.grasp.options import GraspOptions
+from ompl_infograsp.grasp.pregrasp import find_pregrasp, nominal_approach_yaw, pregrasp_pose
 from ompl_infograsp.model.robot import load_robot
 from ompl_infograsp.model.scene import Scene, default_scene
 

@@ -7,7 +7,9 @@ import pytest
 
 from ompl_infograsp.model.collision import CollisionChecker
 from ompl_infograsp.errors import ConfigError
-from ompl_infograsp.grasp.pregrasp import GraspOptions, close_fingers, find_pregrasp, reach_in
+from ompl_infograsp.grasp.closing import close_fingers
+from ompl_infograsp.grasp.options import GraspOptions
+from ompl_infograsp.grasp.pregrasp import find_pregrasp, reach_in
 from ompl_infograsp.grasp.quality import judge_grasp
 from ompl_infograsp.model.robot import load_robot
 from ompl_infograsp.model.scene import default_scene

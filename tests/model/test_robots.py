@@ -13,7 +13,8 @@ import pytest
 from ompl_infograsp.run import pipeline
 from ompl_infograsp.model.collision import CollisionChecker
 from ompl_infograsp.run.config import load_config
-from ompl_infograsp.grasp.pregrasp import find_pregrasp, solve_ik
+from ompl_infograsp.grasp.ik import solve_ik
+from ompl_infograsp.grasp.pregrasp import find_pregrasp
 from ompl_infograsp.model.resources import CONFIGS_DIR, example_robot_data_share
 from ompl_infograsp.model.robot import load_robot
 from ompl_infograsp.model.robot_init import fit_vertices

@@ -22,7 +22,7 @@ from ompl_infograsp.belief.observation import ObservationModel
 from ompl_infograsp.belief.particles import BeliefOptions
 from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.experiments.sweep import SweepOptions
-from ompl_infograsp.grasp.pregrasp import GraspOptions
+from ompl_infograsp.grasp.options import GraspOptions
 from ompl_infograsp.grasp.quality import GraspCriterion
 from ompl_infograsp.model.scene import Box, Cylinder, Sphere
 from ompl_infograsp.model.shapes import Capsule
