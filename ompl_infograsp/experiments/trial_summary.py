@@ -85,15 +85,19 @@ def summarise(trials: list[dict[str, Any]], objectives: tuple[str, ...], max_rep
     if trials:
         out["roadmap_build_time_mean"] = float(np.mean([t["roadmap_build_time"] for t in trials]))
         out["milestones_mean"] = float(np.mean([t["milestones"] for t in trials]))
-    if "information" in objectives:  # paired: information vs each other objective, success within R
+    if "information" in objectives:  # paired: information vs each other objective
         pairs = {}
         for other in objectives:
             if other == "information":
                 continue
             both = [t for t in trials if "information" in t["results"] and other in t["results"]]
-            a = sum(t["results"]["information"]["success"] and not t["results"][other]["success"] for t in both)
-            b = sum(t["results"][other]["success"] and not t["results"]["information"]["success"] for t in both)
-            pairs[other] = {"information_only": a, f"{other}_only": b, "n": len(both), "sign_test_p": sign_test(a, b)}
+            entry: dict[str, Any] = {"n": len(both)}
+            for key, label in (("success", ""), ("success_first_closing", "first_closing_")):
+                a = sum(t["results"]["information"][key] and not t["results"][other][key] for t in both)
+                b = sum(t["results"][other][key] and not t["results"]["information"][key] for t in both)
+                entry.update({f"{label}information_only": a, f"{label}{other}_only": b,
+                              f"{label}sign_test_p": sign_test(a, b)})
+            pairs[other] = entry
         out["paired_discordant"] = pairs
     return out
 
@@ -121,11 +125,12 @@ def markdown(summary: dict[str, Any], objectives: tuple[str, ...]) -> str:
             f"| {s['plan_time_first_mean']:.3f} / {s['plan_time_total_mean']:.3f} |"
         )
     if "paired_discordant" in summary:
-        lines.append("")
+        lines += ["", "Paired comparisons, information vs each other objective (discordant pairs, exact two-sided sign test):",
+                  "", "| vs | success at 1st closing | success within R |", "|---|---|---|"]
         for other, p in summary["paired_discordant"].items():
-            lines.append(f"Discordant pairs (success within R), information vs {other}: "
-                         f"{p['information_only']} information only, {p[f'{other}_only']} {other} only, "
-                         f"of {p['n']}; exact sign test p = {p['sign_test_p']:.3g}.")
+            lines.append(f"| {other} | {p['first_closing_information_only']} information only / "
+                         f"{p[f'first_closing_{other}_only']} {other} only, p = {p['first_closing_sign_test_p']:.3g} "
+                         f"| {p['information_only']} / {p[f'{other}_only']}, p = {p['sign_test_p']:.3g} |")
     return "\n".join(lines) + "\n"
 
 
