@@ -88,6 +88,17 @@ P_EDGE_STEP, P_ROT_W, P_JOINT_W, P_CFG_MARGIN, P_ROW_REACH2, P_CULL = 0, 1, 2, 3
 N_PARAMS = 6
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+_inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+
+
+@_inline
+def _object_frame(px, py, pz, a, b, i):
+    """Point (px, py, pz) in the frame of particle i (``ParticleFrames``: ``a[i, j, k] = R_k[j, i]``,
+    ``b = R_k^T t_k``)."""
+    x = px * a[0, 0, i] + py * a[0, 1, i] + pz * a[0, 2, i] - b[0, i]
+    y = px * a[1, 0, i] + py * a[1, 1, i] + pz * a[1, 2, i] - b[1, i]
+    z = px * a[2, 0, i] + py * a[2, 1, i] + pz * a[2, 2, i] - b[2, i]
+    return x, y, z
 
 
 # ----------------------------------------------------------------------------- kinematics
@@ -375,9 +386,7 @@ def cylinder_distances(pts, prad, n, a, b, radius, height, d):
         px, py, pz = pts[r, 0], pts[r, 1], pts[r, 2]
         rr = prad[r]
         for i in range(k):
-            x = px * a[0, 0, i] + py * a[0, 1, i] + pz * a[0, 2, i] - b[0, i]
-            y = px * a[1, 0, i] + py * a[1, 1, i] + pz * a[1, 2, i] - b[1, i]
-            z = px * a[2, 0, i] + py * a[2, 1, i] + pz * a[2, 2, i] - b[2, i]
+            x, y, z = _object_frame(px, py, pz, a, b, i)
             dr = math.sqrt(x * x + y * y) - radius
             dz = abs(z) - half
             inside = min(max(dr, dz), 0.0)
@@ -408,9 +417,7 @@ def sphere_distances(pts, prad, n, a, b, radius, d):
     for r in range(n):
         px, py, pz = pts[r, 0], pts[r, 1], pts[r, 2]
         for i in range(k):
-            x = px * a[0, 0, i] + py * a[0, 1, i] + pz * a[0, 2, i] - b[0, i]
-            y = px * a[1, 0, i] + py * a[1, 1, i] + pz * a[1, 2, i] - b[1, i]
-            z = px * a[2, 0, i] + py * a[2, 1, i] + pz * a[2, 2, i] - b[2, i]
+            x, y, z = _object_frame(px, py, pz, a, b, i)
             d[r, i] = math.sqrt(x * x + y * y + z * z) - radius - prad[r]
 
 
@@ -423,9 +430,7 @@ def capsule_distances(pts, prad, n, a, b, radius, height, d):
     for r in range(n):
         px, py, pz = pts[r, 0], pts[r, 1], pts[r, 2]
         for i in range(k):
-            x = px * a[0, 0, i] + py * a[0, 1, i] + pz * a[0, 2, i] - b[0, i]
-            y = px * a[1, 0, i] + py * a[1, 1, i] + pz * a[1, 2, i] - b[1, i]
-            z = px * a[2, 0, i] + py * a[2, 1, i] + pz * a[2, 2, i] - b[2, i]
+            x, y, z = _object_frame(px, py, pz, a, b, i)
             dz = max(abs(z) - half, 0.0)
             d[r, i] = math.sqrt(x * x + y * y + dz * dz) - radius - prad[r]
 
@@ -446,9 +451,7 @@ def grid_distances(pts, prad, n, a, b, cells, n0, n1, n2, lo, h, d):
     for r in range(n):
         px, py, pz = pts[r, 0], pts[r, 1], pts[r, 2]
         for i in range(k):
-            x = px * a[0, 0, i] + py * a[0, 1, i] + pz * a[0, 2, i] - b[0, i]
-            y = px * a[1, 0, i] + py * a[1, 1, i] + pz * a[1, 2, i] - b[1, i]
-            z = px * a[2, 0, i] + py * a[2, 1, i] + pz * a[2, 2, i] - b[2, i]
+            x, y, z = _object_frame(px, py, pz, a, b, i)
             u = (x - lo[0]) * inv_h
             v = (y - lo[1]) * inv_h
             w = (z - lo[2]) * inv_h

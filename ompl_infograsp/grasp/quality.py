@@ -130,6 +130,13 @@ class GraspVerdict:
     deepest_sensor: str | None
     opposition_angle: float
 
+    @classmethod
+    def of(cls, failures: list[str], touching: tuple[str, ...], lateral: tuple[str, ...], cap: tuple[str, ...],
+           max_penetration: float, deepest: str | None, angle: float) -> "GraspVerdict":
+        """The verdict of a criterion that found ``failures`` (success when there are none)."""
+        return cls(not failures, "ok" if not failures else "; ".join(failures), touching, lateral, cap,
+                   max_penetration, deepest, angle)
+
 
 def judge_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str],
                 sensor_radii: ArrayLike, true_rotation: ArrayLike, true_translation: ArrayLike,
@@ -237,16 +244,7 @@ def judge_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str],
             shown = "undefined" if math.isnan(angle) else f"{math.degrees(angle):.0f} deg"
             failures.append(f"no opposition: thumb-fingers angle {shown} < "
                             f"{math.degrees(opts.min_opposition):.0f} deg")
-    return GraspVerdict(
-        success=not failures,
-        reason="ok" if not failures else "; ".join(failures),
-        touching=touching,
-        lateral_contacts=lateral_names,
-        cap_contacts=cap_names,
-        max_penetration=max_pen,
-        deepest_sensor=deepest,
-        opposition_angle=angle,
-    )
+    return GraspVerdict.of(failures, touching, lateral_names, cap_names, max_pen, deepest, angle)
 
 
 # ------------------------------------------------------------------------------ two-jaw gripper
@@ -373,16 +371,7 @@ def judge_gripper_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str]
             if max(cones) > opts.max_cone_angle:
                 failures.append(f"not antipodal: squeeze line {math.degrees(max(cones)):.0f} deg "
                                 f"from a contact normal > {math.degrees(opts.max_cone_angle):.0f} deg")
-    return GraspVerdict(
-        success=not failures,
-        reason="ok" if not failures else "; ".join(failures),
-        touching=touching,
-        lateral_contacts=lateral_names,
-        cap_contacts=cap_names,
-        max_penetration=max_pen,
-        deepest_sensor=deepest,
-        opposition_angle=angle,
-    )
+    return GraspVerdict.of(failures, touching, lateral_names, cap_names, max_pen, deepest, angle)
 
 
 def judge_robot_grasp(robot: Any, sensor_positions: ArrayLike, true_rotation: ArrayLike,
