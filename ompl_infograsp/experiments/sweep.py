@@ -38,6 +38,7 @@ from typing import Any
 from tqdm import tqdm
 
 from .. import validate
+from ..storage.folders import atomic_file
 from ..errors import ConfigError, InfograspError
 
 __all__ = [
@@ -148,10 +149,8 @@ def _child_main(in_path: str, out_path: str) -> int:
         with open(in_path, "rb") as f:
             fn, args = pickle.load(f)
         out = _call(fn, args)
-        tmp = out_path + ".tmp"
-        with open(tmp, "wb") as f:
+        with atomic_file(out_path, "wb") as f:  # the parent sees a whole result or none
             pickle.dump(out, f)
-        os.replace(tmp, out_path)
     except KeyboardInterrupt:
         return 130
     return 0
