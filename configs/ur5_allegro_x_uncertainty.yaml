@@ -5,7 +5,7 @@ seed: 1
 robot:
   description: ur5_allegro
   # hand 25 cm behind and 12 cm above the pre-grasp, same orientation (IK continuation)
-  start: [-1.0399, -1.8071, 2.3061, -0.499, 0.9671, 3.1415]
+  start: [-1.0328, -1.7479, 2.3938, -0.7512, 0.9769, 0.0591]
 scene:
   table: {size: [1.0, 1.2, 0.05], position: [0.7, 0.0, -0.025]}
   object: {shape: cylinder, radius: 0.04, height: 0.2, position: [0.5, 0.1, 0.1], rpy: [0.0, 0.0, 0.0]}

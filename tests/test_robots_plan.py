@@ -13,13 +13,9 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-ALLEGRO_THUMB = pytest.mark.xfail(
-    strict=True, reason="the Allegro's thumb stops 23 mm short of the cylinder at the 65-degree side "
-    "grasp (3 of 4 fingertips touch, no thumb opposition); path_length's coverage is 0 on every seed")
-
 
 @pytest.mark.slow
-@pytest.mark.parametrize("robot", ["ur5_fivefinger", pytest.param("ur5_allegro", marks=ALLEGRO_THUMB), "panda"])
+@pytest.mark.parametrize("robot", ["ur5_fivefinger", "ur5_allegro", "panda"])
 def test_robot_plans(robot: str) -> None:
     import robots_plans as rp
     rows = rp.run_all((robot,), (1, 2, 3, 4))

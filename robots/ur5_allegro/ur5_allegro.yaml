@@ -5,16 +5,16 @@ hand: {urdf: 'package://example-robot-data/robots/allegro_hand_description/urdf/
 mount:
   frame: tool0
   xyz: [0.0, 0.0, 0.095]
-  rpy: [0.0, 0.0, 3.141592653589793]
+  rpy: [0.0, 0.0, 0.0]
 frames:
 - name: palm_center
   parent: palm_link
-  xyz: [0.0111, 0.0, -0.03]
-  rpy: [3.141592653589793, -1.5707963267948966, 0.0]
+  xyz: [0.0111, 0.03, -0.03]
+  rpy: [-1.570796, -1.48353, -1.570796]
 hand_open: {joint_12.0: 0.263}
 hand_closed: {joint_0.0: 0.0, joint_4.0: 0.0, joint_8.0: 0.0}
 palm_frame: palm_center
-start_arm: [-1.0779, -2.2587, 2.524, -0.2653, 1.2782, 3.1416]
+start_arm: [-1.0779, -2.2587, 2.524, -0.2653, 1.2782, 0.0]
 sensors:
 - {name: link_3.0_tip, frame: link_3.0_tip, radius: 0.012}
 - {name: link_15.0_tip, frame: link_15.0_tip, radius: 0.012}
