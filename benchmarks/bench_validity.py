@@ -1,6 +1,8 @@
 """Validity-check benchmark: microseconds per check and states/s through OMPL's checkMotion.
 
 Run: ``python benchmarks/bench_validity.py [--robot NAME] [--n 20000] [--pairs 2000] [--mesh]``.
+The checker uses its sweep-and-prune broad phase; the last checkMotion line times the same motions
+with coal on every pair (``CollisionChecker(..., broadphase=False)``), i.e. before / after.
 Prints figures; asserts nothing.
 """
 
@@ -51,7 +53,7 @@ def main() -> None:
     for q in fq:
         pin.computeCollisions(m, d, gm, gd, q, True)
     dt = time.perf_counter() - t
-    print(f"computeCollisions only:   {dt / len(fq) * 1e6:6.2f} us/check ({checker.n_pairs_arm} pairs)")
+    print(f"computeCollisions only (pairwise): {dt / len(fq) * 1e6:6.2f} us/check ({checker.n_pairs_arm} pairs)")
     fq = [robot.full_q(q) for q in qs[:5000]]
     t = time.perf_counter()
     for q in fq:
@@ -80,6 +82,15 @@ def main() -> None:
     dt = time.perf_counter() - t
     print(f"checkMotion, states allocated beforehand: {arm.validity.calls / dt:,.0f} states/s")
     fitted = arm.validity.calls / dt
+    # The same motions with coal on every pair (no broad phase): before / after in one run.
+    arm_pw = make_space_information(robot, CollisionChecker(robot, default_scene(), broadphase=False))
+    states_pw = [(arm_state(arm_pw.si, valid[i]), arm_state(arm_pw.si, valid[j])) for i, j in idx]
+    t = time.perf_counter()
+    for sa, sb in states_pw:
+        arm_pw.si.checkMotion(sa, sb)
+    dt = time.perf_counter() - t
+    print(f"checkMotion, pairwise (no broad phase), states allocated beforehand: {arm_pw.validity.calls / dt:,.0f} "
+          f"states/s; broad phase / pairwise = {fitted / (arm_pw.validity.calls / dt):.2f}x")
     if args.mesh:
         # The same motions with the URDF's collision meshes (no fitted primitives).
         mesh_robot = load_robot(args.robot, use_overlay=False)

@@ -60,6 +60,27 @@ def test_fitted_primitives_are_conservative(name: str) -> None:
     assert mesh_hits > 100  # the sample does contain collisions
 
 
+@pytest.mark.parametrize("name", ["panda", "ur5_allegro", "ur5_fivefinger"])
+def test_broadphase_answers_as_the_pairwise_check(name: str) -> None:
+    """The checker's sweep-and-prune broad phase gives the pairwise coal answer, arm-only and full,
+    on random configurations and on configurations 1 cm-ish off them (near contact boundaries)."""
+    robot = load_robot(name)
+    from ompl_infograsp.model.scene import default_scene
+    fast, slow = CollisionChecker(robot, default_scene()), CollisionChecker(robot, default_scene(), broadphase=False)
+    rng = np.random.default_rng(3)
+    lo, hi = np.clip(robot.arm_lower, -np.pi, np.pi), np.clip(robot.arm_upper, -np.pi, np.pi)
+    qs = rng.uniform(lo, hi, size=(1500, len(lo)))
+    qs = np.vstack([qs, np.clip(qs + rng.normal(0.0, 0.02, qs.shape), lo, hi)])
+    arm = [fast.is_valid_arm(q) for q in qs]
+    assert arm == [slow.is_valid_arm(q) for q in qs] and 0.1 < np.mean(arm) < 0.9
+    full = []
+    for q in qs[:1000]:
+        f = robot.full_q(q)
+        f[robot.hand_idx_q] = rng.uniform(robot.lower[robot.hand_idx_q], robot.upper[robot.hand_idx_q])
+        full.append((fast.is_valid(f), slow.is_valid(f)))
+    assert all(a == b for a, b in full) and 0 < sum(a for a, _ in full) < len(full)
+
+
 def test_fit_vertices_encloses_every_vertex() -> None:
     rng = np.random.default_rng(0)
     v = rng.normal(size=(500, 3)) * [0.1, 0.02, 0.03] + [0.3, 0.0, 0.1]

@@ -15,6 +15,10 @@ finger with the same radius (a straight finger) are merged into one capsule -- t
 the answer is identical to ``is_valid(robot.full_q(q_arm))`` (the tests check this) while the arm-
 hand and hand-obstacle pair count drops about 3x. The hand-internal pairs are constant there: they
 are checked once at construction (the open hand must be free of self-collision) and left out.
+
+Both queries run through a sweep-and-prune broad phase over those pairs (pinocchio's
+``BroadPhaseManager``): coal's narrow phase only runs for pairs whose axis-aligned bounding boxes
+overlap, which answers exactly as the pairwise loop (``broadphase=False``) in about half the time.
 """
 
 from __future__ import annotations
@@ -31,7 +35,8 @@ from .scene import Scene
 class CollisionChecker:
     """Validity of full (nq,) and arm (n_arm,) configurations: joint limits and collisions."""
 
-    def __init__(self, robot: RobotModel, scene: Scene, include_object: bool = True) -> None:
+    def __init__(self, robot: RobotModel, scene: Scene, include_object: bool = True,
+                 broadphase: bool = True) -> None:
         self.robot = robot
         self.scene = scene
         self.include_object = include_object
@@ -67,6 +72,12 @@ class CollisionChecker:
         self.geom_model_arm = self._rigid_hand_model(obstacles)
         self.geom_data_arm = pin.GeometryData(self.geom_model_arm)
         self.n_pairs_arm = len(self.geom_model_arm.collisionPairs)
+        # Broad phase (AABB sweep-and-prune) in front of the same pairs: only pairs whose AABBs
+        # overlap reach coal's narrow phase; the answer is the same (tests compare), ~2x faster.
+        # ``broadphase=False``: coal on every pair (the benchmark's comparison).
+        self.broadphase = bool(broadphase)
+        self._bp_arm = _broadphase(self.model, self.geom_model_arm, self.geom_data_arm, self.broadphase)
+        self._bp_full = _broadphase(self.model, self.geom_model, self.geom_data, self.broadphase)
 
         self._lower = robot.lower
         self._upper = robot.upper
@@ -148,7 +159,7 @@ class CollisionChecker:
         q = np.asarray(q_full, dtype=float)
         if (q < self._lower).any() or (q > self._upper).any():
             return False
-        return not pin.computeCollisions(self.model, self.data, self.geom_model, self.geom_data, q, True)
+        return not self._bp_full(q)
 
     def is_valid_arm(self, q_arm: np.ndarray) -> bool:
         """True if the arm configuration (6,) with the hand open is valid."""
@@ -157,7 +168,7 @@ class CollisionChecker:
             return False
         q = self._q
         q[self._arm_slice] = q_arm
-        return not pin.computeCollisions(self.model, self.data, self.geom_model_arm, self.geom_data_arm, q, True)
+        return not self._bp_arm(q)
 
     def colliding_pairs(self, q_full: np.ndarray, hand_only: bool = False) -> list[tuple[str, str]]:
         """Names of every colliding pair at q (all pairs; ``hand_only``: hand-internal pairs)."""
@@ -181,6 +192,27 @@ class CollisionChecker:
     def __repr__(self) -> str:
         return (f"CollisionChecker(geoms={self.geom_model.ngeoms}, pairs={self.n_pairs}, "
                 f"arm_pairs={self.n_pairs_arm}, include_object={self.include_object})")
+
+
+def _broadphase(model: pin.Model, gm: pin.GeometryModel, gd: pin.GeometryData, enabled: bool = True):
+    """``collides(q) -> bool`` over ``gm``'s collision pairs, stopping at the first collision.
+
+    ``enabled``: through a sweep-and-prune broad-phase manager (pinocchio's
+    ``computeCollisions(model, data, manager, q, stop)``, with its own data): it checks exactly the
+    pairs of ``gm`` (disabled pairs stay disabled) and runs coal's narrow phase only where the two
+    geometries' axis-aligned bounding boxes overlap, so it answers as the pairwise loop does (the
+    tests compare them) in about half the time. Otherwise coal on every pair (``gd``)."""
+    data = model.createData()
+    if not enabled:
+        return lambda q: pin.computeCollisions(model, data, gm, gd, q, True)
+    bp_data = pin.GeometryData(gm)
+    manager = pin.BroadPhaseManager_SSaPCollisionManager(model, gm, bp_data)
+
+    def collides(q: np.ndarray) -> bool:
+        return pin.computeCollisions(model, data, manager, q, True)
+
+    collides.manager, collides.geometry_data = manager, bp_data      # keep them alive
+    return collides
 
 
 def _merge_capsules(g1: "coal.Capsule", p1: pin.SE3, g2: "coal.Capsule", p2: pin.SE3,

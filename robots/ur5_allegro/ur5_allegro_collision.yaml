@@ -44,7 +44,7 @@ geometries:
 - link: palm_link
   shape: box
   size: [0.0408, 0.113, 0.095]
-  xyz: [-0.0093, -0.0, -0.0475]
+  xyz: [-0.0093, 0.0, -0.0475]
   rpy: [0.0, -0.0, 0.0]
 - link: link_0.0
   shape: box
