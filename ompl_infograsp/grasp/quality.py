@@ -306,7 +306,7 @@ def gripper_criterion(robot: Any, hand_criterion: GraspCriterion | None = None) 
             raise ConfigError("grasp.jaws", f"must be two sensor names, got {jaws!r}")
         jaws = (str(jaws[0]), str(jaws[1]))
     cone = spec.get("max_cone_angle_deg", 30.0)
-    return GripperCriterion(jaws, math.radians(_real("grasp.max_cone_angle_deg", cone, 0.0, 90.0)),
+    return GripperCriterion(jaws, math.radians(validate.number("grasp.max_cone_angle_deg", cone, lo=0.0, hi=90.0)),
                             hc.contact_tol, hc.penetration_tol)
 
 
