@@ -201,7 +201,12 @@ def _broadphase(model: pin.Model, gm: pin.GeometryModel, gd: pin.GeometryData, e
     ``computeCollisions(model, data, manager, q, stop)``, with its own data): it checks exactly the
     pairs of ``gm`` (disabled pairs stay disabled) and runs coal's narrow phase only where the two
     geometries' axis-aligned bounding boxes overlap, so it answers as the pairwise loop does (the
-    tests compare them) in about half the time. Otherwise coal on every pair (``gd``)."""
+    tests compare them) in about half the time. Otherwise coal on every pair (``gd``).
+
+    The pairwise loop on a long-lived ``gd`` depends slightly on the checks before it (coal's
+    per-pair state): in one 100k-check PRM run on the Panda, 3 answers differed from a fresh
+    pairwise check (one missed a 3 mm hand-object penetration); the broad phase gave the fresh
+    answer in all 3."""
     data = model.createData()
     if not enabled:
         return lambda q: pin.computeCollisions(model, data, gm, gd, q, True)
