@@ -1,6 +1,6 @@
 """Ctrl-C (SIGINT) and SIGTERM stop a command promptly, wherever it is.
 
-Measured (``tests/test_interrupts.py``): an exception raised in one of our Python callbacks while
+Measured (``tests/run/test_interrupts.py``): an exception raised in one of our Python callbacks while
 OMPL's C++ code runs (validity checker, ``motionCost``, the roadmap sampler, a termination
 condition) unwinds through OMPL back to the Python caller, so a signal that raises is acted on
 within one callback, i.e. within milliseconds of planning work. What made Ctrl-C look ignored is

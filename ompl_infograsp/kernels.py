@@ -16,7 +16,7 @@ separate so that each can be replaced on its own:
    for one or many edges (contiguous row segments).
 4. the weight itself is combined in Python (:meth:`InformationGainObjective.edge_terms`).
 
-The numpy implementation these replace is kept in ``tests/reference_objective.py``; the tests
+The numpy implementation these replace is kept in ``tests/helpers/reference_objective.py``; the tests
 check the costs agree to 1e-9 relative on thousands of edges (they agree to about 1e-15: only
 the order of floating-point sums differs).
 

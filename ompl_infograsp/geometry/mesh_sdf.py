@@ -28,7 +28,7 @@ every sensor sphere at every waypoint to the object at every particle pose: thou
   upper bound of the true distance by the 1-Lipschitz property; every such point is at least
   ``sdf_margin`` from the object, beyond the observation model's ``d_max``).
 
-Error (documented, tested in tests/test_mesh_sdf.py against direct ``coal.distance``): zero on
+Error (documented, tested in tests/geometry/test_mesh.py against direct ``coal.distance``): zero on
 planar faces away from edges; at most about ``h^2 / (8 rho)`` near a surface of curvature radius
 ``rho``; largest (up to about ``0.3 h``) within one cell of a convex edge or corner and on the
 interior's medial surface, where the distance field has a kink. Measured at h = 2.5 mm on the

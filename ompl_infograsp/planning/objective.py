@@ -38,7 +38,7 @@ travel, end-node terms, the sensor rows some particle can be in range of), then,
 left, the distance step (a :class:`~ompl_infograsp.geometry.distances.DistanceStep`, the object's
 representation: pluggable) and :func:`kernels.information_factors` (h, Phi, J). No arrays are
 allocated per call. The numpy implementation it replaced is kept in
-``tests/reference_objective.py``, and the costs are tested equal to it (1e-9 relative).
+``tests/helpers/reference_objective.py``, and the costs are tested equal to it (1e-9 relative).
 
 ``make_objective`` selects by name: ``information`` (Eq. 2), ``nominal`` (the paper's
 uncertainty-free c2: J = 1 and d in place of d_Q) and ``path_length`` (OMPL's stock

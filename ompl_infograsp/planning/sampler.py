@@ -25,7 +25,7 @@ the roadmap around the goal.
 
 ``goal`` is the same sampler with belief-blind offsets, ``N(0, diag(spread^2))`` [m] in world
 axes instead of the particles: an ablation whose roadmap is the same whatever the belief, so that
-any change of the path with the belief is the objective's doing (tests/test_scenarios.py).
+any change of the path with the belief is the objective's doing (tests/run/test_scenarios.py).
 
 PRM and PRM* draw their milestones from the valid state sampler, so they use it; the tree
 planners of :data:`~ompl_infograsp.planning.planner.PLANNER_TYPES` (RRT*, BIT*, ...) draw plain states
