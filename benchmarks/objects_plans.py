@@ -16,42 +16,29 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from plan_grid import OBJECTIVES, ROOT, coverage_ratio, plan, run_grid  # noqa: E402
+
 OBJECTS = ("bottle", "mug", "box", "bracket")
-OBJECTIVES = ("information", "path_length")
 
 
 def run_one(obj: str, objective: str, seed: int, out: Path) -> dict:
     """One ``plan`` in a subprocess; the summary of its result.json."""
-    cmd = [sys.executable, "-m", "ompl_infograsp", "plan", str(ROOT / "configs" / f"{obj}.yaml"),
-           "--objective", objective, "--seed", str(seed), "--out", str(out)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
-    if proc.returncode != 0:
-        return {"object": obj, "objective": objective, "seed": seed, "status": f"rc {proc.returncode}",
-                "error": proc.stderr.strip().splitlines()[-1:] if proc.stderr else []}
-    r = json.loads((out / "result.json").read_text())
+    r, row = plan(ROOT / "configs" / f"{obj}.yaml", objective, seed, out)
+    row = {"object": obj, "objective": objective, "seed": seed, **row}
+    if r is None:
+        return row
     closure = (r.get("grasp") or {}).get("closure") or {}
-    return {"object": obj, "objective": objective, "seed": seed, "status": r["status"],
-            "tip_contacts": int(sum(closure.get("contact", []))),
-            "max_penetration": closure.get("max_penetration"),
-            "coverage": r["metrics"]["particle_coverage"],
-            "planning_time": (r.get("planner") or {}).get("planning_time")}
+    row.update(tip_contacts=int(sum(closure.get("contact", []))), max_penetration=closure.get("max_penetration"),
+               coverage=r["metrics"]["particle_coverage"], planning_time=(r.get("planner") or {}).get("planning_time"))
+    return row
 
 
 def run_all(objects: tuple[str, ...] = OBJECTS, seeds: tuple[int, ...] = (1, 2, 3, 4)) -> list[dict]:
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for obj in objects:
-            for objective in OBJECTIVES:
-                for seed in seeds:
-                    rows.append(run_one(obj, objective, seed, Path(tmp) / f"{obj}_{objective}_{seed}"))
-                    print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
-    return rows
+    return run_grid(objects, seeds, run_one)
 
 
 def summary(rows: list[dict]) -> list[dict]:
@@ -64,8 +51,7 @@ def summary(rows: list[dict]) -> list[dict]:
             s[objective] = {"exact": len(ok), "runs": len(rs),
                             "min_contacts": min((r["tip_contacts"] for r in ok), default=0),
                             "coverage": sum(r["coverage"] for r in ok) / len(ok) if ok else float("nan")}
-        pl = s["path_length"]["coverage"]
-        s["ratio"] = s["information"]["coverage"] / pl if pl > 0 else float("inf")
+        s["ratio"] = coverage_ratio(s)
         out.append(s)
     return out
 

@@ -19,19 +19,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
-import tempfile
 from functools import lru_cache
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from plan_grid import OBJECTIVES, ROOT, coverage_ratio, plan, run_grid  # noqa: E402
+
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = {"ur5_fivefinger": "x_uncertainty.yaml",
            "ur5_allegro": "ur5_allegro_x_uncertainty.yaml",
            "panda": "panda_x_uncertainty.yaml"}
-OBJECTIVES = ("information", "path_length")
 
 
 @lru_cache(maxsize=None)
@@ -56,18 +55,13 @@ def judge(robot: str, q: list[float]) -> dict:
 
 def run_one(robot: str, objective: str, seed: int, out: Path) -> dict:
     """One ``plan`` in a subprocess; the summary of its result.json."""
-    cmd = [sys.executable, "-m", "ompl_infograsp", "plan", str(ROOT / "configs" / CONFIGS[robot]),
-           "--objective", objective, "--seed", str(seed), "--out", str(out)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
-    row: dict = {"robot": robot, "objective": objective, "seed": seed}
-    if proc.returncode != 0:
-        row.update(status=f"rc {proc.returncode}",
-                   error=proc.stderr.strip().splitlines()[-1:] if proc.stderr else [])
+    r, status = plan(ROOT / "configs" / CONFIGS[robot], objective, seed, out)
+    row: dict = {"robot": robot, "objective": objective, "seed": seed, **status}
+    if r is None:
         return row
-    r = json.loads((out / "result.json").read_text())
     closure = (r.get("grasp") or {}).get("closure") or {}
     contact = closure.get("contact", [])
-    row.update(status=r["status"], contacts=int(sum(contact)), fingers=len(contact),
+    row.update(contacts=int(sum(contact)), fingers=len(contact),
                closed=bool(contact) and all(contact),
                max_penetration=closure.get("max_penetration"),
                coverage=r["metrics"]["particle_coverage"],
@@ -79,14 +73,7 @@ def run_one(robot: str, objective: str, seed: int, out: Path) -> dict:
 
 
 def run_all(robots: tuple[str, ...] = tuple(CONFIGS), seeds: tuple[int, ...] = (1, 2, 3, 4)) -> list[dict]:
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for robot in robots:
-            for objective in OBJECTIVES:
-                for seed in seeds:
-                    rows.append(run_one(robot, objective, seed, Path(tmp) / f"{robot}_{objective}_{seed}"))
-                    print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
-    return rows
+    return run_grid(robots, seeds, run_one)
 
 
 def summary(rows: list[dict]) -> list[dict]:
@@ -102,8 +89,7 @@ def summary(rows: list[dict]) -> list[dict]:
                             "max_penetration": max((r["max_penetration"] or 0.0 for r in ok), default=0.0),
                             "coverage": sum(r["coverage"] for r in ok) / len(ok) if ok else float("nan"),
                             "coverage_per_seed": [round(r["coverage"], 3) for r in ok]}
-        pl = s["path_length"]["coverage"]
-        s["ratio"] = s["information"]["coverage"] / pl if pl > 0 else float("inf")
+        s["ratio"] = coverage_ratio(s)
         out.append(s)
     return out
 
