@@ -138,6 +138,26 @@ class GraspVerdict:
                    max_penetration, deepest, angle)
 
 
+def _sensor_inputs(sensor_positions: ArrayLike, sensor_names: Sequence[str], sensor_radii: ArrayLike,
+                   true_rotation: ArrayLike, true_translation: ArrayLike
+                   ) -> tuple[np.ndarray, tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
+    """A criterion's inputs as arrays, checked: positions (S, 3), S names and radii, the true pose."""
+    pos = np.asarray(sensor_positions, dtype=float)
+    names = tuple(str(n) for n in sensor_names)
+    radii = np.asarray(sensor_radii, dtype=float)
+    rot = np.asarray(true_rotation, dtype=float)
+    tr = np.asarray(true_translation, dtype=float).reshape(-1)
+    if pos.ndim != 2 or pos.shape[1] != 3:
+        raise ValueError(f"sensor_positions must have shape (S, 3), got {pos.shape}")
+    s = pos.shape[0]
+    if len(names) != s or radii.shape != (s,):
+        raise ValueError(f"sensor_names and sensor_radii must have {s} entries, got "
+                         f"{len(names)} and {radii.shape}")
+    if rot.shape != (3, 3) or tr.shape != (3,):
+        raise ValueError("true_rotation must be (3, 3) and true_translation (3,)")
+    return pos, names, radii, rot, tr
+
+
 def judge_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str],
                 sensor_radii: ArrayLike, true_rotation: ArrayLike, true_translation: ArrayLike,
                 cylinder: Any, options: GraspCriterion | None = None) -> GraspVerdict:
@@ -157,19 +177,8 @@ def judge_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str],
         ConfigError: if the thumb or a configured finger sensor is not among ``sensor_names``.
     """
     opts = GraspCriterion() if options is None else options
-    pos = np.asarray(sensor_positions, dtype=float)
-    names = tuple(str(n) for n in sensor_names)
-    radii = np.asarray(sensor_radii, dtype=float)
-    rot = np.asarray(true_rotation, dtype=float)
-    tr = np.asarray(true_translation, dtype=float).reshape(-1)
-    if pos.ndim != 2 or pos.shape[1] != 3:
-        raise ValueError(f"sensor_positions must have shape (S, 3), got {pos.shape}")
-    s = pos.shape[0]
-    if len(names) != s or radii.shape != (s,):
-        raise ValueError(f"sensor_names and sensor_radii must have {s} entries, got "
-                         f"{len(names)} and {radii.shape}")
-    if rot.shape != (3, 3) or tr.shape != (3,):
-        raise ValueError("true_rotation must be (3, 3) and true_translation (3,)")
+    pos, names, radii, rot, tr = _sensor_inputs(sensor_positions, sensor_names, sensor_radii,
+                                                true_rotation, true_translation)
     is_cylinder = getattr(cylinder, "kind", None) == "cylinder"
     if not is_cylinder and not hasattr(cylinder, "to_coal"):
         raise ValueError(f"judge_grasp needs an object shape (Cylinder, Box, Mesh, ...), got {cylinder!r}")
@@ -318,16 +327,8 @@ def judge_gripper_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str]
     from ..model.shapes import nearest_surface
 
     opts = GripperCriterion() if options is None else options
-    pos = np.asarray(sensor_positions, dtype=float)
-    names = tuple(str(n) for n in sensor_names)
-    radii = np.asarray(sensor_radii, dtype=float)
-    rot = np.asarray(true_rotation, dtype=float)
-    tr = np.asarray(true_translation, dtype=float).reshape(-1)
-    if pos.ndim != 2 or pos.shape[1] != 3 or len(names) != pos.shape[0] or radii.shape != (pos.shape[0],):
-        raise ValueError(f"sensor_positions (S, 3), sensor_names (S,) and sensor_radii (S,) "
-                         f"disagree: {pos.shape}, {len(names)}, {radii.shape}")
-    if rot.shape != (3, 3) or tr.shape != (3,):
-        raise ValueError("true_rotation must be (3, 3) and true_translation (3,)")
+    pos, names, radii, rot, tr = _sensor_inputs(sensor_positions, sensor_names, sensor_radii,
+                                                true_rotation, true_translation)
     jaws = opts.jaw_sensors or tuple(n for n in names if n.endswith("_pad"))
     if len(jaws) != 2 or any(j not in names for j in jaws):
         raise ConfigError("grasp.jaws", f"need exactly two jaw-pad sensors, got {list(jaws)}; "
