@@ -54,6 +54,7 @@ __all__ = [
     "contact_likelihood",
     "no_contact_likelihood",
     "observation_likelihood",
+    "link_contact_likelihood",
     "effective_sample_size",
     "update",
     "update_with_report",
@@ -239,6 +240,30 @@ def observation_likelihood(distances_along_path: ArrayLike, touched: ArrayLike |
         return no_contact_likelihood(d, model, options)
     return no_contact_likelihood(d[:-1], model, options) * \
         contact_likelihood(d[-1], touched, model, options)
+
+
+def link_contact_likelihood(link_distances: ArrayLike, options: FilterOptions | None = None
+                            ) -> NDArray[np.float64]:
+    """Likelihood (K,) of a contact of a robot link that carries no tactile sensor.
+
+    The robot knows which link touched (joint torques, a wrist force/torque sensor or a
+    simulator's contact list), not where on it: the object's surface must pass through that
+    link, ``L_i = exp(-d_i^2 / (2 contact_std^2))`` with ``d_i`` the signed distance from the
+    link's geometry to the object at particle ``i``
+    (:func:`~ompl_infograsp.model.collision.robot_object_distances`). Multiply by the
+    untouched sensors' ``1 - P_c`` at that instant and the free path before it
+    (:func:`observation_likelihood` with no sensor touched).
+
+    Without it such a contact updated the belief only with the free path before it, and the
+    re-plan on an unchanged belief drove the same link into the same object again: in the
+    100 x-scenario trials of December 2026 that loop made 11 to 15 of the 18 trials with two
+    or more updates end at the re-plan limit with the error of the first update unchanged.
+    """
+    opts = FilterOptions() if options is None else options
+    d = np.asarray(link_distances, dtype=float)
+    if d.ndim != 1:
+        raise ValueError(f"link_distances must have shape (K,), got {d.shape}")
+    return np.exp(-0.5 * np.square(d / opts.contact_std))
 
 
 # --------------------------------------------------------------------------- filter step

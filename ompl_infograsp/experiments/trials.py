@@ -21,7 +21,9 @@ One **trial** (:func:`run_trial`):
 4. At a contact: the sensors at distance <= 0 are the ones that touched; the belief is updated
    with :func:`~ompl_infograsp.belief.filter.observation_likelihood` (the contact and the absence of
    contact along the segment executed so far) and :func:`~ompl_infograsp.belief.filter.update`. A
-   contact of a non-sensor link (no tactile reading) uses only the free path before it. The hand
+   contact of a link without a sensor is known by its link, not its point: the object's surface
+   must pass through that link's geometry
+   (:func:`~ompl_infograsp.belief.filter.link_contact_likelihood`), and no sensor touched. The hand
    retreats ``retreat`` [rad of joint travel] back along the executed path (further if that
    configuration is in collision with the new ``p^1``), and re-plans on the cached roadmap to
    the pre-grasp of the new ``p^1``.
@@ -55,11 +57,12 @@ from ..storage import jsonlog
 from ..run import pipeline
 from .. import validate
 from ..belief.particles import PoseBelief, rot_z
-from ..model.collision import CollisionChecker
+from ..model.collision import CollisionChecker, robot_object_distances
 from ..run.config import RunConfig, load_config
 from ..geometry.distances import sensor_object_distances
 from ..errors import ConfigError
-from ..belief.filter import contact_likelihood, no_contact_likelihood, observation_likelihood, pose_error, update, yaw_of
+from ..belief.filter import (contact_likelihood, link_contact_likelihood, no_contact_likelihood,
+                             observation_likelihood, pose_error, update, yaw_of)
 from ..grasp.closing import close_fingers
 from ..grasp.pregrasp import find_pregrasp, reach_in
 from ..grasp.quality import GraspVerdict, judge_robot_grasp
@@ -120,6 +123,7 @@ class ObjectiveTrial:
         self.n_back = max(0, int(round(self.options.retreat / self.options.exec_step)))
         self.replans = self.contacts = self.lazy = 0
         self.closings: list[bool] = []
+        self.observations: list[str] = []   # per update: "sensor", "link", "free_path", "closing"
         self.reasons: list[str] = []
         self.errors: list[float] = []
         self.plan_times: list[float] = []
@@ -167,10 +171,22 @@ class ObjectiveTrial:
         touched = ex.d_true[c] <= 0.0
         d_part = self._particle_distances(ex.centres[: c + 1], self.setup.hand.sensor_radii)
         obs, filt = self.cfg.observation, self.cfg.filter
+        lik = observation_likelihood(d_part, touched, obs, filt)
         if touched.any():
-            lik = observation_likelihood(d_part, touched, obs, filt)
-        else:  # a link without a sensor touched: only the free path before it is known
-            lik = no_contact_likelihood(d_part[:-1], obs, filt)
+            self.observations.append("sensor")
+        else:  # a link without a sensor touched: the object's surface is at that link
+            robot = self.setup.robot
+            q_full = robot.full_q(ex.dense[c])
+            links = self.true_checker.object_contact_geometries(q_full)
+            if links:
+                b = self.belief
+                lik = lik * link_contact_likelihood(
+                    robot_object_distances(robot, q_full, links, b.rotations, b.translations,
+                                           self.setup.scene.object_shape), filt)
+                self.observations.append("link")
+            else:   # touching within the checker's tolerance only: the free path is what is known
+                lik = no_contact_likelihood(d_part[:-1], obs, filt)
+                self.observations.append("free_path")
         self._update(lik)
 
     def close_and_judge(self, ex: Execution) -> tuple[GraspVerdict, np.ndarray]:
@@ -198,6 +214,7 @@ class ObjectiveTrial:
             lik = observation_likelihood(d_path, ex.goal_touch, obs, filt)
         else:
             lik = no_contact_likelihood(d_path[:-1], obs, filt)
+        self.observations.append("closing")
         if touched.any():
             lik = lik * contact_likelihood(d_close[0], touched, obs, filt)
         else:
@@ -259,6 +276,7 @@ class ObjectiveTrial:
             "contacts": self.contacts,
             "pose_error_initial": float(self.error0),
             "pose_errors": [float(e) for e in self.errors],
+            "observations": list(self.observations),
             "plan_time_first": float(self.plan_times[0]),
             "plan_time_total": float(sum(self.plan_times)),
             "lazy_rejected_edges": int(self.lazy),

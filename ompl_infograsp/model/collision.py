@@ -189,6 +189,23 @@ class CollisionChecker:
         pin.computeDistances(self.model, self.data, self.geom_model, gd, np.asarray(q_full, float))
         return float(min(r.min_distance for r in gd.distanceResults))
 
+    def object_contact_geometries(self, q_full: np.ndarray) -> list[int]:
+        """Robot geometries (indices into ``robot.collision_model``) in collision with the object.
+
+        The contact of a link without a tactile sensor: which link touched is known (a real robot
+        tells it from its joint torques or a force/torque sensor, a simulator from its contact
+        list), where on the link is not. Empty without an object or without a collision."""
+        if self.object_id is None:
+            return []
+        gd = pin.GeometryData(self.geom_model)
+        pin.computeCollisions(self.model, self.data, self.geom_model, gd, np.asarray(q_full, float), False)
+        out = []
+        for k, cr in enumerate(gd.collisionResults):
+            cp = self.geom_model.collisionPairs[k]
+            if cr.isCollision() and self.object_id in (cp.first, cp.second):
+                out.append(int(cp.second if cp.first == self.object_id else cp.first))
+        return sorted(set(out))
+
     def __repr__(self) -> str:
         return (f"CollisionChecker(geoms={self.geom_model.ngeoms}, pairs={self.n_pairs}, "
                 f"arm_pairs={self.n_pairs_arm}, include_object={self.include_object})")
@@ -240,3 +257,40 @@ def _merge_capsules(g1: "coal.Capsule", p1: pin.SE3, g2: "coal.Capsule", p2: pin
     lo, hi = min(-h1, t2 - h2), max(h1, t2 + h2)
     centre = c1 + z1 * (lo + hi) / 2.0
     return coal.Capsule(g1.radius, hi - lo), pin.SE3(p1.rotation.copy(), centre)
+
+
+def robot_object_distances(robot: RobotModel, q_full: np.ndarray, geometry_ids: list[int] | tuple[int, ...],
+                           rotations: np.ndarray, translations: np.ndarray, shape) -> np.ndarray:
+    """(K,) signed distance [m] from the union of robot geometries ``geometry_ids`` (indices into
+    ``robot.collision_model``) at ``q_full`` to the object ``shape`` at each pose (``rotations``
+    (K, 3, 3), ``translations`` (K, 3)); negative: penetration (coal's depth for primitives; a
+    mesh object's BVH gives 0 when overlapping).
+
+    The link-contact observation of :func:`~ompl_infograsp.belief.filter.link_contact_likelihood`
+    compares these with 0: the object at particle ``i`` explains a contact of those links when
+    its surface is there."""
+    ids = [int(g) for g in geometry_ids]
+    rot = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+    tr = np.asarray(translations, dtype=float).reshape(-1, 3)
+    if not ids:
+        raise ValueError("geometry_ids must name at least one robot geometry")
+    gm = robot.collision_model
+    if min(ids) < 0 or max(ids) >= gm.ngeoms:
+        raise ValueError(f"geometry_ids must be in [0, {gm.ngeoms}), got {ids}")
+    data = robot.model.createData()
+    gd = pin.GeometryData(gm)
+    pin.updateGeometryPlacements(robot.model, data, gm, gd, np.asarray(q_full, float))
+    obj = shape.to_coal()
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+    req.enable_signed_distance = True
+    tfs = [coal.Transform3s(gd.oMg[g].rotation, gd.oMg[g].translation) for g in ids]
+    geoms = [gm.geometryObjects[g].geometry for g in ids]
+    out = np.empty(len(tr))
+    for k in range(len(tr)):
+        obj_tf = coal.Transform3s(rot[k], tr[k])
+        best = np.inf
+        for geom, tf in zip(geoms, tfs):
+            res.clear()
+            best = min(best, float(coal.distance(geom, tf, obj, obj_tf, req, res)))
+        out[k] = best
+    return out

@@ -155,8 +155,10 @@ def test_replan_path_valid_and_cost_matches_objective():
     scene = setup.scene.with_object_pose(moved)
     checker = CollisionChecker(robot, scene)
     dense = dense_path(first.path, 0.01)
-    root = dense[len(dense) // 2]
-    assert checker.is_valid_arm(root)
+    # the roadmap depends on what drew from OMPL's process-wide RNG before this test: take the
+    # valid waypoint nearest the middle of the first path as the new root
+    order = sorted(range(len(dense)), key=lambda i: abs(i - len(dense) // 2))
+    root = dense[next(i for i in order if checker.is_valid_arm(dense[i]))]
     goal = np.asarray(find_pregrasp(robot, scene, checker, cfg.grasp, generator(1, 3), root)[0].q_arm)
     prob2 = pipeline.make_problem(cfg, setup, new_belief, root, goal)
     for name in OBJECTIVES:
