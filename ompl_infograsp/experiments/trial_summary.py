@@ -50,6 +50,20 @@ def _mean(values: list[float]) -> float:
     return float(np.mean(values)) if values else float("nan")
 
 
+def _agreement(checks: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """2x2 counts of the kinematic grasp criterion against the physics lift test on the same
+    closings (``closing_checks`` of a physics trial: ``{"kinematic": bool, "physics": bool}``);
+    None for kinematic trials."""
+    if not checks:
+        return None
+    both = sum(c["kinematic"] and c["physics"] for c in checks)
+    kin = sum(c["kinematic"] and not c["physics"] for c in checks)
+    phys = sum(c["physics"] and not c["kinematic"] for c in checks)
+    none = len(checks) - both - kin - phys
+    return {"n": len(checks), "both": both, "kinematic_only": kin, "physics_only": phys, "neither": none,
+            "agreement": (both + none) / len(checks)}
+
+
 def summarise(trials: list[dict[str, Any]], objectives: tuple[str, ...], max_replans: int,
               requested: int | None = None, failed: int = 0) -> dict[str, Any]:
     """Per-objective statistics of paired trials; ``requested`` trials were asked for, ``failed``
@@ -67,6 +81,18 @@ def summarise(trials: list[dict[str, Any]], objectives: tuple[str, ...], max_rep
         for j in range(depth):
             vals = [r["pose_errors"][j] for r in rs if len(r["pose_errors"]) > j]
             err_after.append({"n": len(vals), "mean": float(np.mean(vals)), "median": float(np.median(vals))})
+        ratio_after = []   # each trial's own error after update j / its prior error
+        for j in range(depth):
+            vals = [r["pose_errors"][j] / r["pose_error_initial"] for r in rs
+                    if len(r["pose_errors"]) > j and r["pose_error_initial"] > 0.0]
+            ratio_after.append({"n": len(vals), "median": float(np.median(vals)) if vals else float("nan"),
+                                "mean": _mean(vals)})
+        won = [r for r in rs if r["success"]]
+        kinds: dict[str, int] = {}
+        for r in rs:
+            for o in r.get("observations", []):
+                kinds[o] = kinds.get(o, 0) + 1
+        checks = [c for r in rs for c in r.get("closing_checks", [])]
         out["objectives"][name] = {
             "n": n,
             "success_first_closing": _rate(k1, n),
@@ -78,6 +104,11 @@ def summarise(trials: list[dict[str, Any]], objectives: tuple[str, ...], max_rep
             "first_plan_contact_rate": _mean([r["contacts"] > 0 for r in rs]),
             "pose_error_initial_mean": _mean([r["pose_error_initial"] for r in rs]),
             "pose_error_after_update": err_after,
+            "pose_error_ratio_after_update": ratio_after,
+            "mean_replans_until_success": _mean([r["replans"] for r in won]),
+            "mean_contacts_until_success": _mean([r["contacts"] for r in won]),
+            "observations": kinds,
+            "closing_agreement": _agreement(checks),
             "plan_time_first_mean": _mean([r["plan_time_first"] for r in rs]),
             "plan_time_total_mean": _mean([r["plan_time_total"] for r in rs]),
             "outcomes": {o: sum(r["outcome"] == o for r in rs) for o in sorted({r["outcome"] for r in rs})},
@@ -124,6 +155,26 @@ def markdown(summary: dict[str, Any], objectives: tuple[str, ...]) -> str:
             f"| {s['mean_contacts']:.2f} | {' / '.join(errs)} "
             f"| {s['plan_time_first_mean']:.3f} / {s['plan_time_total_mean']:.3f} |"
         )
+    lines += ["", "Belief error per update, each trial's own error over its prior error (median, n trials), "
+              "and the trials that succeeded:", "",
+              "| objective | after 1st | after 2nd | after 3rd | re-plans / contacts until success | observations |",
+              "|---|---|---|---|---|---|"]
+    for name in objectives:
+        s = summary["objectives"][name]
+        ratios = [f"{e['median']:.2f} (n={e['n']})" for e in s["pose_error_ratio_after_update"][:3]]
+        ratios += ["-"] * (3 - len(ratios))
+        kinds = ", ".join(f"{k} {v}" for k, v in sorted(s["observations"].items())) or "-"
+        lines.append(f"| {name} | {' | '.join(ratios)} | {s['mean_replans_until_success']:.2f} / "
+                     f"{s['mean_contacts_until_success']:.2f} | {kinds} |")
+    agreements = {n: summary["objectives"][n]["closing_agreement"] for n in objectives}
+    if any(a is not None for a in agreements.values()):
+        lines += ["", "Kinematic grasp criterion vs the physics lift test on the same closings:", "",
+                  "| objective | closings | both succeed | kinematic only | physics only | neither | agreement |",
+                  "|---|---|---|---|---|---|---|"]
+        for name, a in agreements.items():
+            if a is not None:
+                lines.append(f"| {name} | {a['n']} | {a['both']} | {a['kinematic_only']} | {a['physics_only']} "
+                             f"| {a['neither']} | {a['agreement']:.2f} |")
     if "paired_discordant" in summary:
         lines += ["", "Paired comparisons, information vs each other objective (discordant pairs, exact two-sided sign test):",
                   "", "| vs | success at 1st closing | success within R |", "|---|---|---|"]
