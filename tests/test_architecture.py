@@ -18,6 +18,7 @@ LAYERS = [
     {"planning"},
     {"grasp"},
     {"viz"},
+    {"sim"},
     {"run"},
     {"experiments"},
     {"cli", "__main__", "__init__"},

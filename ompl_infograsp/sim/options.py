@@ -1,0 +1,77 @@
+"""Options of the MuJoCo physics checks (config section ``simulation``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .. import validate
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """Config section ``simulation``: the MuJoCo model generated from the robot and the scene
+    (:mod:`ompl_infograsp.sim.mjcf`) and how :class:`~ompl_infograsp.sim.execute.MujocoExecutor`
+    runs guarded reaches and grasps.
+
+    timestep: [s] > 0, the physics step (implicitfast integrator).
+    object_mass: [kg] > 0, the free object's mass (its inertia follows from its shape).
+    friction: >= 0, sliding friction of the object and the robot (MuJoCo takes the larger of a
+        contact's two geoms); the table uses it too.
+    torsional_friction: [m] >= 0, torsional friction of the object's contacts (condim 4).
+    touch_threshold: [N] > 0, a tactile reading above it stops a guarded motion.
+    contact_threshold: [N] > 0, a robot-object contact force on a geometry without a sensor above
+        it stops a guarded motion.
+    kp_arm / kv_arm: [N m/rad] / [N m s/rad] > 0, position-actuator stiffness and damping of the
+        arm joints (N/m and N s/m for a prismatic joint).
+    kp_hand / kv_hand: the same for the hand joints.
+    hand_torque_limit: [N m] > 0, actuator torque limit of a revolute hand joint (closing is
+        force-limited: the squeeze is set by this limit).
+    hand_slide_force_limit: [N] > 0, the same for a prismatic (gripper) joint.
+    gravity_compensation: gravity compensation of the robot's bodies (``gravcomp``): the PD
+        servos then only track, they do not hold the links up.
+    settle_time: [s] >= 0, time the scene settles after a reset and after a guarded stop.
+    close_time: [s] > 0, time over which the hand's targets ramp to their closing targets.
+    close_overshoot: [rad or m] >= 0, how far beyond the kinematic closing configuration the
+        hand joints are driven (towards the closed posture), so the force limits set the squeeze.
+    lift_height: [m] > 0, how far the palm is lifted straight up after closing.
+    lift_time: [s] > 0, duration of the lift.
+    hold_time: [s] >= 0, how long the lifted object is held before the grasp is judged.
+    min_lift: [m] > 0, the object's centre must rise at least this much for a success.
+    """
+
+    timestep: float = 0.002
+    object_mass: float = 0.3
+    friction: float = 1.0
+    torsional_friction: float = 0.005
+    touch_threshold: float = 0.5
+    contact_threshold: float = 0.5
+    kp_arm: float = 3000.0
+    kv_arm: float = 100.0
+    kp_hand: float = 3.0
+    kv_hand: float = 0.05
+    hand_torque_limit: float = 0.4
+    hand_slide_force_limit: float = 30.0
+    gravity_compensation: bool = True
+    settle_time: float = 0.3
+    close_time: float = 0.6
+    close_overshoot: float = 0.3
+    lift_height: float = 0.07
+    lift_time: float = 1.0
+    hold_time: float = 2.0
+    min_lift: float = 0.05
+
+    def __post_init__(self) -> None:
+        def num(name: str, lo_open: bool) -> None:
+            object.__setattr__(self, name, validate.number(f"simulation.{name}", getattr(self, name),
+                                                           lo=0.0, lo_open=lo_open))
+
+        for name in ("timestep", "object_mass", "touch_threshold", "contact_threshold", "kp_arm", "kv_arm",
+                     "kp_hand", "kv_hand", "hand_torque_limit", "hand_slide_force_limit", "close_time",
+                     "lift_height", "lift_time", "min_lift"):
+            num(name, True)
+        for name in ("friction", "torsional_friction", "settle_time", "close_overshoot", "hold_time"):
+            num(name, False)
+        object.__setattr__(self, "gravity_compensation",
+                           validate.boolean("simulation.gravity_compensation", self.gravity_compensation))
+        object.__setattr__(self, "timestep", validate.number("simulation.timestep", self.timestep, lo=0.0,
+                                                             lo_open=True, hi=0.05))
