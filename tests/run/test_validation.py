@@ -32,6 +32,7 @@ from ompl_infograsp.planning.roadmap import ReplanOptions
 from ompl_infograsp.planning.sampler import SamplerOptions
 from ompl_infograsp.run.config import SECTIONS, RunConfig, parse_config
 from ompl_infograsp.run.trial_options import TrialOptions
+from ompl_infograsp.sim.options import SimOptions
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 
@@ -71,6 +72,7 @@ SPECS = [
     Spec(FilterOptions, "filter"),
     Spec(GraspCriterion, "grasp_quality"),
     Spec(SweepOptions, "sweep"),
+    Spec(SimOptions, "simulation"),
     Spec(Cylinder, None, required=dict(radius=0.04, height=0.2)),
     Spec(Box, None, required=dict(size=(0.1, 0.1, 0.1))),
     Spec(Sphere, None, required=dict(radius=0.04)),
@@ -201,8 +203,11 @@ def test_booleans_are_only_true_or_false(spec, name, value):
     (SPECS[9], dict(thumb_sensor=""), "grasp_quality.thumb_sensor"),
     (SPECS[10], dict(workers=0), "sweep.workers"),
     (SPECS[10], dict(backend="threads"), "sweep.backend"),
-    (SPECS[11], dict(radius=0.0), "radius"),
-    (SPECS[14], dict(radius=0.0), "radius"),
+    (SPECS[11], dict(timestep=0.0), "simulation.timestep"),
+    (SPECS[11], dict(timestep=0.1), "simulation.timestep"),
+    (SPECS[11], dict(hand_torque_limit=0.0), "simulation.hand_torque_limit"),
+    (SPECS[12], dict(radius=0.0), "radius"),
+    (SPECS[15], dict(radius=0.0), "radius"),
 ], ids=lambda v: v if isinstance(v, str) else "")
 def test_out_of_range_values_name_the_key(spec, kwargs, key):
     with pytest.raises(ConfigError) as err:
@@ -318,6 +323,7 @@ NON_DEFAULT: dict[str, Any] = {
     "replan": {"connect_k": 5, "check_step": 0.02},
     "filter": {"p1": "best", "miss_scale": 0.5, "roughening_std": [0.001, 0.001, 0.0]},
     "grasp_quality": {"min_fingers": 3, "finger_sensors": ["index_tip", "middle_tip", "ring_tip"]},
+    "simulation": {"object_mass": 0.5, "touch_threshold": 0.2, "gravity_compensation": False},
     "output": {"dir": "out/elsewhere", "figure": False},
 }
 
