@@ -262,7 +262,9 @@ class MujocoExecutor:
         return _se3(self.data.qpos[a:a + 3], self.data.qpos[a + 3:a + 7])
 
     def sensor_positions(self) -> np.ndarray:
-        """(S, 3) world centres of the sensor sites (after the last step / forward)."""
+        """(S, 3) world centres of the sensor sites at the current q (``mj_step`` leaves
+        ``site_xpos`` at the step's start: the kinematics are recomputed, the state untouched)."""
+        self.mujoco.mj_kinematics(self.model, self.data)
         return self.data.site_xpos[self.site_ids].copy()
 
     def touch_readings(self) -> np.ndarray:

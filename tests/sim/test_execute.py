@@ -1,0 +1,161 @@
+"""Guarded reaches and grasp-and-lift in MuJoCo (ompl_infograsp/sim/execute.py) on the default
+scenario: the hand goes to the project's own pre-grasp (run/pipeline), reaches in and closes
+(grasp/closing's kinematic closing as the target), lifts 7 cm and holds 2 s; a displaced object
+is touched by a fingertip and barely pushed; a reach with nothing in the way touches nothing."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+from ompl_infograsp.grasp.closing import close_fingers  # noqa: E402
+from ompl_infograsp.grasp.pregrasp import reach_in  # noqa: E402
+from ompl_infograsp.planning.space import dense_path  # noqa: E402
+from ompl_infograsp.run import pipeline  # noqa: E402
+from ompl_infograsp.run.config import load_config  # noqa: E402
+from ompl_infograsp.sim.execute import MujocoExecutor, linear_timing  # noqa: E402
+
+TRANSIT_SPEED = 0.5   # [rad/s] the largest joint's speed on the way to the pre-grasp
+APPROACH_SPEED = 0.1  # [rad/s] the guarded reach-in
+DT = 0.01
+
+
+class Scenario:
+    """The default config's start, its pre-grasp (run/pipeline.pregrasp_goal), a straight joint
+    path to it (collision-free: checked) and the reach-in (grasp/pregrasp.reach_in)."""
+
+    def __init__(self) -> None:
+        self.cfg = load_config("configs/default.yaml")
+        self.setup = pipeline.build_setup(self.cfg)
+        self.robot = self.setup.robot
+        self.q_root = pipeline.start_configuration(self.cfg, self.setup)
+        self.q_goal = pipeline.pregrasp_goal(self.cfg, self.setup, self.q_root).q
+        self.transit = dense_path(np.array([self.q_root, self.q_goal]), 0.02)
+        assert all(self.setup.checker.is_valid_arm(q) for q in self.transit)
+        self.approach = np.vstack([self.q_goal[None], reach_in(self.robot, self.q_goal, self.cfg.grasp.reach_in_distance,
+                                                               self.cfg.grasp)])
+
+    def reach(self, ex: MujocoExecutor):
+        """Transit then guarded reach-in; returns (transit result, approach result or None)."""
+        ex.reset(self.robot.full_q(self.q_root))
+        first = ex.follow(*linear_timing(self.transit, TRANSIT_SPEED, DT))
+        if first.stopped:
+            return first, None
+        return first, ex.follow(*linear_timing(self.approach, APPROACH_SPEED, DT))
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return Scenario()
+
+
+def test_linear_timing():
+    path = np.array([[0.0, 0.0], [0.5, 0.1], [0.5, -0.3]])
+    t, p = linear_timing(path, 1.0, 0.1)
+    assert t[0] == 0.0 and t[-1] == pytest.approx(0.9) and np.all(np.diff(t) > 0)
+    np.testing.assert_allclose(p[0], path[0])
+    np.testing.assert_allclose(p[-1], path[-1])
+    assert np.abs(np.diff(p, axis=0)).max() <= 0.1 + 1e-9           # joint speed <= 1 rad/s
+    t1, p1 = linear_timing(path[:1], 1.0, 0.1)
+    assert t1.tolist() == [0.0] and p1.shape == (1, 2)
+
+
+def test_grasp_and_lift_the_cylinder_at_its_true_pose(scenario):
+    s, robot = scenario, scenario.robot
+    t0 = time.perf_counter()
+    ex = MujocoExecutor(robot, s.setup.scene)
+    t_build = time.perf_counter() - t0
+    transit, approach = s.reach(ex)
+    t_reach = time.perf_counter() - t0 - t_build
+    assert not transit.stopped, (transit.touch_forces, transit.link_contact)
+    assert approach is not None
+    # the guarded reach-in may stop when the palm pad meets the object at the very end: that is
+    # the pre-grasp reached (the kinematic trials' guarded approach), the fingers close there
+    if approach.stopped:
+        assert approach.push < 0.005
+    q_arm = approach.q[robot.arm_idx_q]
+    closure = close_fingers(robot, ex.object_pose(), s.setup.scene.object_shape, q_arm, s.cfg.grasp)
+    t1 = time.perf_counter()
+    grasp = ex.close_and_lift(closure.q[robot.hand_idx_q], s.cfg.grasp)
+    t_grasp = time.perf_counter() - t1
+    print(f"\nMuJoCo wall time: build {t_build:.2f} s, reach (transit {transit.time:.1f} s + approach "
+          f"{approach.time:.1f} s simulated) {t_reach:.2f} s, close+lift+hold {t_grasp:.2f} s "
+          f"({grasp.seconds}); object rise {grasp.object_rise * 100:.1f} cm, slip {grasp.slip * 100:.1f} cm, "
+          f"contacts {grasp.contacts_end}, tip forces {np.round(grasp.touch_forces_end, 2)}")
+    assert grasp.success, grasp.reason
+    assert grasp.object_rise == pytest.approx(0.07, abs=0.02)
+    assert grasp.palm_rise == pytest.approx(0.07, abs=0.005)
+    assert grasp.contacts_end >= 3
+    assert grasp.object_touch_end.sum() >= 2           # at least thumb + one finger pad on it
+
+
+def _in_front_of_middle_tip(s: Scenario) -> pin.SE3:
+    """The true object where the middle fingertip's reach-in ends 1 cm inside it: 1 cm farther
+    along the palm normal than the tip, at the nominal height (about 8 cm along x and -13 cm
+    along y from p^1: the open fingers point 15 cm beyond the palm)."""
+    robot = s.robot
+    q_end = robot.full_q(s.approach[-1])
+    n = robot.frame_placement(q_end, robot.palm_frame).rotation[:, 2]
+    k = robot.sensor_names.index("middle_tip")
+    tip = robot.sensor_positions(q_end)[k]
+    p0 = s.setup.scene.object_pose
+    c = tip + n * (s.setup.scene.object_shape.radius + robot.sensor_radii[k] - 0.01)
+    c[2] = p0.translation[2]
+    return pin.SE3(p0.rotation, c)
+
+
+def test_a_fingertip_touches_a_displaced_object_and_the_motion_stops(scenario):
+    s, robot = scenario, scenario.robot
+    true_pose = _in_front_of_middle_tip(s)
+    path = np.vstack([s.transit, s.approach[1:]])
+    ex = MujocoExecutor(robot, s.setup.scene, true_pose)
+    ex.reset(robot.full_q(s.q_root))
+    times, q = linear_timing(path, 0.3, DT)
+    t0 = time.perf_counter()
+    res = ex.follow(times, q)
+    print(f"\nguarded reach {res.time:.2f} s simulated in {time.perf_counter() - t0:.2f} s; stopped at "
+          f"sample {res.index}/{len(times)}, touched {np.array(robot.sensor_names)[res.touched].tolist()}, "
+          f"forces {np.round(res.touch_forces, 2)}, peak {res.peak_force:.1f} N, push {res.push * 1000:.2f} mm")
+    k = robot.sensor_names.index("middle_tip")
+    assert res.stopped and res.index < len(times) - 1
+    assert res.touched[k] and res.object_touch[k]
+    assert not res.touched[robot.sensor_names.index("palm")]
+    assert res.push < 0.01 and res.push_angle < 0.05           # the touch barely pushed it
+    # the reported sensor centres are where the robot was: MuJoCo's measured q through pinocchio
+    np.testing.assert_allclose(res.sensor_positions, robot.sensor_positions(res.q), atol=1e-6)
+    assert res.centres.shape == (res.index + 1, len(robot.sensors), 3)
+    np.testing.assert_allclose(res.centres[-1], robot.sensor_positions(res.q_samples[-1]), atol=1e-6)
+    # the arm stopped: it is held near where it touched
+    assert np.abs(res.q_end - res.q)[robot.arm_idx_q].max() < 0.02
+
+
+@pytest.mark.parametrize("offset", [(0.0, 0.0), (0.035, 0.0)], ids=["nominal_to_pregrasp", "x+3.5cm_full_reach"])
+def test_a_reach_with_nothing_in_the_way_touches_nothing(scenario, offset):
+    s, robot = scenario, scenario.robot
+    p0 = s.setup.scene.object_pose
+    true_pose = pin.SE3(p0.rotation, p0.translation + np.array([*offset, 0.0]))
+    path = s.transit if offset == (0.0, 0.0) else np.vstack([s.transit, s.approach[1:]])
+    ex = MujocoExecutor(robot, s.setup.scene, true_pose)
+    ex.reset(robot.full_q(s.q_root))
+    res = ex.follow(*linear_timing(path, TRANSIT_SPEED, DT))
+    assert not res.stopped and res.index is None
+    assert not res.touched.any() and not res.object_touch.any() and not res.link_contact
+    assert res.peak_force == 0.0 and res.push < 1e-3
+    assert res.max_tracking_error < 0.02
+    np.testing.assert_allclose(res.q_end[robot.arm_idx_q], path[-1], atol=5e-3)
+
+
+def test_deterministic(scenario):
+    s, robot = scenario, scenario.robot
+    out = []
+    for _ in range(2):
+        ex = MujocoExecutor(robot, s.setup.scene, _in_front_of_middle_tip(s))
+        ex.reset(robot.full_q(s.q_goal))
+        out.append(ex.follow(*linear_timing(s.approach, 0.3, DT)))
+    a, b = out
+    assert a.index == b.index and np.array_equal(a.q, b.q) and np.array_equal(a.touch_forces, b.touch_forces)
