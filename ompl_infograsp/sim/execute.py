@@ -232,9 +232,8 @@ class MujocoExecutor:
         self.arm_act = self.act[robot.arm_idx_q]
         self.hand_act = self.act[robot.hand_idx_q]
         self.arm_dof = self.dofadr[robot.arm_idx_q]
-        self.kv_over_kp = np.zeros(m.nu)
-        self.kv_over_kp[self.arm_act] = self.options.kv_arm / self.options.kp_arm
-        self.kv_over_kp[self.hand_act] = self.options.kv_hand / self.options.kp_hand
+        # the servo's damping over its stiffness (velocity feed-forward: ctrl = q_ref + kv/kp qdot_ref)
+        self.kv_over_kp = -m.actuator_biasprm[:, 2] / m.actuator_gainprm[:, 0]
         self.site_ids = np.array([name2id(m, obj.mjOBJ_SITE, s) for s in self.mjcf.sensor_sites], dtype=int)
         tids = [name2id(m, obj.mjOBJ_SENSOR, t) for t in self.mjcf.touch_sensors]
         self.touch_adr = np.array([m.sensor_adr[t] for t in tids], dtype=int)

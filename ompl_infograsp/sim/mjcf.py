@@ -262,9 +262,10 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
         jn = model.names[j]
         kind, _ = _joint_kind(model.joints[j])
         iq = model.joints[j].idx_q
-        if j in hand_jids:
-            kp, kv = opt.kp_hand, opt.kv_hand
-            flim = opt.hand_slide_force_limit if kind == "slide" else opt.hand_torque_limit
+        if j in hand_jids and kind == "slide":
+            kp, kv, flim = opt.kp_hand_slide, opt.kv_hand_slide, opt.hand_slide_force_limit
+        elif j in hand_jids:
+            kp, kv, flim = opt.kp_hand, opt.kv_hand, opt.hand_torque_limit
         else:
             kp, kv = opt.kp_arm, opt.kv_arm
             eff = float(model.effortLimit[model.joints[j].idx_v])

@@ -23,7 +23,9 @@ class SimOptions:
         it stops a guarded motion.
     kp_arm / kv_arm: [N m/rad] / [N m s/rad] > 0, position-actuator stiffness and damping of the
         arm joints (N/m and N s/m for a prismatic joint).
-    kp_hand / kv_hand: the same for the hand joints.
+    kp_hand / kv_hand: the same for the revolute hand joints.
+    kp_hand_slide / kv_hand_slide: [N/m] / [N s/m] > 0, the same for prismatic hand joints (a
+        parallel gripper's jaws).
     hand_torque_limit: [N m] > 0, actuator torque limit of a revolute hand joint (closing is
         force-limited: the squeeze is set by this limit).
     hand_slide_force_limit: [N] > 0, the same for a prismatic (gripper) joint.
@@ -32,7 +34,8 @@ class SimOptions:
     settle_time: [s] >= 0, time the scene settles after a reset and after a guarded stop.
     close_time: [s] > 0, time over which the hand's targets ramp to their closing targets.
     close_overshoot: [rad or m] >= 0, how far beyond the kinematic closing configuration the
-        hand joints are driven (towards the closed posture), so the force limits set the squeeze.
+        hand joints are driven (towards the closed posture, clipped to the joint limits), so the
+        force limits set the squeeze.
     lift_height: [m] > 0, how far the palm is lifted straight up after closing.
     lift_time: [s] > 0, duration of the lift.
     hold_time: [s] >= 0, how long the lifted object is held before the grasp is judged.
@@ -49,12 +52,14 @@ class SimOptions:
     kv_arm: float = 100.0
     kp_hand: float = 3.0
     kv_hand: float = 0.05
+    kp_hand_slide: float = 2000.0
+    kv_hand_slide: float = 20.0
     hand_torque_limit: float = 0.4
     hand_slide_force_limit: float = 30.0
     gravity_compensation: bool = True
     settle_time: float = 0.3
     close_time: float = 0.6
-    close_overshoot: float = 0.3
+    close_overshoot: float = 0.5
     lift_height: float = 0.07
     lift_time: float = 1.0
     hold_time: float = 2.0
@@ -66,7 +71,7 @@ class SimOptions:
                                                            lo=0.0, lo_open=lo_open))
 
         for name in ("timestep", "object_mass", "touch_threshold", "contact_threshold", "kp_arm", "kv_arm",
-                     "kp_hand", "kv_hand", "hand_torque_limit", "hand_slide_force_limit", "close_time",
+                     "kp_hand", "kv_hand", "kp_hand_slide", "kv_hand_slide", "hand_torque_limit", "hand_slide_force_limit", "close_time",
                      "lift_height", "lift_time", "min_lift"):
             num(name, True)
         for name in ("friction", "torsional_friction", "settle_time", "close_overshoot", "hold_time"):
