@@ -345,7 +345,9 @@ class MujocoExecutor:
     def follow(self, times: np.ndarray, q_arm: np.ndarray, guard: bool = True) -> FollowResult:
         """Track the timed arm trajectory (times (M,) [s] increasing from 0, q_arm (M, n_arm)),
         the hand held at its current targets; guarded: stop at the first touch (module
-        docstring). Start from the state the last reset / motion left."""
+        docstring). Start from the state the last reset / motion left (``times`` start at that
+        state: ``q_arm[0]`` should be where the arm is). A retreat from a contact is a
+        ``guard=False`` motion (the pad is still pressed when it starts)."""
         t = np.asarray(times, dtype=float).ravel()
         qa = np.asarray(q_arm, dtype=float)
         robot, opt, d = self.robot, self.options, self.data
@@ -409,6 +411,11 @@ class MujocoExecutor:
             q_end=self.q(), centres=np.array(centres), q_samples=np.array(q_samples),
             object_pose_start=start_pose, object_pose_stop=pose_stop, object_pose_end=self.object_pose(),
             peak_force=float(peak), max_tracking_error=float(err_max))
+
+    def follow_path(self, path: np.ndarray, max_joint_speed: float, guard: bool = True,
+                    dt: float = 0.01) -> FollowResult:
+        """:meth:`follow` of an arm waypoint path (N, n_arm) timed by :func:`linear_timing`."""
+        return self.follow(*linear_timing(path, max_joint_speed, dt), guard=guard)
 
     # ------------------------------------------------------------------ grasp
     def close_target(self, q_hand_contact: np.ndarray | None = None) -> np.ndarray:

@@ -182,3 +182,19 @@ def test_mesh_object_compiles():
     m = compile_model(build_mjcf(robot, scene))
     gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, OBJECT_GEOM)
     assert m.geom_type[gid] == mujoco.mjtGeom.mjGEOM_MESH
+
+
+def test_urdf_mesh_collision_geometry_becomes_mesh_assets():
+    """Without the primitive overlay the URDF's STL meshes (coal BVHs) become MJCF meshes; the
+    kinematics is unchanged (MuJoCo collides a mesh as its convex hull)."""
+    robot = load_robot("ur5_fivefinger", use_overlay=False)
+    mj = build_mjcf(robot, default_scene())
+    m = compile_model(mj)
+    d = mujoco.MjData(m)
+    n_mesh = sum(not isinstance(g.geometry, (coal.Box, coal.Cylinder, coal.Capsule, coal.Sphere))
+                 for g in robot.collision_model.geometryObjects)
+    assert n_mesh > 0 and m.nmesh == n_mesh
+    q = _random_qs(robot, 1)[0]
+    _set_q(robot, mj, m, d, q)
+    sites = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, s) for s in mj.sensor_sites]
+    np.testing.assert_allclose(d.site_xpos[sites], robot.sensor_positions(q), atol=1e-9)
