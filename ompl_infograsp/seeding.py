@@ -37,6 +37,7 @@ class Stream(IntEnum):
     BELIEF = 1  # the particles p^1..p^k
     GRASP = 2  # the pre-grasp IK seeds
     SAMPLER = 3  # the roadmap sampler around the grasp hypotheses
+    SMOOTHING = 4  # the shortcut positions of the cost-aware smoothing (planning/smoothing.py)
     TRUE_POSE = 11  # a trial's true object pose
     FILTER = 12  # a trial's particle filter
     REGRASP = 13  # a trial's pre-grasp IK after a belief update (with the re-plan index)
