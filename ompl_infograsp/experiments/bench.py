@@ -50,7 +50,7 @@ def bench_job(scenario: str, planner: str, objective: str, run: int, seed: int, 
     cfg = parse_config(dict(raw))
     quiet_ompl()
     seed_ompl(cfg.seed)
-    outcome = pipeline.run(cfg)
+    outcome = pipeline.run(cfg, execute=False)   # the planner is benchmarked, not the smoothing
     plan, ev, terms = outcome.plan, outcome.evaluation, outcome.objective_terms
     checks = outcome.query.collision_checks
     calls = getattr(outcome.objective, "motion_cost_calls", None)

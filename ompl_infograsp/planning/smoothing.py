@@ -38,6 +38,7 @@ not re-checked (the planner checked them); :func:`path_is_valid` checks a whole 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -122,9 +123,30 @@ def objective_edge_cost(objective: ob.OptimizationObjective, si: ob.SpaceInforma
     return cost
 
 
-def path_cost(path: np.ndarray, edge_cost: EdgeCost) -> float:
-    """Sum of the edge costs along ``path`` (the objective's cost of the path)."""
-    return float(sum(edge_cost(a, b) for a, b in zip(path[:-1], path[1:])))
+def split_edge_cost(edge_cost: EdgeCost, max_edge: float | None) -> EdgeCost:
+    """``edge_cost`` of a motion longer than ``max_edge`` (joint distance) taken as the sum over
+    ``ceil(|q_b - q_a| / max_edge)`` equal pieces: the cost of the chain of roadmap edges the
+    planner would need for it (its edges are at most ``planner.max_edge`` long). Motions up to
+    ``max_edge`` -- every edge of the raw path -- cost exactly ``edge_cost``. ``None``: no split."""
+    if max_edge is None:
+        return edge_cost
+
+    def cost(q_a: np.ndarray, q_b: np.ndarray) -> float:
+        pieces = max(1, math.ceil(float(np.linalg.norm(q_b - q_a)) / max_edge - 1e-12))
+        if pieces == 1:
+            return edge_cost(q_a, q_b)
+        pts = q_a + np.multiply.outer(np.arange(pieces + 1) / pieces, q_b - q_a)
+        pts[-1] = q_b
+        return float(sum(edge_cost(a, b) for a, b in zip(pts[:-1], pts[1:])))
+
+    return cost
+
+
+def path_cost(path: np.ndarray, edge_cost: EdgeCost, max_edge: float | None = None) -> float:
+    """The objective's cost of ``path``: the sum of its edge costs (edges longer than
+    ``max_edge`` split as in :func:`split_edge_cost`)."""
+    c = split_edge_cost(edge_cost, max_edge)
+    return float(sum(c(a, b) for a, b in zip(path[:-1], path[1:])))
 
 
 def motion_is_valid(q_a: np.ndarray, q_b: np.ndarray, valid: Validity, step: float) -> bool:
@@ -145,11 +167,15 @@ def _dedupe(path: np.ndarray) -> np.ndarray:
 
 
 def smooth_path(path: np.ndarray, edge_cost: EdgeCost, valid: Validity, options: SmoothingOptions,
-                rng: np.random.Generator, collision_step: float | None = None) -> SmoothingResult:
+                rng: np.random.Generator, collision_step: float | None = None,
+                max_edge: float | None = None) -> SmoothingResult:
     """Smooth ``path`` (N, n), root and goal fixed, with every accepted change cost-non-increasing
     under ``edge_cost`` (the module docstring). ``collision_step``: the planner's, if finer than
-    ``options.collision_step``. Repeatable: the result depends only on the inputs and ``rng``."""
+    ``options.collision_step``. ``max_edge``: the planner's longest roadmap edge; a longer motion
+    is costed as that many roadmap edges (:func:`split_edge_cost`). Repeatable: the result
+    depends only on the inputs and ``rng``."""
     path = np.array(path, dtype=float)
+    edge_cost = split_edge_cost(edge_cost, max_edge)
     step = options.collision_step if collision_step is None else min(options.collision_step, collision_step)
     cost0 = path_cost(path, edge_cost) if len(path) > 1 else 0.0
     tol = options.min_gain
@@ -224,9 +250,9 @@ def smooth_path(path: np.ndarray, edge_cost: EdgeCost, valid: Validity, options:
 
 def smooth_for_objective(path: np.ndarray, objective: ob.OptimizationObjective, si: ob.SpaceInformation,
                          valid: Validity, options: SmoothingOptions, rng: np.random.Generator,
-                         collision_step: float | None = None) -> SmoothingResult:
+                         collision_step: float | None = None, max_edge: float | None = None) -> SmoothingResult:
     """:func:`smooth_path` with the planning objective's edge cost (:func:`objective_edge_cost`)."""
-    return smooth_path(path, objective_edge_cost(objective, si), valid, options, rng, collision_step)
+    return smooth_path(path, objective_edge_cost(objective, si), valid, options, rng, collision_step, max_edge)
 
 
 __all__ = ["SmoothingOptions", "SmoothingResult", "smooth_path", "smooth_for_objective", "objective_edge_cost",

@@ -28,12 +28,14 @@ from ..belief.observation import ObservationModel
 from ..planning.planner import PLANNER_TYPES, PlannerSpec, planner_parameters
 from ..planning.roadmap import ReplanOptions
 from ..planning.sampler import SamplerOptions
+from ..planning.smoothing import SmoothingOptions
+from ..planning.timing import TimingOptions
 from ..model.scene import Box, Cylinder, Scene, pose_from_xyz_rpy
 from .trial_options import TrialOptions
 from ..model.shapes import COMMON_KEYS, object_record, object_shape
 
 SECTIONS = ("name", "seed", "robot", "scene", "belief", "observation", "objective", "planner", "sampler", "grasp",
-            "trials", "replan", "filter", "grasp_quality", "output")
+            "trials", "replan", "filter", "grasp_quality", "smoothing", "timing", "output")
 #: ReplanOptions fields set from the config's ``replan`` section (``max_edge`` is the planner's).
 REPLAN_KEYS = ("connect_k", "check_step", "max_lazy_rounds")
 
@@ -134,6 +136,8 @@ class RunConfig:
     filter: FilterOptions = field(default_factory=FilterOptions)
     grasp_quality: GraspCriterion = field(default_factory=GraspCriterion)
     output: OutputSection = field(default_factory=OutputSection)
+    smoothing: SmoothingOptions = field(default_factory=SmoothingOptions)
+    timing: TimingOptions = field(default_factory=TimingOptions)
 
     def to_dict(self) -> dict[str, Any]:
         """The validated config, defaults filled in, in the YAML's own shape (for result.json)."""
@@ -179,6 +183,8 @@ class RunConfig:
             "replan": {k: getattr(self.replan, k) for k in REPLAN_KEYS},
             "filter": dataclass_dict(self.filter),
             "grasp_quality": dataclass_dict(self.grasp_quality),
+            "smoothing": dataclass_dict(self.smoothing),
+            "timing": dataclass_dict(self.timing),
             "output": {"dir": self.output.dir, "figure": self.output.figure, "html": self.output.html},
         }
 
@@ -273,6 +279,10 @@ def parse_config(raw: Any, base_dir: str | Path | None = None) -> RunConfig:
     quality = _options(GraspCriterion, _mapping(raw.get("grasp_quality"), "grasp_quality",
                                                 tuple(f.name for f in fields(GraspCriterion))), "grasp_quality")
 
+    smoothing = _options(SmoothingOptions, _mapping(raw.get("smoothing"), "smoothing",
+                                                    tuple(f.name for f in fields(SmoothingOptions))), "smoothing")
+    timing = _options(TimingOptions, _mapping(raw.get("timing"), "timing", tuple(f.name for f in fields(TimingOptions))), "timing")
+
     out = _mapping(raw.get("output"), "output", ("dir", "figure", "html"))
     output = OutputSection(
         dir=validate.string("output.dir", out.get("dir", "out/" + folder_name(name))),
@@ -280,7 +290,7 @@ def parse_config(raw: Any, base_dir: str | Path | None = None) -> RunConfig:
         html=validate.boolean("output.html", out.get("html", True)),
     )
     return RunConfig(name, seed, robot, scene, belief, observation, objective, weights, planner, sampler, grasp,
-                     trials, replan, filter_options, quality, output)
+                     trials, replan, filter_options, quality, output, smoothing, timing)
 
 
 def folder_name(name: str) -> str:

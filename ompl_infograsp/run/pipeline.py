@@ -36,12 +36,15 @@ from ..planning.planner import PlanResult, solve
 from ..planning.problem import PlanningProblem
 from ..model.robot import RobotModel, load_robot
 from ..planning.sampler import HypothesisValidStateSampler, install_hypothesis_sampler
+from ..planning.smoothing import SmoothingResult, motion_is_valid, smooth_for_objective
+from ..planning.timing import TimedTrajectory, time_path, velocity_limits
 from ..model.scene import Scene
 from ..seeding import Stream, generator
 from ..planning.space import ArmSpace, arm_state, dense_path, make_space_information
 
 #: numpy sub-streams of the run seed (named in ``seeding.Stream``)
 STREAM_BELIEF, STREAM_GRASP, STREAM_SAMPLER = Stream.BELIEF, Stream.GRASP, Stream.SAMPLER
+STREAM_SMOOTHING = Stream.SMOOTHING
 
 
 @dataclass(frozen=True)
@@ -270,6 +273,50 @@ def evaluate_path(evaluator: InformationGainObjective, path: np.ndarray) -> Path
 
 
 @dataclass(frozen=True)
+class Execution:
+    """The executable trajectory of a run (issue 15): the planned path smoothed under the planning
+    objective (:mod:`~ompl_infograsp.planning.smoothing`; the raw path when ``smoothing.enabled``
+    is false) and timed with TOPP-RA (:mod:`~ompl_infograsp.planning.timing`), and the raw path's
+    timing and evaluation for the before/after report.
+
+    ``path`` (N', n_arm): the executed waypoints; ``evaluation``: its terms under the information
+    objective (coverage, lengths); ``trajectory`` / ``raw_trajectory``: the timed executed / raw
+    path; ``samples_valid``: every sample of ``trajectory`` and the straight motion between
+    consecutive samples (at ``smoothing.collision_step``) is collision-free.
+    """
+
+    path: np.ndarray
+    smoothing: SmoothingResult | None
+    evaluation: PathEvaluation
+    trajectory: TimedTrajectory
+    raw_trajectory: TimedTrajectory
+    samples_valid: bool
+    seconds: float
+
+
+def make_execution(cfg: RunConfig, setup: Setup, query: Query, objective: ob.OptimizationObjective,
+                   evaluator: InformationGainObjective, plan: PlanResult, raw_evaluation: PathEvaluation) -> Execution:
+    """Smooth ``plan.path`` under the planning ``objective`` (``Stream.SMOOTHING``), then time the
+    raw and the smoothed path (``cfg.timing``, the URDF's velocity limits)."""
+    t0 = time.perf_counter()
+    step = min(cfg.smoothing.collision_step, cfg.planner.collision_step)
+    valid = setup.checker.is_valid_arm
+    smoothing = None
+    path = plan.path
+    if cfg.smoothing.enabled and len(plan.path) > 2:
+        smoothing = smooth_for_objective(plan.path, objective, query.si, valid, cfg.smoothing,
+                                         generator(cfg.seed, STREAM_SMOOTHING), step, cfg.planner.max_edge)
+        path = smoothing.path
+    evaluation = evaluate_path(evaluator, path) if smoothing is not None else raw_evaluation
+    limits = velocity_limits(setup.robot, cfg.timing)
+    a_max = cfg.timing.acceleration_limits(len(setup.robot.arm_idx_q))
+    raw_traj = time_path(plan.path, limits.limits, a_max, cfg.timing, limits.fallbacks)
+    traj = time_path(path, limits.limits, a_max, cfg.timing, limits.fallbacks) if smoothing is not None else raw_traj
+    ok = all(valid(q) for q in traj.q) and all(motion_is_valid(a, b, valid, step) for a, b in zip(traj.q[:-1], traj.q[1:]))
+    return Execution(np.asarray(path), smoothing, evaluation, traj, raw_traj, bool(ok), time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
 class RunOutcome:
     """Everything a run produced (``results.py`` turns it into result.json)."""
 
@@ -286,10 +333,12 @@ class RunOutcome:
     objective: ob.OptimizationObjective
     objective_terms: dict[str, float]
     timing: dict[str, float]
+    execution: Execution | None = None
 
 
-def run(cfg: RunConfig, setup: Setup | None = None) -> RunOutcome:
-    """Plan one reach-to-grasp for ``cfg`` (OMPL's RNG must already be seeded)."""
+def run(cfg: RunConfig, setup: Setup | None = None, execute: bool = True) -> RunOutcome:
+    """Plan one reach-to-grasp for ``cfg`` (OMPL's RNG must already be seeded). ``execute``: also
+    smooth and time the path (:func:`make_execution`; the planned path itself is unchanged)."""
     timing: dict[str, float] = {}
     t0 = time.perf_counter()
     setup = setup or build_setup(cfg)
@@ -300,7 +349,7 @@ def run(cfg: RunConfig, setup: Setup | None = None) -> RunOutcome:
     objective = make_objective(cfg.objective, query.si, problem, cfg.weights)
     plan = solve(query.si, query.definition(objective), cfg.planner, cfg.objective)
     timing["planning"] = plan.planning_time
-    evaluation, closure, terms = None, None, {}
+    evaluation, closure, terms, execution = None, None, {}, None
     if plan.status != "failed":
         evaluator = objective if isinstance(objective, InformationGainObjective) and objective.information else InformationGainObjective(query.si, problem, cfg.weights)
         evaluation = evaluate_path(evaluator, plan.path)
@@ -310,6 +359,9 @@ def run(cfg: RunConfig, setup: Setup | None = None) -> RunOutcome:
             "J_mean": float(evaluation.J_edges.mean()) if len(evaluation.J_edges) else 1.0,
             "J_min": float(evaluation.J_edges.min()) if len(evaluation.J_edges) else 1.0,
         }
+        if execute:
+            execution = make_execution(cfg, setup, query, objective, evaluator, plan, evaluation)
+            timing["smoothing_and_timing"] = execution.seconds
         t2 = time.perf_counter()
         if plan.status == "exact":
             approach = reach_in(setup.robot, plan.path[-1], cfg.grasp.reach_in_distance, cfg.grasp)
@@ -318,4 +370,4 @@ def run(cfg: RunConfig, setup: Setup | None = None) -> RunOutcome:
         timing["finger_closing"] = time.perf_counter() - t2
     timing["total"] = time.perf_counter() - t0
     return RunOutcome(cfg, setup, query, problem.belief, problem.q_root, problem.q_goal, goal.candidates, plan,
-                      evaluation, closure, objective, terms, timing)
+                      evaluation, closure, objective, terms, timing, execution)

@@ -66,6 +66,52 @@ def geometry_along(robot: RobotModel, qs: np.ndarray) -> list[dict[str, Any]]:
     return out
 
 
+def _path_metrics(ev: Any, traj: Any, cost: float | None) -> dict[str, Any]:
+    """Before/after-smoothing figures of one path: lengths, coverage, timing and jerk."""
+    return {
+        "joint_path_length": ev.joint_length,
+        "palm_path_length": ev.palm_length,
+        "particle_coverage": ev.coverage,
+        "information_cost": float(ev.edge_costs.sum()),
+        "objective_cost": cost,
+        "waypoints": int(len(ev.J_edges) + 1),
+        "duration": float(traj.duration),
+        **{k: v for k, v in traj.jerk().items()},
+    }
+
+
+def execution_dict(o: RunOutcome) -> dict[str, Any] | None:
+    """``result.json``'s ``execution``: the smoothed, timed path and the before/after figures."""
+    ex, robot = o.execution, o.setup.robot
+    if ex is None:
+        return None
+    dense = ex.evaluation.dense
+    full = [robot.full_q(q, robot.q_hand_open) for q in dense]
+    display = full + ([np.asarray(o.closure.q)] if o.closure is not None else [])   # as path.q + grasp.q
+    sm = ex.smoothing
+    traj = ex.trajectory
+    return {
+        "smoothed": sm is not None,
+        "smoothing": sm.as_dict() if sm is not None else None,
+        "path_arm": ex.path.tolist(),
+        "q": [q.tolist() for q in full],
+        "sensor_positions": [robot.sensor_positions(q).tolist() for q in display],
+        "palm_positions": [robot.frame_placement(q, robot.palm_frame).translation.tolist() for q in display],
+        "J_along_path": ex.evaluation.J_edges.tolist(),
+        "before": _path_metrics(o.evaluation, ex.raw_trajectory, sm.cost_before if sm is not None else None),
+        "after": _path_metrics(ex.evaluation, traj, sm.cost_after if sm is not None else None),
+        "trajectory": {
+            **traj.summary(),
+            "dt": o.config.timing.dt,
+            "velocity_limits": traj.v_max.tolist(),
+            "acceleration_limits": traj.a_max.tolist(),
+            "velocity_fallbacks": list(traj.fallbacks),
+            "waypoint_times": traj.knot_times.tolist(),
+            "samples_collision_free": ex.samples_valid,
+        },
+    }
+
+
 def result_dict(o: RunOutcome, model_files: dict[str, str]) -> dict[str, Any]:
     """``result.json``'s content (see the README's "Outputs" for every key)."""
     cfg, robot, plan = o.config, o.setup.robot, o.plan
@@ -113,6 +159,7 @@ def result_dict(o: RunOutcome, model_files: dict[str, str]) -> dict[str, Any]:
             "palm_path_length": ev.palm_length if ev else None,
         },
         "timing": o.timing,
+        "execution": execution_dict(o),
         "J_along_path": ev.J_edges.tolist() if ev else [],
         "particles": o.belief.as_xyzquat().tolist(),
         "particle_weights": o.belief.weights.tolist(),
@@ -144,12 +191,22 @@ def result_dict(o: RunOutcome, model_files: dict[str, str]) -> dict[str, Any]:
     }
 
 
-def write_trajectory_csv(path: Path, joint_names: list[str], qs: list[list[float]]) -> None:
+def write_trajectory_csv(path: Path, o: RunOutcome, joint_names: list[str]) -> None:
+    """The executed reach, timed: ``t`` [s], every joint's position (the hand held open), then
+    ``<arm joint>_vel`` [rad/s] and ``<arm joint>_acc`` [rad/s^2], one row every ``timing.dt``
+    (the last at the duration). No path (failed run): the header only. The fingers' closing
+    (``grasp.q``) is not timed and is in result.json only."""
+    robot = o.setup.robot
+    arm = list(robot.arm_joint_names)
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["index", *joint_names])
-        for i, q in enumerate(qs):
-            w.writerow([i, *[f"{v:.9g}" for v in q]])
+        w.writerow(["t", *joint_names, *[f"{n}_vel" for n in arm], *[f"{n}_acc" for n in arm]])
+        if o.execution is None:
+            return
+        tr = o.execution.trajectory
+        for t, q, qd, qdd in zip(tr.t, tr.q, tr.qd, tr.qdd):
+            full = robot.full_q(q, robot.q_hand_open)
+            w.writerow([f"{t:.9g}", *[f"{v:.9g}" for v in full], *[f"{v:.9g}" for v in qd], *[f"{v:.9g}" for v in qdd]])
 
 
 def write_outputs(o: RunOutcome, target: Claim, model_files: dict[str, str]) -> dict[str, Any]:
@@ -162,8 +219,7 @@ def write_outputs(o: RunOutcome, target: Claim, model_files: dict[str, str]) -> 
     with staging(target) as tmp:
         with atomic_file(tmp / "result.json") as f:
             json.dump(res, f, indent=1)
-        qs = res["path"]["q"] + ([res["grasp"]["q"]] if res["grasp"]["q"] is not None else [])
-        write_trajectory_csv(tmp / "trajectory.csv", res["joint_names"], qs)
+        write_trajectory_csv(tmp / "trajectory.csv", o, res["joint_names"])
         if res["status"] != "failed":
             if o.config.output.figure:
                 render_figure(res, tmp / "figure.png")

@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
@@ -379,12 +379,21 @@ def render_figure(result: Mapping[str, Any], path: Path, *, dpi: int = 110,
     from matplotlib.patches import Polygon
 
     data = read_view_data(result)
+    raw_traces: list[tuple[str, np.ndarray]] = []
+    ex = result.get("execution") or {}
+    if ex.get("smoothed") and ex.get("sensor_positions"):
+        # the executed (smoothed) path bright, the planner's raw path faint behind it
+        raw_traces = _traces(data)
+        sp = _array(ex["sensor_positions"], "execution.sensor_positions", (len(data.sensor_names), 3), 3)
+        palm = ex.get("palm_positions")
+        data = replace(data, sensor_positions=sp,
+                       palm_positions=_array(palm, "execution.palm_positions", (3,), 2) if palm else None)
     particles = data.particles
     others = particles[1:]
     if max_particles is not None and len(others) > max_particles:
         keep = np.linspace(0, len(others) - 1, max_particles).round().astype(int)
         others = others[keep]
-    lo, hi = view_bounds(data)
+    lo, hi = view_bounds(data, extra=[pts for _, pts in raw_traces])
     clo, chi = _equal_limits(lo, hi)
     traces = _traces(data)
     p1 = particles[0]
@@ -421,6 +430,9 @@ def render_figure(result: Mapping[str, Any], path: Path, *, dpi: int = 110,
         d = np.zeros(3)
         d[k] = axis_len
         ax.quiver(*origin, *d, color=colour, lw=2.2, arrow_length_ratio=0.18, zorder=5)
+    for name, pts in raw_traces:
+        st = _trace_style(name)
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=st["color"], lw=0.8, ls=st["ls"], alpha=0.3, zorder=9)
     for name, pts in traces:
         st = _trace_style(name)
         ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=st["color"], lw=st["lw"], ls=st["ls"],
@@ -449,6 +461,10 @@ def render_figure(result: Mapping[str, Any], path: Path, *, dpi: int = 110,
         ax2.annotate("", xy=(origin[0] + d[0], origin[1] + d[1]), xytext=(origin[0], origin[1]),
                      arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 1.8}, zorder=8)
     ax2.plot(*origin[:2], "o", color=AXIS_COLORS[2], ms=4, zorder=9)  # z points at the viewer
+    for i, (name, pts) in enumerate(raw_traces):
+        st = _trace_style(name)
+        ax2.plot(pts[:, 0], pts[:, 1], color=st["color"], lw=0.8, ls=st["ls"], alpha=0.3, zorder=5,
+                 label="planned (raw) path" if i == 0 else None)
     for name, pts in traces:
         st = _trace_style(name)
         ax2.plot(pts[:, 0], pts[:, 1], color=st["color"], lw=st["lw"], ls=st["ls"], label=name,
