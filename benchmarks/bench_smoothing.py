@@ -76,6 +76,7 @@ def run_one(config: str, seed: int, tmp: Path, sets: list[str]) -> dict[str, Any
         "coverage_raw": b["particle_coverage"], "coverage_smoothed": a["particle_coverage"],
         "duration_raw": b["duration"], "duration_smoothed": a["duration"],
         "rms_jerk_raw": b["rms_jerk"], "rms_jerk_smoothed": a["rms_jerk"],
+        "isj_raw": b["integrated_squared_jerk"], "isj_smoothed": a["integrated_squared_jerk"],
         "cost_raw": b["objective_cost"], "cost_smoothed": a["objective_cost"],
         "waypoints_raw": b["waypoints"], "waypoints_smoothed": a["waypoints"],
         "samples_collision_free": ex["trajectory"]["samples_collision_free"],
@@ -98,6 +99,7 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "coverage_ratio": cov_s / cov_raw if cov_raw > 0 else float("nan"),
             "duration_raw": m("duration_raw"), "duration_smoothed": m("duration_smoothed"),
             "rms_jerk_raw": m("rms_jerk_raw"), "rms_jerk_smoothed": m("rms_jerk_smoothed"),
+            "isj_raw": m("isj_raw"), "isj_smoothed": m("isj_smoothed"),
             "cost_never_rose": all(r["cost_smoothed"] <= r["cost_raw"] for r in rs),
             "velocity_ok": all(r["velocity_ok"] and r["time_increasing"] for r in rs),
             "samples_collision_free": all(r["samples_collision_free"] for r in rs),
@@ -121,19 +123,21 @@ def main() -> int:
         print(json.dumps(r), file=sys.stderr)
     s = summary(rows)
     print(f"{'config':15s} {'seed':>4s} {'len raw':>8s} {'len sm':>7s} {'ratio':>6s} {'cov raw':>8s} {'cov sm':>7s} "
-          f"{'dur raw':>8s} {'dur sm':>7s} {'jerk raw':>9s} {'jerk sm':>8s} {'v ok':>5s}")
+          f"{'dur raw':>8s} {'dur sm':>7s} {'rmsj raw':>9s} {'rmsj sm':>8s} {'isj raw':>8s} {'isj sm':>7s} {'v ok':>5s}")
     for r in rows:
         if "length_raw" not in r:
             print(f"{r['config']:15s} {r['seed']:4d} {r['status']}")
             continue
         print(f"{r['config']:15s} {r['seed']:4d} {r['length_raw']:8.2f} {r['length_smoothed']:7.2f} {r['length_ratio']:6.2f} "
               f"{r['coverage_raw']:8.3f} {r['coverage_smoothed']:7.3f} {r['duration_raw']:8.2f} {r['duration_smoothed']:7.2f} "
-              f"{r['rms_jerk_raw']:9.1f} {r['rms_jerk_smoothed']:8.1f} {str(r['velocity_ok']):>5s}")
+              f"{r['rms_jerk_raw']:9.1f} {r['rms_jerk_smoothed']:8.1f} {r['isj_raw']:8.0f} {r['isj_smoothed']:7.0f} "
+              f"{str(r['velocity_ok']):>5s}")
     for name, v in s.items():
         print(f"{name}: length {v['length_raw']:.2f} -> {v['length_smoothed']:.2f} rad (x{v['length_ratio']:.2f}), "
               f"coverage {v['coverage_raw']:.3f} -> {v['coverage_smoothed']:.3f} (x{v['coverage_ratio']:.2f}), "
               f"duration {v['duration_raw']:.2f} -> {v['duration_smoothed']:.2f} s, RMS jerk {v['rms_jerk_raw']:.1f} -> "
-              f"{v['rms_jerk_smoothed']:.1f} rad/s^3; goal length {'met' if v['goal_length'] else 'MISSED'}, "
+              f"{v['rms_jerk_smoothed']:.1f} rad/s^3, integrated squared jerk {v['isj_raw']:.0f} -> {v['isj_smoothed']:.0f} "
+              f"rad^2/s^5; goal length {'met' if v['goal_length'] else 'MISSED'}, "
               f"coverage {'met' if v['goal_coverage'] else 'MISSED'}; velocity limits "
               f"{'hold' if v['velocity_ok'] else 'VIOLATED'}; cost never rose: {v['cost_never_rose']}")
     if a.json:

@@ -9,16 +9,26 @@ detour whose edges have a small J (Eq. 3), hence a small edge cost c2-bar (Eq. 2
 
 evaluated as the objective's symmetric edge weight ``w`` (:func:`..objective.edge_weight`, J over
 the edge's waypoints at ``edge_step``). The cost of a (sub-)path is the sum of its edge weights,
-exactly what PRM's A* minimised. A candidate change replaces the edges of a sub-path by new
-edges; it is accepted only if the new edges' cost sum is <= the old one (and they are
-collision-free). A shortcut across a sweep removes the waypoints at which the sensors come close
-to the particles p^2..p^k: its J is near 1 where the sweep's was small, so ``J_eff d_bound`` of
-the shortcut exceeds the sweep's although it is shorter, and it is rejected. Where the path
-merely zig-zags far from every particle (J = 1), c2-bar is the hand's travel plus the node terms,
-and a shorter motion is cheaper: the zig-zag is removed. Because no accepted change raises the
-cost, the smoothed path is at least as good as the raw one under the objective that chose it.
-For ``path_length`` (OMPL's stock objective) the cost is the joint distance, so every
-collision-free shortcut is accepted; ``nominal`` is c2 with J = 1.
+exactly what PRM's A* minimised; a motion longer than ``planner.max_edge`` is costed as the chain
+of roadmap edges it would take (:func:`split_edge_cost`), so that dropping vertices is not
+rewarded for its own sake (each vertex adds its trapezoidal d_Q / d_cfg terms). A candidate
+change replaces the edges of a sub-path by new edges; it is accepted only if the new edges' cost
+sum is <= the old one and they are collision-free: the smoothed path is never worse than the raw
+one under the objective that chose it. For ``path_length`` (OMPL's stock objective) the cost is
+the joint distance, so every collision-free shortcut is accepted; ``nominal`` is c2 with J = 1.
+
+**Why that alone does not keep the sweep, and ``keep_coverage``.** A shortcut across a sweep
+drops the waypoints at which the sensors pass the particles p^2..p^k: its J is near 1 where the
+sweep's was small, and if ``J_eff d_bound`` of the detour is below the shortcut's, the shortcut
+is rejected. But PRM's path is optimal only on its roadmap: the sweep it returns is often also a
+detour the roadmap forced, and in the continuum the information objective (alpha = ... = delta =
+1, ``j_floor`` 0.05) prefers a shorter, less informative motion. Measured on the shipped x / y
+scenarios (``benchmarks/bench_smoothing.py``, ``keep_coverage: false``), the cost rule alone cut
+the joint length by 39% and 36% and the particle coverage by 44% and 29%, every change lowering
+c2-bar. ``keep_coverage`` (default true) therefore also refuses a change after which a particle
+that the path came within d_max of (at the objective's ``edge_step`` waypoints, as the reported
+coverage) is touched by no edge: the coverage can only stay or rise, and the path is still
+shortened wherever that is free (35% and 34% on the same runs).
 
 **Moves** (both on the arm joints; root and goal are fixed):
 
@@ -50,6 +60,8 @@ from .space import interpolate
 
 EdgeCost = Callable[[np.ndarray, np.ndarray], float]
 Validity = Callable[[np.ndarray], bool]
+#: (K,) bool per straight motion: particle i comes within d_max of some sensor along it
+Touched = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -63,6 +75,8 @@ class SmoothingOptions:
     collision_step: [rad] > 0, <= 0.5, joint step between collision checks of a new motion (the
         smaller of this and ``planner.collision_step`` is used).
     min_gain: >= 0, a change must lower the cost by at least this (0: non-increasing).
+    keep_coverage: also refuse a change after which a particle p^2..p^k that the path came
+        within d_max of is no longer touched (the path's particle coverage never falls).
     """
 
     enabled: bool = True
@@ -71,9 +85,11 @@ class SmoothingOptions:
     midpoint_step: float = 0.5
     collision_step: float = 0.005
     min_gain: float = 0.0
+    keep_coverage: bool = True
 
     def __post_init__(self) -> None:
         validate.boolean("smoothing.enabled", self.enabled)
+        validate.boolean("smoothing.keep_coverage", self.keep_coverage)
         object.__setattr__(self, "iterations", validate.integer("smoothing.iterations", self.iterations, lo=0, hi=100_000))
         object.__setattr__(self, "midpoint_passes",
                            validate.integer("smoothing.midpoint_passes", self.midpoint_passes, lo=0, hi=1_000))
@@ -96,11 +112,13 @@ class SmoothingResult:
     midpoints_accepted: int
     rejected_cost: int
     rejected_collision: int
+    rejected_coverage: int = 0
 
     def as_dict(self) -> dict[str, float | int]:
         return {"cost_before": self.cost_before, "cost_after": self.cost_after,
                 "shortcuts_accepted": self.shortcuts_accepted, "midpoints_accepted": self.midpoints_accepted,
                 "rejected_cost": self.rejected_cost, "rejected_collision": self.rejected_collision,
+                "rejected_coverage": self.rejected_coverage,
                 "waypoints_after": int(len(self.path))}
 
 
@@ -168,24 +186,35 @@ def _dedupe(path: np.ndarray) -> np.ndarray:
 
 def smooth_path(path: np.ndarray, edge_cost: EdgeCost, valid: Validity, options: SmoothingOptions,
                 rng: np.random.Generator, collision_step: float | None = None,
-                max_edge: float | None = None) -> SmoothingResult:
+                max_edge: float | None = None, touched: Touched | None = None) -> SmoothingResult:
     """Smooth ``path`` (N, n), root and goal fixed, with every accepted change cost-non-increasing
     under ``edge_cost`` (the module docstring). ``collision_step``: the planner's, if finer than
     ``options.collision_step``. ``max_edge``: the planner's longest roadmap edge; a longer motion
     is costed as that many roadmap edges (:func:`split_edge_cost`). Repeatable: the result
-    depends only on the inputs and ``rng``."""
+    depends only on the inputs and ``rng``. ``touched`` (with ``options.keep_coverage``): the
+    particles each motion comes within d_max of; a change must keep every particle p^2..p^k the
+    path touched touched."""
     path = np.array(path, dtype=float)
     edge_cost = split_edge_cost(edge_cost, max_edge)
+    guard = touched if options.keep_coverage else None
     step = options.collision_step if collision_step is None else min(options.collision_step, collision_step)
     cost0 = path_cost(path, edge_cost) if len(path) > 1 else 0.0
     tol = options.min_gain
-    shortcuts = midpoints = rej_cost = rej_coll = 0
+    shortcuts = midpoints = rej_cost = rej_coll = rej_cov = 0
     # zero-length edges only add node terms: drop them if that does not raise the cost
     if len(path) > 1:
         d = _dedupe(path)
         if len(d) < len(path) and path_cost(d, edge_cost) <= cost0:
             path = d
     costs = [edge_cost(a, b) for a, b in zip(path[:-1], path[1:])]
+    hits = [guard(a, b) for a, b in zip(path[:-1], path[1:])] if guard is not None else []
+    need = np.any(hits, axis=0) if hits else None       # the particles the path touches (p^1 too)
+
+    def keeps(new_hits: list[np.ndarray], lo: int, hi: int) -> bool:
+        if guard is None:
+            return True
+        got = np.any(hits[:lo] + new_hits + hits[hi:], axis=0)
+        return bool(np.all(got[1:] | ~need[1:]))
 
     for _ in range(options.iterations if len(path) > 2 else 0):
         seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
@@ -217,11 +246,17 @@ def smooth_path(path: np.ndarray, edge_cost: EdgeCost, valid: Validity, options:
             rej_cost += 1
             continue
         # the shortcut, and the pieces of edges a and b kept, checked at the fine step
+        new_hits = [guard(p, q) for p, q in zip(new_pts[:-1], new_pts[1:])] if guard is not None else []
+        if not keeps(new_hits, lo_v, hi_v):
+            rej_cov += 1
+            continue
         if not all(motion_is_valid(p, q, valid, step) for p, q in zip(new_pts[:-1], new_pts[1:])):
             rej_coll += 1
             continue
         path = np.vstack([path[:lo_v], np.array(new_pts), path[hi_v + 1:]])
         costs = costs[:lo_v] + new_costs + costs[hi_v:]
+        if guard is not None:
+            hits = hits[:lo_v] + new_hits + hits[hi_v:]
         shortcuts += 1
 
     for _ in range(options.midpoint_passes):
@@ -235,24 +270,31 @@ def smooth_path(path: np.ndarray, edge_cost: EdgeCost, valid: Validity, options:
             if c1 + c2 > costs[i - 1] + costs[i] - tol:
                 rej_cost += 1
                 continue
+            new_hits = [guard(path[i - 1], q), guard(q, path[i + 1])] if guard is not None else []
+            if not keeps(new_hits, i - 1, i + 1):
+                rej_cov += 1
+                continue
             if not (motion_is_valid(path[i - 1], q, valid, step) and motion_is_valid(q, path[i + 1], valid, step)):
                 rej_coll += 1
                 continue
             path[i] = q
             costs[i - 1], costs[i] = c1, c2
+            if guard is not None:
+                hits[i - 1], hits[i] = new_hits
             midpoints += 1
             moved = True
         if not moved:
             break
     cost1 = float(sum(costs)) if len(path) > 1 else 0.0
-    return SmoothingResult(path, cost0, cost1, shortcuts, midpoints, rej_cost, rej_coll)
+    return SmoothingResult(path, cost0, cost1, shortcuts, midpoints, rej_cost, rej_coll, rej_cov)
 
 
 def smooth_for_objective(path: np.ndarray, objective: ob.OptimizationObjective, si: ob.SpaceInformation,
                          valid: Validity, options: SmoothingOptions, rng: np.random.Generator,
-                         collision_step: float | None = None, max_edge: float | None = None) -> SmoothingResult:
+                         collision_step: float | None = None, max_edge: float | None = None,
+                         touched: Touched | None = None) -> SmoothingResult:
     """:func:`smooth_path` with the planning objective's edge cost (:func:`objective_edge_cost`)."""
-    return smooth_path(path, objective_edge_cost(objective, si), valid, options, rng, collision_step, max_edge)
+    return smooth_path(path, objective_edge_cost(objective, si), valid, options, rng, collision_step, max_edge, touched)
 
 
 __all__ = ["SmoothingOptions", "SmoothingResult", "smooth_path", "smooth_for_objective", "objective_edge_cost",

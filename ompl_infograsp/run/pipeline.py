@@ -174,6 +174,7 @@ def build_setup(cfg: RunConfig) -> Setup:
     except ModelError as exc:
         raise ConfigError("robot.description", str(exc)) from None
     check_edge_memory(cfg, robot, len(robot.sensors))
+    cfg.timing.acceleration_limits(len(robot.arm_idx_q))   # a per-joint list must fit the arm (before any work)
     scene = cfg.scene.build()
     checker = CollisionChecker(robot, scene)
     space = space_information(cfg, robot, checker, *joint_box(robot))
@@ -294,6 +295,25 @@ class Execution:
     seconds: float
 
 
+def touched_along(evaluator: InformationGainObjective):
+    """``touched(q_a, q_b)`` -> (K,) bool: particle i comes within d_max of a sensor along the
+    straight motion, at the objective's ``edge_step`` waypoints (as :func:`evaluate_path`'s
+    coverage, which is the union over the path's edges)."""
+    problem, hand = evaluator.problem, evaluator.hand
+    belief, shape, d_max = problem.belief, problem.scene.object_shape, problem.observation.d_max
+    step = evaluator.weights.edge_step
+
+    def touched(q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
+        from ..planning.space import interpolate
+
+        pos, rot = hand.palm_batch(interpolate(q_a, q_b, step))
+        d = sensor_object_distances(hand.sensor_centres(pos, rot), hand.sensor_radii, belief.rotations,
+                                    belief.translations, shape)
+        return (d <= d_max).any(axis=(0, 1))
+
+    return touched
+
+
 def make_execution(cfg: RunConfig, setup: Setup, query: Query, objective: ob.OptimizationObjective,
                    evaluator: InformationGainObjective, plan: PlanResult, raw_evaluation: PathEvaluation) -> Execution:
     """Smooth ``plan.path`` under the planning ``objective`` (``Stream.SMOOTHING``), then time the
@@ -305,7 +325,8 @@ def make_execution(cfg: RunConfig, setup: Setup, query: Query, objective: ob.Opt
     path = plan.path
     if cfg.smoothing.enabled and len(plan.path) > 2:
         smoothing = smooth_for_objective(plan.path, objective, query.si, valid, cfg.smoothing,
-                                         generator(cfg.seed, STREAM_SMOOTHING), step, cfg.planner.max_edge)
+                                         generator(cfg.seed, STREAM_SMOOTHING), step, cfg.planner.max_edge,
+                                         touched_along(evaluator))
         path = smoothing.path
     evaluation = evaluate_path(evaluator, path) if smoothing is not None else raw_evaluation
     limits = velocity_limits(setup.robot, cfg.timing)

@@ -61,6 +61,12 @@ CORPUS: list[tuple[str, str]] = [
     ("scene.colour", "scene: {colour: red}"),
     ("robot.start", "robot: {start: [0, 0, 0]}"),
     ("robot.description", "robot: {description: ''}"),
+    ("smoothing.iterations", "smoothing: {iterations: -1}"),
+    ("smoothing.enabled", "smoothing: {enabled: 'no'}"),
+    ("smoothing.collision_step", "smoothing: {collision_step: .nan}"),
+    ("timing.velocity_scale", "timing: {velocity_scale: 2}"),
+    ("timing.acceleration", "timing: {acceleration: [1, 2]}"),   # the UR5 has 6 arm joints
+    ("timing.dt", "timing: {dt: 0}"),
     ("output.figure", "output: {figure: 'yes'}"),
     ("output.html", "output: {html: 1}"),
     ("seed", "seed: -1"),

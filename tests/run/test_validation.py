@@ -30,6 +30,8 @@ from ompl_infograsp.planning.objective import ObjectiveWeights
 from ompl_infograsp.planning.planner import PlannerSpec
 from ompl_infograsp.planning.roadmap import ReplanOptions
 from ompl_infograsp.planning.sampler import SamplerOptions
+from ompl_infograsp.planning.smoothing import SmoothingOptions
+from ompl_infograsp.planning.timing import TimingOptions
 from ompl_infograsp.run.config import SECTIONS, RunConfig, parse_config
 from ompl_infograsp.run.trial_options import TrialOptions
 
@@ -75,6 +77,8 @@ SPECS = [
     Spec(Box, None, required=dict(size=(0.1, 0.1, 0.1))),
     Spec(Sphere, None, required=dict(radius=0.04)),
     Spec(Capsule, None, required=dict(radius=0.04, height=0.1)),
+    Spec(SmoothingOptions, "smoothing"),
+    Spec(TimingOptions, "timing"),
 ]
 
 
@@ -318,6 +322,8 @@ NON_DEFAULT: dict[str, Any] = {
     "replan": {"connect_k": 5, "check_step": 0.02},
     "filter": {"p1": "best", "miss_scale": 0.5, "roughening_std": [0.001, 0.001, 0.0]},
     "grasp_quality": {"min_fingers": 3, "finger_sensors": ["index_tip", "middle_tip", "ring_tip"]},
+    "smoothing": {"iterations": 50, "keep_coverage": False, "collision_step": 0.002},
+    "timing": {"acceleration": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0], "velocity_scale": 0.8, "dt": 0.02},
     "output": {"dir": "out/elsewhere", "figure": False},
 }
 
