@@ -56,7 +56,7 @@ def test_result_json_is_self_describing(planned):
     for f in ("result.json", "trajectory.csv", "figure.png", "view.html"):
         assert (out / f).stat().st_size > 0, f
     rows = (out / "trajectory.csv").read_text().splitlines()
-    assert len(rows) == len(q) + 2 and rows[0].startswith("index,")
+    assert len(rows) == r["execution"]["trajectory"]["samples"] + 1 and rows[0].startswith("t,")
 
 
 def test_config_in_result_json_replans_the_same_path(planned, tmp_path):
