@@ -28,13 +28,15 @@ from ..belief.observation import ObservationModel
 from ..planning.planner import PLANNER_TYPES, PlannerSpec, planner_parameters
 from ..planning.roadmap import ReplanOptions
 from ..planning.sampler import SamplerOptions
+from ..planning.smoothing import SmoothingOptions
+from ..planning.timing import TimingOptions
 from ..model.scene import Box, Cylinder, Scene, pose_from_xyz_rpy
 from .trial_options import TrialOptions
 from ..sim.options import SimOptions
 from ..model.shapes import COMMON_KEYS, object_record, object_shape
 
 SECTIONS = ("name", "seed", "robot", "scene", "belief", "observation", "objective", "planner", "sampler", "grasp",
-            "trials", "replan", "filter", "grasp_quality", "simulation", "output")
+            "trials", "replan", "filter", "grasp_quality", "smoothing", "timing", "simulation", "output")
 #: ReplanOptions fields set from the config's ``replan`` section (``max_edge`` is the planner's).
 REPLAN_KEYS = ("connect_k", "check_step", "max_lazy_rounds")
 
@@ -136,6 +138,8 @@ class RunConfig:
     grasp_quality: GraspCriterion = field(default_factory=GraspCriterion)
     output: OutputSection = field(default_factory=OutputSection)
     simulation: SimOptions = field(default_factory=SimOptions)
+    smoothing: SmoothingOptions = field(default_factory=SmoothingOptions)
+    timing: TimingOptions = field(default_factory=TimingOptions)
 
     def to_dict(self) -> dict[str, Any]:
         """The validated config, defaults filled in, in the YAML's own shape (for result.json)."""
@@ -182,6 +186,8 @@ class RunConfig:
             "filter": dataclass_dict(self.filter),
             "grasp_quality": dataclass_dict(self.grasp_quality),
             "simulation": dataclass_dict(self.simulation),
+            "smoothing": dataclass_dict(self.smoothing),
+            "timing": dataclass_dict(self.timing),
             "output": {"dir": self.output.dir, "figure": self.output.figure, "html": self.output.html},
         }
 
@@ -278,6 +284,9 @@ def parse_config(raw: Any, base_dir: str | Path | None = None) -> RunConfig:
 
     simulation = _options(SimOptions, _mapping(raw.get("simulation"), "simulation",
                                                tuple(f.name for f in fields(SimOptions))), "simulation")
+    smoothing = _options(SmoothingOptions, _mapping(raw.get("smoothing"), "smoothing",
+                                                    tuple(f.name for f in fields(SmoothingOptions))), "smoothing")
+    timing = _options(TimingOptions, _mapping(raw.get("timing"), "timing", tuple(f.name for f in fields(TimingOptions))), "timing")
 
     out = _mapping(raw.get("output"), "output", ("dir", "figure", "html"))
     output = OutputSection(
@@ -286,7 +295,7 @@ def parse_config(raw: Any, base_dir: str | Path | None = None) -> RunConfig:
         html=validate.boolean("output.html", out.get("html", True)),
     )
     return RunConfig(name, seed, robot, scene, belief, observation, objective, weights, planner, sampler, grasp,
-                     trials, replan, filter_options, quality, output, simulation)
+                     trials, replan, filter_options, quality, output, simulation, smoothing, timing)
 
 
 def folder_name(name: str) -> str:
