@@ -58,7 +58,7 @@ def _trials(args: argparse.Namespace) -> int:
     from .experiments.trials import parse_objectives, run_trials
 
     return run_trials(args.config, args.trials, args.out, parse_objectives(args.objectives),
-                      replans=args.replans, workers=args.workers)
+                      replans=args.replans, workers=args.workers, simulator=args.simulator)
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -196,6 +196,9 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--objectives", default="information,nominal,path_length")
     tr.add_argument("--replans", type=int, default=None, help="max re-plans per trial (default: trials.max_replans)")
     tr.add_argument("--workers", type=int, default=1)
+    tr.add_argument("--simulator", default="kinematic",
+                    help="kinematic (guarded kinematic execution, geometric grasp criterion) | mujoco (MuJoCo "
+                         "executes, senses and lifts; needs the 'sim' extra)")
     tr.set_defaults(func=_trials)
 
     be = sub.add_parser("bench", help="benchmark objectives x planners x scenarios in OMPL's log format")

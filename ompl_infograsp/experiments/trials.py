@@ -308,9 +308,16 @@ class ObjectiveTrial:
         return r
 
 
-def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]) -> dict[str, Any]:
+SIMULATORS = ("kinematic", "mujoco")
+
+
+def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...],
+              simulator: str = "kinematic") -> dict[str, Any]:
     """One paired trial (module docstring); needs a fresh process for a repeatable roadmap
-    (OMPL's RNG is seeded once per process with ``seed``). Returns a JSON-ready dict."""
+    (OMPL's RNG is seeded once per process with ``seed``). Returns a JSON-ready dict.
+
+    ``simulator``: ``"kinematic"`` (this module's guarded kinematic execution) or ``"mujoco"``
+    (:class:`~.physics_trial.PhysicsTrial`: MuJoCo moves, senses and judges the lift)."""
     t0 = time.perf_counter()
     quiet_ompl()
     seed_ompl(seed)
@@ -330,12 +337,17 @@ def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]
     roadmap = Roadmap.from_planner(session.planner, query.si, setup.hand, cfg.weights,
                                    setup.robot.arm_lower, setup.robot.arm_upper)
     build = time.perf_counter() - t1
-    results = {name: ObjectiveTrial(name, cfg, setup, roadmap, belief, true_pose, q_root, q_goal, seed, replan).run()
+    if simulator == "mujoco":
+        from .physics_trial import PhysicsTrial as trial_class
+    else:
+        trial_class = ObjectiveTrial
+    results = {name: trial_class(name, cfg, setup, roadmap, belief, true_pose, q_root, q_goal, seed, replan).run()
                for name in objectives}
     return {
         "trial": int(index),
         "seed": int(seed),
         "config": cfg.name,
+        "simulator": simulator,
         "true_position": np.asarray(true_pose.translation).tolist(),
         "true_yaw": float(yaw_of(np.asarray(true_pose.rotation))),
         "initial_offset": float(np.linalg.norm(np.asarray(true_pose.translation) - np.asarray(belief.translations[0]))),
@@ -350,9 +362,10 @@ def run_trial(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]
     }
 
 
-def run_trial_job(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...]) -> dict[str, Any]:
+def run_trial_job(cfg: RunConfig, index: int, seed: int, objectives: tuple[str, ...],
+                  simulator: str = "kinematic") -> dict[str, Any]:
     """A sweep job: :func:`run_trial` (the parent appends its record to the log)."""
-    return run_trial(cfg, index, seed, objectives)
+    return run_trial(cfg, index, seed, objectives, simulator)
 
 
 def parse_objectives(text: str, key: str = "--objectives") -> tuple[str, ...]:
@@ -369,23 +382,31 @@ def parse_objectives(text: str, key: str = "--objectives") -> tuple[str, ...]:
 
 
 def run_trials(config: str | Path, trials: int, out: str | Path, objectives: tuple[str, ...],
-               replans: int | None = None, workers: int = 1) -> int:
+               replans: int | None = None, workers: int = 1, simulator: str = "kinematic") -> int:
     """``trials`` paired trials of ``objectives`` on ``config`` into the folder ``out``.
 
     Everything is checked before any work: the numbers, the config, and the output folder (new,
     empty, or trials of the same config, which are resumed: :mod:`.outputs`). Each finished
     trial is appended to ``trials.jsonl`` by this process as soon as it ends; a torn last line
     left by a killed run is cut off (and reported) before anything is appended. ``replans``
-    overrides ``trials.max_replans``. Returns the exit status: 0 if every trial completed.
+    overrides ``trials.max_replans``. ``simulator``: ``"kinematic"`` or ``"mujoco"`` (recorded
+    in every trial and in the folder's fingerprint: a folder of one is never resumed with the
+    other). Returns the exit status: 0 if every trial completed.
     """
     from .sweep import SweepOptions, run_sweep
 
     n = validate.integer("--trials", trials, lo=1)
     workers = validate.integer("--workers", workers, lo=1)
+    simulator = validate.choice("--simulator", simulator, SIMULATORS)
+    if simulator == "mujoco":
+        from ..sim.execute import require_mujoco
+        require_mujoco("--simulator")
     cfg = load_config(config)
     if replans is not None:
         cfg = replace(cfg, trials=replace(cfg.trials, max_replans=validate.integer("--replans", replans, lo=0)))
     config_dict = {k: v for k, v in cfg.to_dict().items() if k != "output"}
+    if simulator != "kinematic":   # kinematic folders made before the option keep their fingerprint
+        config_dict["simulator"] = simulator
     target = claim(out, "trials", "--out", fingerprint(config_dict))
     out = target.path
     jsonl = out / "trials.jsonl"
@@ -395,7 +416,8 @@ def run_trials(config: str | Path, trials: int, out: str | Path, objectives: tup
     done = read_trials(jsonl)
     target.open()
     todo = [i for i in range(n) if not (i in done and all(o in done[i]["results"] for o in objectives))]
-    jobs = [dict(cfg=cfg, index=i, seed=trial_seed(cfg.seed, i), objectives=objectives) for i in todo]
+    jobs = [dict(cfg=cfg, index=i, seed=trial_seed(cfg.seed, i), objectives=objectives, simulator=simulator)
+            for i in todo]
 
     def log(record) -> None:
         if record.ok:

@@ -54,7 +54,7 @@ from ..model.scene import Scene
 from .mjcf import OBJECT_GEOM, MjcfModel, build_mjcf, compile_model
 from .options import SimOptions
 
-__all__ = ["FollowResult", "GraspResult", "MujocoExecutor", "linear_timing", "lift_path"]
+__all__ = ["FollowResult", "GraspResult", "MujocoExecutor", "linear_timing", "lift_path", "require_mujoco"]
 
 
 def _mujoco() -> Any:
@@ -63,6 +63,15 @@ def _mujoco() -> Any:
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ModelError("the MuJoCo simulation needs the 'mujoco' package (pip install 'ompl_infograsp[sim]')") from exc
     return mujoco
+
+
+def require_mujoco(key: str) -> None:
+    """ConfigError naming ``key`` if the ``mujoco`` package cannot be imported (before any work)."""
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        from ..errors import ConfigError
+        raise ConfigError(key, "needs the 'mujoco' package (pip install 'ompl_infograsp[sim]')") from None
 
 
 def linear_timing(path: np.ndarray, max_joint_speed: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -177,7 +186,9 @@ class GraspResult:
     object_rise [m]: the object centre's z change from closed to the end of the hold; palm_rise
     [m]: the palm's. slip [m]: how far the object moved relative to the palm frame over the lift
     and hold; slip_angle [rad]. contacts_end: robot-object contacts at the end; object_touch_end
-    (S,): sensors touching the object at the end; touch_forces_end (S,) [N]: their readings.
+    (S,): sensors touching the object at the end; touch_forces_end (S,) [N]: their readings;
+    object_touch_closed (S,): sensors touching the object when the hand had closed (before the
+    lift: the tactile reading of a closing).
     q_closed (nq,): measured configuration when closed; q_end at the end. object_pose_closed /
     object_pose_end: the object when closed and at the end; peak_force [N].
     """
@@ -193,6 +204,7 @@ class GraspResult:
     touch_forces_end: np.ndarray
     q_closed: np.ndarray
     q_end: np.ndarray
+    object_touch_closed: np.ndarray
     object_pose_closed: pin.SE3
     object_pose_end: pin.SE3
     peak_force: float
@@ -417,6 +429,21 @@ class MujocoExecutor:
         """:meth:`follow` of an arm waypoint path (N, n_arm) timed by :func:`linear_timing`."""
         return self.follow(*linear_timing(path, max_joint_speed, dt), guard=guard)
 
+    def open_hand(self) -> None:
+        """Ramp the hand's targets back to the open posture over ``close_time`` (the arm held at
+        its targets), then ``settle_time``: releases whatever the hand holds."""
+        robot, opt = self.robot, self.options
+        target = self._targets()
+        start = target[robot.hand_idx_q].copy()
+        goal = np.asarray(robot.q_hand_open, dtype=float)
+        n = max(1, self._steps(opt.close_time))
+        for k in range(1, n + 1):
+            s = k / n
+            target[robot.hand_idx_q] = start + s * s * (3 - 2 * s) * (goal - start)
+            self._set_ctrl(target)
+            self.mujoco.mj_step(self.model, self.data)
+        self._step(self._steps(opt.settle_time))
+
     # ------------------------------------------------------------------ grasp
     def close_target(self, q_hand_contact: np.ndarray | None = None) -> np.ndarray:
         """Hand targets for closing: ``close_overshoot`` beyond the kinematic contact
@@ -477,6 +504,7 @@ class MujocoExecutor:
         peak = max(peak, self.object_contacts()[2])
         secs["close"] = _time.perf_counter() - t0
         q_closed = self.q()
+        touch_closed = self.object_contacts()[0] > 0.0
         pose_closed = self.object_pose()
         palm_closed = robot.frame_placement(q_closed, robot.palm_frame)
         # lift: IK from the arm's targets (where the servos are aiming, no jump), hand targets kept
@@ -522,5 +550,5 @@ class MujocoExecutor:
             palm_rise=float(palm_end.translation[2] - palm_closed.translation[2]),
             slip=float(np.linalg.norm(rel1.translation - rel0.translation)), slip_angle=_angle(rel0, rel1),
             contacts_end=int(n_contacts), object_touch_end=per_sensor > 0.0, touch_forces_end=self.touch_readings(),
-            q_closed=q_closed, q_end=q_end, object_pose_closed=pose_closed, object_pose_end=pose_end,
+            q_closed=q_closed, q_end=q_end, object_touch_closed=touch_closed, object_pose_closed=pose_closed, object_pose_end=pose_end,
             peak_force=float(peak), seconds=secs)

@@ -40,6 +40,9 @@ class SimOptions:
     lift_time: [s] > 0, duration of the lift.
     hold_time: [s] >= 0, how long the lifted object is held before the grasp is judged.
     min_lift: [m] > 0, the object's centre must rise at least this much for a success.
+    reach_velocity_scale: (0, 1], the share of the URDF joint velocity limits a simulated trial
+        reach is timed with (``trials --simulator mujoco``; a guarded motion near an object is
+        slow, so that a touch stops it before it pushes): replaces ``timing.velocity_scale``.
     """
 
     timestep: float = 0.002
@@ -64,6 +67,7 @@ class SimOptions:
     lift_time: float = 1.0
     hold_time: float = 2.0
     min_lift: float = 0.05
+    reach_velocity_scale: float = 0.1
 
     def __post_init__(self) -> None:
         def num(name: str, lo_open: bool) -> None:
@@ -76,6 +80,9 @@ class SimOptions:
             num(name, True)
         for name in ("friction", "torsional_friction", "settle_time", "close_overshoot", "hold_time"):
             num(name, False)
+        object.__setattr__(self, "reach_velocity_scale",
+                           validate.number("simulation.reach_velocity_scale", self.reach_velocity_scale,
+                                           lo=0.0, lo_open=True, hi=1.0))
         object.__setattr__(self, "gravity_compensation",
                            validate.boolean("simulation.gravity_compensation", self.gravity_compensation))
         object.__setattr__(self, "timestep", validate.number("simulation.timestep", self.timestep, lo=0.0,
