@@ -1,5 +1,5 @@
 """Tests mirror the package (tests/<sub-package>/test_<module>.py). Shared test code lives in
-tests/helpers/ (the numpy reference objective, sweep probe jobs, a one-shot solve script); it and
+tests/helpers/ (the numpy reference objective, sweep probe jobs, a one-shot solve script, trial records); it and
 every test folder are importable by name, so a test can reuse another's helpers."""
 
 from __future__ import annotations

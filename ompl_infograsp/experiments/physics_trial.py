@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..belief.filter import contact_likelihood, link_contact_likelihood, no_contact_likelihood, observation_likelihood
+from ..belief.filter import link_contact_likelihood, no_contact_likelihood, observation_likelihood
 from ..geometry.distances import sensor_object_distances
 from ..grasp.closing import close_fingers
 from ..grasp.pregrasp import reach_in
@@ -170,23 +170,9 @@ class PhysicsTrial(ObjectiveTrial):
         return grasp, self._closed_positions
 
     def observe_failed_closing(self, ex: Execution, s_pos: np.ndarray) -> None:
-        """The path, and which sensors touched the object when the hand had closed."""
-        robot, obs, filt = self.setup.robot, self.cfg.observation, self.cfg.filter
-        self.observations.append("closing")
-        d_path = self._particle_distances(ex.centres, self.setup.hand.sensor_radii)
-        d_close = self._particle_distances(s_pos[None], robot.sensor_radii)
-        touched = self._closed_touch
-        if ex.goal_touch is None:
-            lik = no_contact_likelihood(d_path, obs, filt)
-        elif ex.goal_touch.any():
-            lik = observation_likelihood(d_path, ex.goal_touch, obs, filt)
-        else:
-            lik = no_contact_likelihood(d_path[:-1], obs, filt)
-        if touched.any():
-            lik = lik * contact_likelihood(d_close[0], touched, obs, filt)
-        else:
-            lik = lik * no_contact_likelihood(d_close, obs, filt)
-        self._update(lik)
+        """The path, and which sensors touched the object when the hand had closed (MuJoCo's
+        readings before the lift); then the hand opens."""
+        self._observe_closing(ex, s_pos, self._closed_touch)
         self.world.open_hand()
 
     def retarget(self, dense: np.ndarray, index: int, d_true: np.ndarray) -> bool:

@@ -202,12 +202,17 @@ class ObjectiveTrial:
 
     def observe_failed_closing(self, ex: Execution, s_pos: np.ndarray) -> None:
         """A failed closing is an observation: the path, and which closed-hand sensors touch."""
+        robot = self.setup.robot
+        d_close_true = sensor_object_distances(s_pos[None], robot.sensor_radii, self.r_true[None], self.t_true[None],
+                                               self.setup.scene.object_shape)[0, :, 0]
+        self._observe_closing(ex, s_pos, d_close_true <= self.cfg.grasp_quality.contact_tol)
+
+    def _observe_closing(self, ex: Execution, s_pos: np.ndarray, touched: np.ndarray) -> None:
+        """Update with the path of ``ex`` and the closed hand's sensors at ``s_pos`` (S, 3), of
+        which ``touched`` (S,) read a contact."""
         robot, obs, filt = self.setup.robot, self.cfg.observation, self.cfg.filter
         d_path = self._particle_distances(ex.centres, self.setup.hand.sensor_radii)
         d_close = self._particle_distances(s_pos[None], robot.sensor_radii)
-        d_close_true = sensor_object_distances(s_pos[None], robot.sensor_radii, self.r_true[None], self.t_true[None],
-                                               self.setup.scene.object_shape)[0, :, 0]
-        touched = d_close_true <= self.cfg.grasp_quality.contact_tol
         if ex.goal_touch is None:
             lik = no_contact_likelihood(d_path, obs, filt)
         elif ex.goal_touch.any():

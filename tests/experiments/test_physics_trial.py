@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +12,7 @@ from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.experiments.sweep import SweepOptions, run_sweep
 from ompl_infograsp.experiments.trials import run_trial_job, run_trials, trial_seed
 from ompl_infograsp.run.config import load_config
+from trial_records import strip_times
 
 pytest.importorskip("mujoco")
 
@@ -30,16 +30,6 @@ def records():
     recs = run_sweep(run_trial_job, jobs, SweepOptions(backend="processes", workers=2, progress=False))
     assert all(r.ok for r in recs), [r.error for r in recs]
     return [r.value for r in recs]
-
-
-def _strip_times(rec: dict) -> dict:
-    out = json.loads(json.dumps(rec))
-    for k in ("seconds", "roadmap_build_time", "roadmap_cache_time"):
-        out.pop(k)
-    for r in out["results"].values():
-        r.pop("plan_time_first")
-        r.pop("plan_time_total")
-    return out
 
 
 def test_physics_records_are_consistent(records):
@@ -61,8 +51,8 @@ def test_physics_records_are_consistent(records):
 
 
 def test_physics_trials_repeat_exactly(records):
-    assert _strip_times(records[0]) == _strip_times(records[2])
-    assert _strip_times(records[1]) == _strip_times(records[3])
+    assert strip_times(records[0]) == strip_times(records[2])
+    assert strip_times(records[1]) == strip_times(records[3])
 
 
 def test_a_contact_is_observed_in_physics(records):

@@ -25,6 +25,7 @@ from ompl_infograsp.seeding import generator, quiet_ompl, seed_ompl
 from ompl_infograsp.experiments.sweep import SweepOptions, run_sweep
 from ompl_infograsp.experiments.trial_summary import read_trials, sign_test, wilson_interval
 from ompl_infograsp.experiments.trials import parse_objectives, run_trial_job, run_trials, trial_seed
+from trial_records import strip_times
 
 CONFIG = "benchmarks/trials_x_uncertainty/config.yaml"  # frozen copy of the trial config
 OBJECTIVES = ("information", "nominal", "path_length")
@@ -35,16 +36,6 @@ def _small_cfg():
     cfg = load_config(CONFIG)
     return dataclasses.replace(cfg, planner=dataclasses.replace(cfg.planner, max_milestones=MILESTONES),
                                trials=dataclasses.replace(cfg.trials, max_replans=2))
-
-
-def _strip_times(rec: dict) -> dict:
-    out = json.loads(json.dumps(rec))
-    for k in ("seconds", "roadmap_build_time", "roadmap_cache_time"):
-        out.pop(k)
-    for r in out["results"].values():
-        r.pop("plan_time_first")
-        r.pop("plan_time_total")
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +75,7 @@ def test_trial_end_to_end(trial_records):
         assert all(e >= 0 for e in r["pose_errors"])
         assert r["plan_time_first"] > 0 and r["plan_time_total"] >= r["plan_time_first"]
     # same seed -> same result (two processes)
-    assert _strip_times(rec) == _strip_times(again)
+    assert strip_times(rec) == strip_times(again)
     # the parent appended its line to trials.jsonl
     assert list(read_trials(jsonl)) == [0]
 

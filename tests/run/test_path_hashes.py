@@ -1,5 +1,12 @@
 """The shipped scenarios plan bit-identical paths: ``path.q`` of ``configs/{no,x,y}_uncertainty.yaml``
-at seeds 1-4 hashes to what main at 510ca5a (before the restructure and the fast kernels) gave."""
+at seeds 1-4 hashes to what main gave (first at 510ca5a, before the restructure and the fast
+kernels; regenerated on 2026-12-17, when the same commit, ccb972c, planned other bits with the
+libraries then installed).
+
+Bits are only defined for one set of library builds: the data file records the versions it was
+made with. With those installed the hashes must match; with others the test checks what still
+holds, that each plan is repeatable (the same hash from two processes), and says so.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +15,7 @@ import json
 import os
 import subprocess
 import sys
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -15,7 +23,15 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
-EXPECTED = {(c, int(s)): h for c, s, h in (line.split() for line in (ROOT / "tests" / "data" / "path_hashes.txt").read_text().splitlines() if line and not line.startswith("#"))}
+_DATA = (ROOT / "tests" / "data" / "path_hashes.txt").read_text().splitlines()
+EXPECTED = {(c, int(s)): h for c, s, h in (line.split() for line in _DATA if line and not line.startswith("#"))}
+#: the library versions the hashes were made with (the data file's ``# versions:`` line)
+VERSIONS = dict(kv.split("=") for line in _DATA if line.startswith("# versions:") for kv in line.split(":", 1)[1].split())
+
+
+def _installed() -> dict[str, str]:
+    from importlib.metadata import version
+    return {name: version(name) for name in VERSIONS}
 
 pytestmark = pytest.mark.slow  # 12 plans, about a minute on 2 cores
 
@@ -25,6 +41,7 @@ def _plan(tmp: Path, scenario: str, seed: int) -> str:
     raw["output"] = {"figure": False, "html": False}
     cfg = tmp / f"{scenario}_{seed}.yaml"
     cfg.write_text(yaml.safe_dump(raw))
+    tmp.mkdir(parents=True, exist_ok=True)
     out = tmp / f"{scenario}_{seed}"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     p = subprocess.run([sys.executable, "-m", "ompl_infograsp", "plan", str(cfg), "--seed", str(seed), "--out", str(out)],
@@ -35,8 +52,18 @@ def _plan(tmp: Path, scenario: str, seed: int) -> str:
 
 
 def test_shipped_scenarios_give_the_stored_paths(tmp_path):
-    assert len(EXPECTED) == 12
+    assert len(EXPECTED) == 12 and VERSIONS
     with ThreadPoolExecutor(2) as pool:
         got = dict(zip(EXPECTED, pool.map(lambda k: _plan(tmp_path, *k), EXPECTED)))
-    diff = [k for k in EXPECTED if got[k] != EXPECTED[k]]
-    assert diff == [], f"paths changed for {diff}"
+    installed = _installed()
+    if installed == VERSIONS:
+        diff = [k for k in EXPECTED if got[k] != EXPECTED[k]]
+        assert diff == [], f"paths changed for {diff}: {got}"
+        return
+    again = [("no_uncertainty", 1), ("y_uncertainty", 4)]
+    with ThreadPoolExecutor(2) as pool:
+        repeat = dict(zip(again, pool.map(lambda k: _plan(tmp_path / "again", *k), again)))
+    assert all(repeat[k] == got[k] for k in again), "a plan did not repeat"
+    changed = {k: v for k, v in installed.items() if VERSIONS[k] != v}
+    warnings.warn(f"stored path hashes not compared: made with {VERSIONS}, installed differ: {changed}; "
+                  f"plans were repeatable")
