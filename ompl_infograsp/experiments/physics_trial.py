@@ -26,7 +26,10 @@ robot and scene):
 * **Closing**: the fingers close under MuJoCo's force limits toward the kinematic closing on the
   world's object pose (:func:`~ompl_infograsp.grasp.closing.close_fingers`), then the hand lifts
   ``simulation.lift_height`` and holds ``simulation.hold_time``: success = lifted and not
-  dropped. The kinematic criterion (:func:`~ompl_infograsp.grasp.quality.judge_robot_grasp`) is
+  dropped. With ``simulation.tactile_check`` (default) it lifts only if the closed hand's
+  sensors feel a grasp (thumb + ``grasp_quality.min_fingers`` fingertips, or both jaws); if not,
+  the closing failed without a lift, which in 100 trials without the check had tipped the
+  object over in a quarter of the trials (benchmarks/trials_x_mujoco/README.md). The kinematic criterion (:func:`~ompl_infograsp.grasp.quality.judge_robot_grasp`) is
   judged on the same closing (``closing_checks``: their agreement is part of the summary). A
   failed lift is an observation (the sensors touching when closed), the hand opens and the arm
   returns to the retreat configuration before re-planning.
@@ -46,7 +49,7 @@ from ..belief.filter import link_contact_likelihood, no_contact_likelihood, obse
 from ..geometry.distances import sensor_object_distances
 from ..grasp.closing import close_fingers
 from ..grasp.pregrasp import reach_in
-from ..grasp.quality import judge_robot_grasp
+from ..grasp.quality import judge_robot_grasp, tactile_grasp_check
 from ..model.collision import CollisionChecker, robot_object_distances
 from ..planning.space import dense_path
 from ..planning.timing import TimingOptions, time_path, velocity_limits
@@ -158,7 +161,8 @@ class PhysicsTrial(ObjectiveTrial):
         closure = close_fingers(robot, self.true_pose, shape, ex.dense[-1], self.cfg.grasp)
         verdict = judge_robot_grasp(robot, robot.sensor_positions(closure.q), self.r_true, self.t_true,
                                     shape, self.cfg.grasp_quality)
-        grasp = self.world.close_and_lift(closure.q[robot.hand_idx_q], self.cfg.grasp)
+        check = self._feels_a_grasp if self.sim_options.tactile_check else None
+        grasp = self.world.close_and_lift(closure.q[robot.hand_idx_q], self.cfg.grasp, lift_if=check)
         self._closed_touch = np.asarray(grasp.object_touch_closed, bool)
         self._closed_positions = robot.sensor_positions(grasp.q_closed)
         self.closing_checks.append({"kinematic": bool(verdict.success), "physics": bool(grasp.success),
@@ -217,6 +221,9 @@ class PhysicsTrial(ObjectiveTrial):
             return super()._retreat_index(dense, c, checker, d_true)
         finally:
             self.n_back = saved
+
+    def _feels_a_grasp(self, touched: np.ndarray) -> bool:
+        return tactile_grasp_check(self.setup.robot, touched, self.cfg.grasp_quality)
 
     def _touching_links(self, q_full: np.ndarray, object_pose: pin.SE3) -> list[int]:
         """Robot geometries within LINK_CONTACT_GAP of the object at ``object_pose``."""

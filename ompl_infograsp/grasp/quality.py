@@ -389,3 +389,29 @@ def judge_robot_grasp(robot: Any, sensor_positions: ArrayLike, true_rotation: Ar
 
 
 __all__ += ["GripperCriterion", "gripper_criterion", "judge_gripper_grasp", "judge_robot_grasp"]
+
+
+def tactile_grasp_check(robot: Any, touched: ArrayLike, options: GraspCriterion | None = None) -> bool:
+    """What the robot itself can check before it lifts: do the right sensors feel the object?
+
+    The robot does not know the true pose; it knows which tactile sensors read a contact.
+    ``touched`` (S,) in ``robot.sensors`` order. Gripper criterion (:func:`gripper_criterion`):
+    both jaw pads touch. Hand criterion: the thumb sensor and at least ``min_fingers`` of the
+    other fingertip sensors (``finger_sensors``, default every ``*_tip`` sensor but the thumb)
+    touch. A closing that fails it is re-opened instead of lifted (a lift of a one-sided grasp
+    tips the object over)."""
+    names = list(robot.sensor_names)
+    t = np.asarray(touched, dtype=bool)
+    if t.shape != (len(names),):
+        raise ValueError(f"touched must have shape ({len(names)},), got {t.shape}")
+    on = {n for n, x in zip(names, t) if x}
+    gripper = gripper_criterion(robot, options)
+    if gripper is not None:
+        jaws = gripper.jaw_sensors or tuple(n for n in names if n.endswith("_pad"))
+        return len(jaws) == 2 and all(j in on for j in jaws)
+    opts = GraspCriterion() if options is None else options
+    fingers = opts.finger_sensors or tuple(n for n in names if n.endswith("_tip") and n != opts.thumb_sensor)
+    return opts.thumb_sensor in on and sum(f in on for f in fingers) >= opts.min_fingers
+
+
+__all__ += ["tactile_grasp_check"]

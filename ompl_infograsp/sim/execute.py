@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import pinocchio as pin
@@ -182,7 +182,8 @@ class GraspResult:
     """One close-and-lift.
 
     success: the object's centre rose >= ``min_lift`` and the hand still touches it at the end.
-    reason: "success", "not_lifted" (it rose less), "dropped" (no contact at the end).
+    reason: "success", "not_lifted" (it rose less), "dropped" (no contact at the end),
+    "no_tactile_grasp" (the ``lift_if`` check of the closed hand's readings said no: not lifted).
     object_rise [m]: the object centre's z change from closed to the end of the hold; palm_rise
     [m]: the palm's. slip [m]: how far the object moved relative to the palm frame over the lift
     and hold; slip_angle [rad]. contacts_end: robot-object contacts at the end; object_touch_end
@@ -460,6 +461,45 @@ class MujocoExecutor:
         lo, hi = robot.lower[robot.hand_idx_q], robot.upper[robot.hand_idx_q]
         return np.clip(qc + self.options.close_overshoot * direction, lo, hi)
 
+    def _finger_joint_masks(self) -> list[np.ndarray]:
+        """Per finger (:func:`~ompl_infograsp.grasp.closing._finger_groups`), a (n_hand,) mask of
+        its joints; also fills ``self._geom_finger`` (MuJoCo geom -> finger, -1: none)."""
+        from ..grasp.closing import _finger_groups
+        robot, mujoco = self.robot, self.mujoco
+        pos = {int(iq): i for i, iq in enumerate(robot.hand_idx_q)}
+        self._geom_finger = np.full(self.model.ngeom, -1, dtype=int)
+        masks = []
+        for f, (_, qidx, geoms, _) in enumerate(_finger_groups(robot)):
+            m = np.zeros(len(robot.hand_idx_q), dtype=bool)
+            m[[pos[int(q)] for q in qidx]] = True
+            masks.append(m)
+            joints = {int(robot.model.joints[j].idx_q): j for j in range(1, robot.model.njoints)}
+            jids = {joints[int(q)] for q in qidx}
+            for g in geoms:
+                self._geom_finger[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, self.mjcf.geom_names[g])] = f
+            for k, sensor in enumerate(robot.sensors):
+                if int(robot.model.frames[sensor.frame_id].parentJoint) in jids:
+                    self._geom_finger[self.sensor_geom_ids[k]] = f
+        self._n_fingers = len(masks)
+        return masks
+
+    def finger_contact_forces(self) -> np.ndarray:
+        """(F,) total normal force [N] of the object on each finger's geoms and pads now
+        (fingers as :meth:`_finger_joint_masks`, which must have run)."""
+        d, mujoco = self.data, self.mujoco
+        out = np.zeros(self._n_fingers)
+        og = self.object_geom
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if og not in (g1, g2):
+                continue
+            f = self._geom_finger[g2 if g1 == og else g1]
+            if f >= 0:
+                mujoco.mj_contactForce(self.model, d, i, self._force)
+                out[f] += abs(float(self._force[0]))
+        return out
+
     def _opposition_mask(self) -> np.ndarray:
         """(n_hand,) True for the hand joints that are a finger's opposition joint."""
         from ..grasp.closing import _finger_groups, _has_opposition_joint
@@ -472,10 +512,17 @@ class MujocoExecutor:
         return mask
 
     def close_and_lift(self, q_hand_contact: np.ndarray | None = None,
-                       grasp_options: GraspOptions | None = None) -> GraspResult:
+                       grasp_options: GraspOptions | None = None,
+                       lift_if: Callable[[np.ndarray], bool] | None = None) -> GraspResult:
         """Close the hand (targets ramp over ``close_time`` to :meth:`close_target`, then
-        ``settle_time``), lift the palm ``lift_height`` straight up over ``lift_time`` (IK path,
-        smooth timing), hold ``hold_time``; judge (GraspResult). Starts from the current state."""
+        ``settle_time``; with ``guarded_closing`` each finger stops where it first feels the
+        object, and only then, if ``lift_if`` passes, all squeeze ``close_overshoot`` further),
+        lift the palm ``lift_height`` straight up over ``lift_time`` (IK path,
+        smooth timing), hold ``hold_time``; judge (GraspResult). Starts from the current state.
+
+        ``lift_if(touched)``: a check of the closed hand's tactile readings (S,) bool, above
+        ``touch_threshold``) before lifting; if it says no, the hand is not lifted and the
+        result's reason is ``"no_tactile_grasp"`` (the hand stays closed: :meth:`open_hand`)."""
         import time as _time
         robot, opt, d = self.robot, self.options, self.data
         secs: dict[str, float] = {}
@@ -490,23 +537,58 @@ class MujocoExecutor:
         opp = self._opposition_mask()
         phases = [(opp, n_close // 2)] if opp.any() else []
         phases.append((np.ones(len(h0), dtype=bool), n_close - (n_close // 2 if opp.any() else 0)))
+        guarded = opt.guarded_closing
+        fingers = self._finger_joint_masks() if guarded else []
+        stopped = np.zeros(len(fingers), dtype=bool)
+        hand = robot.hand_idx_q
         for mask, n in phases:
-            start = target[robot.hand_idx_q].copy()
+            start = target[hand].copy()
             goal = np.where(mask, h1, start)
             for k in range(1, n + 1):
                 s = k / n
                 s = s * s * (3 - 2 * s)
-                target[robot.hand_idx_q] = start + s * (goal - start)
+                ramp = start + s * (goal - start)
+                if guarded:   # a finger that feels the object stops where it is
+                    forces = self.finger_contact_forces()
+                    for f, fmask in enumerate(fingers):
+                        if not stopped[f] and forces[f] > opt.touch_threshold:
+                            stopped[f] = True
+                            start[fmask] = goal[fmask] = self.data.qpos[self.qadr[hand[fmask]]]
+                    for f, fmask in enumerate(fingers):
+                        if stopped[f]:
+                            ramp[fmask] = start[fmask]
+                target[hand] = ramp
                 self._set_ctrl(target)
                 self.mujoco.mj_step(self.model, d)
         for _ in range(self._steps(opt.settle_time)):
             self.mujoco.mj_step(self.model, d)
+        if guarded and not (lift_if is not None and not lift_if(self.touch_readings() > opt.touch_threshold)):
+            # every finger has closed as far as it goes: now squeeze (close_overshoot beyond
+            # where the stopped fingers are, within the joint limits and the torque limits)
+            start = target[hand].copy()
+            goal = self.close_target(self.q()[hand])
+            n = max(1, self._steps(opt.close_time) // 2)
+            for k in range(1, n + 1):
+                s = k / n
+                target[hand] = start + s * s * (3 - 2 * s) * (goal - start)
+                self._set_ctrl(target)
+                self.mujoco.mj_step(self.model, d)
+            for _ in range(self._steps(opt.settle_time)):
+                self.mujoco.mj_step(self.model, d)
         peak = max(peak, self.object_contacts()[2])
         secs["close"] = _time.perf_counter() - t0
         q_closed = self.q()
         touch_closed = self.object_contacts()[0] > 0.0
         pose_closed = self.object_pose()
         palm_closed = robot.frame_placement(q_closed, robot.palm_frame)
+        if lift_if is not None and not lift_if(self.touch_readings() > opt.touch_threshold):
+            per_sensor, _, _, n_contacts = self.object_contacts()
+            return GraspResult(
+                success=False, reason="no_tactile_grasp", object_rise=0.0, palm_rise=0.0, slip=0.0, slip_angle=0.0,
+                contacts_end=int(n_contacts), object_touch_end=per_sensor > 0.0,
+                touch_forces_end=self.touch_readings(), q_closed=q_closed, q_end=q_closed,
+                object_touch_closed=touch_closed, object_pose_closed=pose_closed, object_pose_end=pose_closed,
+                peak_force=float(peak), seconds=secs)
         # lift: IK from the arm's targets (where the servos are aiming, no jump), hand targets kept
         t1 = _time.perf_counter()
         path = lift_path(robot, target, opt.lift_height, options=grasp_options)

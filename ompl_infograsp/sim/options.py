@@ -43,6 +43,14 @@ class SimOptions:
     reach_velocity_scale: (0, 1], the share of the URDF joint velocity limits a simulated trial
         reach is timed with (``trials --simulator mujoco``; a guarded motion near an object is
         slow, so that a touch stops it before it pushes): replaces ``timing.velocity_scale``.
+    tactile_check: in a simulated trial, lift only if the closed hand's sensors feel a grasp
+        (:func:`~ompl_infograsp.grasp.quality.tactile_grasp_check`: the thumb and ``min_fingers``
+        fingertips, or both jaws); otherwise re-open (a failed closing) instead of lifting.
+    guarded_closing: each finger stops closing where it first feels the object (a contact force
+        above ``touch_threshold`` on its links or pads), and the squeeze (``close_overshoot``
+        beyond) comes only once every finger has stopped; without it every finger is driven
+        straight to ``close_overshoot`` beyond the kinematic closing (a finger that arrives first
+        pushes the object, and without the thumb there it tips the cylinder over).
     """
 
     timestep: float = 0.002
@@ -68,6 +76,8 @@ class SimOptions:
     hold_time: float = 2.0
     min_lift: float = 0.05
     reach_velocity_scale: float = 0.1
+    tactile_check: bool = True
+    guarded_closing: bool = True
 
     def __post_init__(self) -> None:
         def num(name: str, lo_open: bool) -> None:
@@ -83,6 +93,8 @@ class SimOptions:
         object.__setattr__(self, "reach_velocity_scale",
                            validate.number("simulation.reach_velocity_scale", self.reach_velocity_scale,
                                            lo=0.0, lo_open=True, hi=1.0))
+        object.__setattr__(self, "tactile_check", validate.boolean("simulation.tactile_check", self.tactile_check))
+        object.__setattr__(self, "guarded_closing", validate.boolean("simulation.guarded_closing", self.guarded_closing))
         object.__setattr__(self, "gravity_compensation",
                            validate.boolean("simulation.gravity_compensation", self.gravity_compensation))
         object.__setattr__(self, "timestep", validate.number("simulation.timestep", self.timestep, lo=0.0,

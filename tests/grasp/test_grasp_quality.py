@@ -4,6 +4,7 @@ scene.Cylinder and distances modules."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -189,3 +190,29 @@ def test_options_validated(kwargs: dict, key: str) -> None:
     with pytest.raises(ConfigError) as err:
         GraspCriterion(**kwargs)
     assert err.value.key == key
+
+
+def test_tactile_grasp_check_hand_and_gripper():
+    """Thumb + min_fingers fingertips for the hand; both jaw pads for a gripper (the robot's own
+    readings, no true pose)."""
+    from ompl_infograsp.grasp.quality import GraspCriterion, tactile_grasp_check
+    from ompl_infograsp.model.robot import load_robot
+
+    hand = load_robot("ur5_fivefinger")
+    names = list(hand.sensor_names)
+
+    def touched(*on):
+        return np.array([n in on for n in names])
+
+    tips = [n for n in names if n.endswith("_tip") and n != "thumb_tip"]
+    assert tactile_grasp_check(hand, touched("thumb_tip", tips[0], tips[1]))
+    assert not tactile_grasp_check(hand, touched(tips[0], tips[1], tips[2]))        # no thumb
+    assert not tactile_grasp_check(hand, touched("thumb_tip", tips[0]))             # one finger
+    assert tactile_grasp_check(hand, touched("thumb_tip", tips[0]), GraspCriterion(min_fingers=1))
+    with pytest.raises(ValueError):
+        tactile_grasp_check(hand, np.ones(len(names) + 1, bool))
+    panda = load_robot(str(Path(__file__).resolve().parents[2] / "robots" / "panda" / "panda.yaml"))
+    pads = [n for n in panda.sensor_names if n.endswith("_pad")]
+    on = np.array([n in pads for n in panda.sensor_names])
+    assert len(pads) == 2 and tactile_grasp_check(panda, on)
+    assert not tactile_grasp_check(panda, np.array([n == pads[0] for n in panda.sensor_names]))
