@@ -481,6 +481,7 @@ class MujocoExecutor:
                 if int(robot.model.frames[sensor.frame_id].parentJoint) in jids:
                     self._geom_finger[self.sensor_geom_ids[k]] = f
         self._n_fingers = len(masks)
+        self._sensor_finger = self._geom_finger[self.sensor_geom_ids]
         return masks
 
     def finger_contact_forces(self) -> np.ndarray:
@@ -520,8 +521,9 @@ class MujocoExecutor:
         lift the palm ``lift_height`` straight up over ``lift_time`` (IK path,
         smooth timing), hold ``hold_time``; judge (GraspResult). Starts from the current state.
 
-        ``lift_if(touched)``: a check of the closed hand's tactile readings (S,) bool, above
-        ``touch_threshold``) before lifting; if it says no, the hand is not lifted and the
+        ``lift_if(touched)``: a check of what the closed hand felt (S,) bool: a reading above
+        ``touch_threshold``, or, with ``guarded_closing``, a sensor on a finger that stopped on
+        the object) before lifting; if it says no, the hand is not lifted and the
         result's reason is ``"no_tactile_grasp"`` (the hand stays closed: :meth:`open_hand`)."""
         import time as _time
         robot, opt, d = self.robot, self.options, self.data
@@ -562,7 +564,11 @@ class MujocoExecutor:
                 self.mujoco.mj_step(self.model, d)
         for _ in range(self._steps(opt.settle_time)):
             self.mujoco.mj_step(self.model, d)
-        if guarded and not (lift_if is not None and not lift_if(self.touch_readings() > opt.touch_threshold)):
+        felt = self.touch_readings() > opt.touch_threshold
+        if guarded:   # a finger that stopped on the object felt it, though holding still it reads ~0 now
+            for f in np.flatnonzero(stopped):
+                felt |= self._sensor_finger == f
+        if guarded and not (lift_if is not None and not lift_if(felt)):
             # every finger has closed as far as it goes: now squeeze (close_overshoot beyond
             # where the stopped fingers are, within the joint limits and the torque limits)
             start = target[hand].copy()
@@ -581,7 +587,7 @@ class MujocoExecutor:
         touch_closed = self.object_contacts()[0] > 0.0
         pose_closed = self.object_pose()
         palm_closed = robot.frame_placement(q_closed, robot.palm_frame)
-        if lift_if is not None and not lift_if(self.touch_readings() > opt.touch_threshold):
+        if lift_if is not None and not lift_if(felt):
             per_sensor, _, _, n_contacts = self.object_contacts()
             return GraspResult(
                 success=False, reason="no_tactile_grasp", object_rise=0.0, palm_rise=0.0, slip=0.0, slip_angle=0.0,
