@@ -54,16 +54,17 @@ def _plot(rows: list[dict], path: Path, simulator: str) -> None:
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
     stds = np.array([r["std_major"] for r in rows]) * 100
     for j, o in enumerate(OBJECTIVES):
-        off = (j - 1) * 0.12
+        off, colour = (j - 1) * 0.12, f"C{j}"
         for ax, key in ((axes[0], "success_first_closing"), (axes[1], "success_within_replans")):
             v = np.array([r["objectives"][o][key] for r in rows])
             ci = np.array([r["objectives"][o][key + "_wilson95"] for r in rows])
-            ax.errorbar(stds + off, v, yerr=[v - ci[:, 0], ci[:, 1] - v], marker="o", capsize=3, label=o)
+            ax.errorbar(stds + off, v, yerr=[v - ci[:, 0], ci[:, 1] - v], marker="o", capsize=3, label=o,
+                        color=colour)
         med = [r["objectives"][o]["pose_error_ratio_after_update"] for r in rows]
         first = [m[0]["median"] if m else np.nan for m in med]
-        axes[2].plot(stds + off, first, marker="o", label=f"{o}, 1st update")
+        axes[2].plot(stds + off, first, marker="o", color=colour, label=f"{o}, 1st update")
         second = [m[1]["median"] if len(m) > 1 else np.nan for m in med]
-        axes[2].plot(stds + off, second, marker="x", linestyle="--", label=f"{o}, 2nd update")
+        axes[2].plot(stds + off, second, marker="x", linestyle="--", color=colour, label=f"{o}, 2nd update (n small)")
     axes[0].set_title("success at the 1st closing")
     axes[1].set_title(f"success within R = {rows[0]['max_replans']}")
     axes[2].set_title("belief error / own prior error (median)")
@@ -118,6 +119,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--simulator", default="kinematic", choices=("kinematic", "mujoco"))
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "uncertainty_sweep"))
+    ap.add_argument("--report-only", action="store_true",
+                    help="only gather the levels' summary.json into the table, JSON and figure")
     args = ap.parse_args(argv)
     out = Path(args.out)
     levels = [float(x) for x in args.levels.split(",") if x.strip()]
@@ -126,11 +129,12 @@ def main(argv: list[str] | None = None) -> int:
         cfg = level_config(Path(args.config), std, out)
         folder = out / f"{args.simulator}_std_{std * 100:g}cm"
         print(f"== std {std * 100:g} cm: {folder}", flush=True)
-        try:
-            run_trials(cfg, args.trials, folder, OBJECTIVES, workers=args.workers, simulator=args.simulator)
-        except ConfigError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
+        if not args.report_only:
+            try:
+                run_trials(cfg, args.trials, folder, OBJECTIVES, workers=args.workers, simulator=args.simulator)
+            except ConfigError as exc:
+                print(f"error: {exc}", file=sys.stderr)
+                return 2
         summary = json.loads((folder / "summary.json").read_text())
         rows.append({"std_major": std, **summary})
     (out / f"sweep_{args.simulator}.json").write_text(json.dumps(rows, indent=2))

@@ -410,7 +410,9 @@ def run_trials(config: str | Path, trials: int, out: str | Path, objectives: tup
     if replans is not None:
         cfg = replace(cfg, trials=replace(cfg.trials, max_replans=validate.integer("--replans", replans, lo=0)))
     config_dict = {k: v for k, v in cfg.to_dict().items() if k != "output"}
-    if simulator != "kinematic":   # kinematic folders made before the option keep their fingerprint
+    if simulator == "kinematic":   # the physics options do not change a kinematic trial
+        config_dict.pop("simulation", None)
+    else:
         config_dict["simulator"] = simulator
     target = claim(out, "trials", "--out", fingerprint(config_dict))
     out = target.path
