@@ -286,20 +286,9 @@ class MujocoExecutor:
     def object_contacts(self) -> tuple[np.ndarray, float, float, int]:
         """Robot-object contacts now: per-sensor normal force from the object (S,), the largest
         normal force on a robot geometry without a sensor, the total normal force, the count."""
-        d, mujoco = self.data, self.mujoco
         per_sensor = np.zeros(len(self.site_ids))
         link, total, n = 0.0, 0.0, 0
-        og = self.object_geom
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if og not in (g1, g2):
-                continue
-            other = g2 if g1 == og else g1
-            if not self.robot_geom[other]:
-                continue
-            mujoco.mj_contactForce(self.model, d, i, self._force)
-            f = abs(float(self._force[0]))
+        for other, f in self._robot_object_contacts():
             n += 1
             total += f
             k = self.sensor_of_geom[other]
@@ -308,6 +297,19 @@ class MujocoExecutor:
             else:
                 link = max(link, f)
         return per_sensor, link, total, n
+
+    def _robot_object_contacts(self):
+        """(robot geom id, normal force [N]) of every robot-object contact now."""
+        d, mujoco, og = self.data, self.mujoco, self.object_geom
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if og not in (g1, g2):
+                continue
+            other = g2 if g1 == og else g1
+            if self.robot_geom[other]:
+                mujoco.mj_contactForce(self.model, d, i, self._force)
+                yield other, abs(float(self._force[0]))
 
     def _set_ctrl(self, q_full: np.ndarray, qdot_full: np.ndarray | None = None) -> None:
         ctrl = np.asarray(q_full, dtype=float)[self._act_q_order()]
@@ -487,18 +489,11 @@ class MujocoExecutor:
     def finger_contact_forces(self) -> np.ndarray:
         """(F,) total normal force [N] of the object on each finger's geoms and pads now
         (fingers as :meth:`_finger_joint_masks`, which must have run)."""
-        d, mujoco = self.data, self.mujoco
         out = np.zeros(self._n_fingers)
-        og = self.object_geom
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if og not in (g1, g2):
-                continue
-            f = self._geom_finger[g2 if g1 == og else g1]
+        for other, force in self._robot_object_contacts():
+            f = self._geom_finger[other]
             if f >= 0:
-                mujoco.mj_contactForce(self.model, d, i, self._force)
-                out[f] += abs(float(self._force[0]))
+                out[f] += force
         return out
 
     def _opposition_mask(self) -> np.ndarray:
