@@ -41,6 +41,7 @@ class Stream(IntEnum):
     TRUE_POSE = 11  # a trial's true object pose
     FILTER = 12  # a trial's particle filter
     REGRASP = 13  # a trial's pre-grasp IK after a belief update (with the re-plan index)
+    TRIAL_SMOOTHING = 14  # a trial's path smoothing (with the re-plan index; trials.smooth)
 
 
 def generator(seed: int, *stream: int) -> np.random.Generator:

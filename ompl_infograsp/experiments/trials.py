@@ -70,6 +70,7 @@ from ..planning.objective import OBJECTIVE_NAMES, InformationGainObjective, make
 from ..storage.folders import claim, fingerprint
 from ..planning.planner import RoadmapSession
 from ..planning.roadmap import ReplanOptions, Roadmap
+from ..planning.smoothing import smooth_for_objective
 from ..planning.space import dense_path
 from ..seeding import Stream, generator, quiet_ompl, seed_ompl
 from ..run.trial_options import TrialOptions
@@ -127,6 +128,7 @@ class ObjectiveTrial:
         self.reasons: list[str] = []
         self.errors: list[float] = []
         self.plan_times: list[float] = []
+        self.smoothed_length: list[tuple[float, float]] = []   # (raw, smoothed) joint travel per plan
         self.joint_travel = 0.0
         self.error0 = pose_error(belief, true_pose)[0]
 
@@ -140,7 +142,20 @@ class ObjectiveTrial:
         res = self.roadmap.query(self.name, problem, obj, self.checker, self.replan_options)
         self.plan_times.append(res.seconds)
         self.lazy += res.lazy_rejected
-        return res.path if res.status == "exact" else None
+        if res.status != "exact":
+            return None
+        if not (self.options.smooth and cfg.smoothing.enabled and len(res.path) > 2):
+            return res.path
+        # the cost-aware smoothing of `plan` (planning/smoothing.py), under this objective
+        evaluator = obj if obj is not None and obj.information else InformationGainObjective(setup.si, problem,
+                                                                                              cfg.weights)
+        step = min(cfg.smoothing.collision_step, cfg.planner.collision_step)
+        smoothed = smooth_for_objective(res.path, objective, setup.si, self.checker.is_valid_arm, cfg.smoothing,
+                                        generator(self.seed, Stream.TRIAL_SMOOTHING, self.replans), step,
+                                        cfg.planner.max_edge, pipeline.touched_along(evaluator))
+        self.smoothed_length.append((float(np.abs(np.diff(res.path, axis=0)).sum()),
+                                     float(np.abs(np.diff(smoothed.path, axis=0)).sum())))
+        return smoothed.path
 
     def execute(self, path: np.ndarray) -> Execution:
         """Run the path and the guarded final approach until the first contact with the TRUE object."""
@@ -286,6 +301,7 @@ class ObjectiveTrial:
             "plan_time_total": float(sum(self.plan_times)),
             "lazy_rejected_edges": int(self.lazy),
             "joint_travel": float(self.joint_travel),
+            **({"smoothed_joint_length": [list(p) for p in self.smoothed_length]} if self.options.smooth else {}),
         }
 
     # ------------------------------------------------------------------ helpers

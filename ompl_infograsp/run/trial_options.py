@@ -19,12 +19,16 @@ class TrialOptions:
     close_radius: [m] >= 0, a contact with the palm this close to its pre-grasp position counts
         as the pre-grasp reached (guarded approach): the fingers close there instead of
         re-planning.
+    smooth: each planned path is smoothed under its own objective before it is executed (the
+        ``smoothing`` section, as ``plan`` does; streams ``Stream.TRIAL_SMOOTHING``). Off by
+        default: the committed trial results execute the raw roadmap path.
     """
 
     max_replans: int = 3
     exec_step: float = 0.01
     retreat: float = 0.1
     close_radius: float = 0.02
+    smooth: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "max_replans", validate.integer("trials.max_replans", self.max_replans, lo=0,
@@ -32,3 +36,4 @@ class TrialOptions:
         object.__setattr__(self, "exec_step", validate.number("trials.exec_step", self.exec_step, lo=0.0, lo_open=True))
         object.__setattr__(self, "retreat", validate.number("trials.retreat", self.retreat, lo=0.0))
         object.__setattr__(self, "close_radius", validate.number("trials.close_radius", self.close_radius, lo=0.0))
+        object.__setattr__(self, "smooth", validate.boolean("trials.smooth", self.smooth))
