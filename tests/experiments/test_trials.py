@@ -166,3 +166,19 @@ def test_replan_path_valid_and_cost_matches_objective():
             own = float(sum(obj.edge_cost(a, b) for a, b in zip(res.path[:-1], res.path[1:])))
         assert math.isclose(res.cost, own, rel_tol=1e-9), (name, res.cost, own)
         assert res.seconds < 5.0
+
+
+def test_trials_smooth_executes_shorter_paths():
+    """trials.smooth: every planned path is smoothed under its own objective before execution;
+    the smoothing never lengthens it (cost-aware shortcuts of a collision-free path)."""
+    cfg = _small_cfg()
+    cfg = dataclasses.replace(cfg, trials=dataclasses.replace(cfg.trials, smooth=True))
+    job = dict(cfg=cfg, index=0, seed=trial_seed(cfg.seed, 0), objectives=OBJECTIVES)
+    (rec,) = run_sweep(run_trial_job, [job], SweepOptions(backend="processes", workers=1, progress=False))
+    assert rec.ok, rec.error
+    for name in OBJECTIVES:
+        lengths = rec.value["results"][name]["smoothed_joint_length"]
+        assert lengths, name
+        assert all(smoothed <= raw + 1e-9 for raw, smoothed in lengths), (name, lengths)
+    assert any(smoothed < 0.95 * raw for r in rec.value["results"].values()
+               for raw, smoothed in r["smoothed_joint_length"])
