@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 import yaml
 
-pytestmark = pytest.mark.slow  # about 4.5 minutes on 2 cores
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]  # about 4.5 minutes on 2 idle cores
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ("no_uncertainty", "x_uncertainty", "y_uncertainty")
@@ -64,10 +64,20 @@ def goal_sampler_config(base: Path, scenario: str) -> Path:
     return path
 
 
+def shipped_config(base: Path, scenario: str) -> Path:
+    """The scenario's config as shipped, without the smoothing that follows planning: these tests
+    judge the planned path (``path.q`` and ``metrics`` are the raw path's either way)."""
+    raw = yaml.safe_load((ROOT / "configs" / f"{scenario}.yaml").read_text())
+    raw["smoothing"] = {"enabled": False}
+    path = base / f"{scenario}_shipped.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
 @pytest.fixture(scope="module")
 def all_results(tmp_path_factory) -> dict[tuple, dict]:
     base = tmp_path_factory.mktemp("scenarios")
-    configs = {(s, "shipped"): ROOT / "configs" / f"{s}.yaml" for s in SCENARIOS}
+    configs = {(s, "shipped"): shipped_config(base, s) for s in SCENARIOS}
     configs.update({(s, "goal"): goal_sampler_config(base, s) for s in ("x_uncertainty", "y_uncertainty")})
 
     def one(job: tuple[str, str, int, str]) -> tuple[tuple, dict]:
