@@ -210,17 +210,12 @@ class PhysicsTrial(ObjectiveTrial):
         return rec
 
     # ------------------------------------------------------------------ helpers
-    def _retreat_index(self, dense: np.ndarray, c: int, checker: CollisionChecker, d_true: np.ndarray) -> int:
-        """The executed sample ``trials.retreat`` of joint travel back from ``c`` (the samples are a
-        timed trajectory's, much closer than ``exec_step``), then as the kinematic trial."""
+    def _retreat_steps(self, dense: np.ndarray, c: int) -> int:
+        """The executed samples back to ``trials.retreat`` of joint travel from ``c`` (the samples
+        are a timed trajectory's, much closer than ``exec_step``)."""
         step = np.abs(np.diff(dense[: c + 1], axis=0)).max(axis=1) if c > 0 else np.zeros(0)
         back = np.cumsum(step[::-1])            # travel from c back to c-1, c-2, ...
-        n_back = int(np.searchsorted(back, self.options.retreat - 1e-12)) + 1 if len(back) else 0
-        saved, self.n_back = self.n_back, n_back
-        try:
-            return super()._retreat_index(dense, c, checker, d_true)
-        finally:
-            self.n_back = saved
+        return int(np.searchsorted(back, self.options.retreat - 1e-12)) + 1 if len(back) else 0
 
     def _feels_a_grasp(self, touched: np.ndarray) -> bool:
         return tactile_grasp_check(self.setup.robot, touched, self.cfg.grasp_quality)

@@ -321,8 +321,13 @@ class ObjectiveTrial:
                 return i
         return None
 
+    def _retreat_steps(self, dense: np.ndarray, c: int) -> int:
+        """Waypoints to back off from ``c``: ``trials.retreat`` / ``exec_step`` (the executed
+        waypoints are ``exec_step`` apart)."""
+        return self.n_back
+
     def _retreat_index(self, dense: np.ndarray, c: int, checker: CollisionChecker, d_true: np.ndarray) -> int:
-        r = max(0, c - self.n_back)
+        r = max(0, c - self._retreat_steps(dense, c))
         while r > 0 and not (checker.is_valid_arm(dense[r]) and self.true_checker.is_valid_arm(dense[r])
                              and float(d_true[r].min()) > 0.0):
             r -= 1
