@@ -441,13 +441,24 @@ def grid_distances(pts, prad, n, a, b, cells, n0, n1, n2, lo, h, d):
     (:class:`geometry.mesh_sdf.MeshSDF`: ``n0 x n1 x n2`` nodes from ``lo`` at spacing ``h``;
     ``cells`` ((n0-1)(n1-1)(n2-1), 8) the corner values of each cell, corner ``4dx + 2dy + dz``,
     so one lookup reads one contiguous row): trilinear inside the grid, the nearest grid value
-    plus the distance to the grid box outside, exactly as :meth:`MeshSDF.distance_xyz` (the same
-    operations in the same order)."""
+    plus the distance to the grid box outside, as :meth:`MeshSDF.distance_xyz` (the same
+    arithmetic; equal to rounding).
+
+    Two passes per sensor row: the first (object frame, cell, fractions, far field) has no
+    branch and no gather, so it runs on SIMD lanes (cells and their indices in float / int32);
+    the second reads the cells (a gather, scalar) and interpolates. Measured: about 2x faster
+    than one fused scalar loop (benchmarks/bench_mesh_distances.py)."""
     k = a.shape[2]
     inv_h = 1.0 / h
     u_max, v_max, w_max = n0 - 1.0, n1 - 1.0, n2 - 1.0
-    s0 = (n1 - 1) * (n2 - 1)
-    s1 = n2 - 1
+    i_max, j_max, k_max = n0 - 2.0, n1 - 2.0, n2 - 2.0
+    s0 = np.int32((n1 - 1) * (n2 - 1))
+    s1 = np.int32(n2 - 1)
+    cell = np.empty(k, np.int32)
+    fxs = np.empty(k)
+    fys = np.empty(k)
+    fzs = np.empty(k)
+    far = np.empty(k)
     for r in range(n):
         px, py, pz = pts[r, 0], pts[r, 1], pts[r, 2]
         for i in range(k):
@@ -458,26 +469,28 @@ def grid_distances(pts, prad, n, a, b, cells, n0, n1, n2, lo, h, d):
             uc = min(max(u, 0.0), u_max)
             vc = min(max(v, 0.0), v_max)
             wc = min(max(w, 0.0), w_max)
-            ii = min(int(uc), n0 - 2)
-            jj = min(int(vc), n1 - 2)
-            kk = min(int(wc), n2 - 2)
-            fx = uc - ii
-            fy = vc - jj
-            fz = wc - kk
-            c = ii * s0 + jj * s1 + kk
+            fi = min(math.floor(uc), i_max)
+            fj = min(math.floor(vc), j_max)
+            fk = min(math.floor(wc), k_max)
+            fxs[i] = uc - fi
+            fys[i] = vc - fj
+            fzs[i] = wc - fk
+            cell[i] = np.int32(fi) * s0 + np.int32(fj) * s1 + np.int32(fk)
+            ou = u - uc
+            ov = v - vc
+            ow = w - wc
+            far[i] = h * math.sqrt(ou * ou + ov * ov + ow * ow)      # 0 inside the grid
+        rr = prad[r]
+        for i in range(k):
+            c = cell[i]
+            fx, fy, fz = fxs[i], fys[i], fzs[i]
             a00 = cells[c, 0] + fz * (cells[c, 1] - cells[c, 0])
             a01 = cells[c, 2] + fz * (cells[c, 3] - cells[c, 2])
             a10 = cells[c, 4] + fz * (cells[c, 5] - cells[c, 4])
             a11 = cells[c, 6] + fz * (cells[c, 7] - cells[c, 6])
             b0 = a00 + fy * (a01 - a00)
             b1 = a10 + fy * (a11 - a10)
-            dd = b0 + fx * (b1 - b0)
-            ou = u - uc
-            ov = v - vc
-            ow = w - wc
-            if ou != 0.0 or ov != 0.0 or ow != 0.0:
-                dd += h * math.sqrt(ou * ou + ov * ov + ow * ow)
-            d[r, i] = dd - prad[r]
+            d[r, i] = (b0 + fx * (b1 - b0) + far[i]) - rr
 
 
 # ----------------------------------------------------------------------------- Eq. 3
