@@ -9,11 +9,17 @@ the k particle poses, as the objective J evaluates them (``distances.ParticleFra
 point_distances`` on W waypoints x S sensors in one batch, divided by W). Sensor centres are
 random within 10 cm of the object, particle poses x-uncertain (std 4 cm / 2.5 mm) with yaw noise
 0.2 rad. Goal (issue 13): mesh at most 2x the cylinder at k = 64. Prints a Markdown table.
+
+Each mesh is measured exact everywhere (``cutoff`` inf) and as the objective calls it
+(``ParticleFrames(..., cutoff=d_max)``: pairs whose bounding-box distance exceeds ``d_max`` skip
+the grid; J reads nothing beyond d_max), at the shipped configs' d_max (1.5 cm) and at the
+observation model's default (5 cm).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from pathlib import Path
 
@@ -28,10 +34,11 @@ ROOT = Path(__file__).resolve().parent.parent
 RESOLUTION = {"bottle": 0.0025, "mug": 0.002, "box": 0.0025, "bracket": 0.0025}
 
 
-def bench(shape, k: int, points: np.ndarray, repeats: int, rng: np.random.Generator) -> float:
+def bench(shape, k: int, points: np.ndarray, repeats: int, rng: np.random.Generator,
+          cutoff: float = math.inf) -> float:
     rot = np.stack([pin.rpy.rpyToMatrix(0.0, 0.0, a) for a in rng.normal(0.0, 0.2, k)])
     tr = np.column_stack([rng.normal(0, 0.04, k), rng.normal(0, 0.0025, k), np.zeros(k)])
-    frames = ParticleFrames(rot, tr, shape)
+    frames = ParticleFrames(rot, tr, shape, cutoff=cutoff)
     frames.point_distances(points)                      # warm-up (and builds the grid once)
     best = np.inf
     for _ in range(repeats):
@@ -46,23 +53,27 @@ def main() -> None:
     ap.add_argument("--waypoints", type=int, default=64)
     ap.add_argument("--sensors", type=int, default=6, help="sensor spheres per configuration (the hand has 6)")
     ap.add_argument("--repeats", type=int, default=20)
+    ap.add_argument("--cutoffs", type=float, nargs="+", default=[math.inf, 0.05, 0.015],
+                    help="cutoffs [m] each mesh is measured at (inf: exact everywhere)")
     a = ap.parse_args()
     rng = np.random.default_rng(0)
     points = rng.uniform(-0.1, 0.1, (a.waypoints * a.sensors, 3))
-    shapes = {"cylinder (closed form)": Cylinder(0.04, 0.2)}
+    cases = [("cylinder (closed form)", Cylinder(0.04, 0.2), math.inf)]
     for name, res in RESOLUTION.items():
-        shapes[name] = load_mesh(str(ROOT / "objects" / f"{name}.obj"), sdf_resolution=res)
+        mesh = load_mesh(str(ROOT / "objects" / f"{name}.obj"), sdf_resolution=res)
+        cases += [(name, mesh, c) for c in a.cutoffs]
     ks = (16, 64, 256)
-    rows = {}
-    for name, shape in shapes.items():
-        rows[name] = [bench(shape, k, points, a.repeats, np.random.default_rng(k)) / a.waypoints * 1e6
-                      for k in ks]
-    base = rows["cylinder (closed form)"]
+    rows = []
+    for name, shape, cutoff in cases:
+        rows.append((name, cutoff, [bench(shape, k, points, a.repeats, np.random.default_rng(k), cutoff)
+                                    / a.waypoints * 1e6 for k in ks]))
+    base = rows[0][2]
     print(f"us per configuration ({a.sensors} sensors, batch of {a.waypoints} waypoints; best of {a.repeats})\n")
-    print("| object | " + " | ".join(f"k = {k}" for k in ks) + " | ratio at k = 64 |")
-    print("|---|" + "---|" * (len(ks) + 1))
-    for name, v in rows.items():
-        print(f"| {name} | " + " | ".join(f"{x:.1f}" for x in v) + f" | {v[1] / base[1]:.2f} |")
+    print("| object | cutoff | " + " | ".join(f"k = {k}" for k in ks) + " | ratio at k = 64 |")
+    print("|---|---|" + "---|" * (len(ks) + 1))
+    for name, cutoff, v in rows:
+        cut = "exact" if math.isinf(cutoff) else f"{cutoff * 100:g} cm"
+        print(f"| {name} | {cut} | " + " | ".join(f"{x:.1f}" for x in v) + f" | {v[1] / base[1]:.2f} |")
 
 
 if __name__ == "__main__":

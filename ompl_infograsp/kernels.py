@@ -436,7 +436,7 @@ def capsule_distances(pts, prad, n, a, b, radius, height, d):
 
 
 @_jit
-def grid_distances(pts, prad, n, a, b, cells, n0, n1, n2, lo, h, d):
+def grid_distances(pts, prad, n, a, b, cells, n0, n1, n2, lo, h, box_c, box_half, cutoff, d):
     """As :func:`cylinder_distances` for a mesh given by its signed-distance grid
     (:class:`geometry.mesh_sdf.MeshSDF`: ``n0 x n1 x n2`` nodes from ``lo`` at spacing ``h``;
     ``cells`` ((n0-1)(n1-1)(n2-1), 8) the corner values of each cell, corner ``4dx + 2dy + dz``,
@@ -444,10 +444,16 @@ def grid_distances(pts, prad, n, a, b, cells, n0, n1, n2, lo, h, d):
     plus the distance to the grid box outside, as :meth:`MeshSDF.distance_xyz` (the same
     arithmetic; equal to rounding).
 
-    Two passes per sensor row: the first (object frame, cell, fractions, far field) has no
-    branch and no gather, so it runs on SIMD lanes (cells and their indices in float / int32);
-    the second reads the cells (a gather, scalar) and interpolates. Measured: about 2x faster
-    than one fused scalar loop (benchmarks/bench_mesh_distances.py)."""
+    Two passes per sensor row: the first (object frame, cell, fractions, far field, and the
+    distance to the mesh's bounding box ``box_c +- box_half``) has no branch and no gather, so it
+    runs on SIMD lanes (cells and their indices in float / int32); the second reads the cells (a
+    gather, scalar) and interpolates. Measured: about 2x faster than one fused scalar loop
+    (benchmarks/bench_mesh_distances.py).
+
+    ``cutoff``: a pair whose bounding-box distance (a lower bound of the mesh's: the mesh is in
+    its box) minus the sensor radius exceeds it gets that bound instead of the grid value, so
+    every returned value <= ``cutoff`` is the grid's and every pair whose grid value is <=
+    ``cutoff`` gets it. ``inf``: the grid everywhere."""
     k = a.shape[2]
     inv_h = 1.0 / h
     u_max, v_max, w_max = n0 - 1.0, n1 - 1.0, n2 - 1.0
@@ -459,6 +465,9 @@ def grid_distances(pts, prad, n, a, b, cells, n0, n1, n2, lo, h, d):
     fys = np.empty(k)
     fzs = np.empty(k)
     far = np.empty(k)
+    bound = np.empty(k)
+    cx, cy, cz = box_c[0], box_c[1], box_c[2]
+    hx, hy, hz = box_half[0], box_half[1], box_half[2]
     for r in range(n):
         px, py, pz = pts[r, 0], pts[r, 1], pts[r, 2]
         for i in range(k):
@@ -480,8 +489,15 @@ def grid_distances(pts, prad, n, a, b, cells, n0, n1, n2, lo, h, d):
             ov = v - vc
             ow = w - wc
             far[i] = h * math.sqrt(ou * ou + ov * ov + ow * ow)      # 0 inside the grid
+            qx = max(abs(x - cx) - hx, 0.0)
+            qy = max(abs(y - cy) - hy, 0.0)
+            qz = max(abs(z - cz) - hz, 0.0)
+            bound[i] = math.sqrt(qx * qx + qy * qy + qz * qz)
         rr = prad[r]
         for i in range(k):
+            if bound[i] - rr > cutoff:
+                d[r, i] = bound[i] - rr
+                continue
             c = cell[i]
             fx, fy, fz = fxs[i], fys[i], fzs[i]
             a00 = cells[c, 0] + fz * (cells[c, 1] - cells[c, 0])

@@ -27,6 +27,7 @@ tested on hand cases, not coal.
 
 from __future__ import annotations
 
+import math
 from typing import Any, Literal, Protocol
 
 import numpy as np
@@ -292,9 +293,16 @@ class ParticleFrames:
     that asks for thousands of edges against the same particles keeps it here instead:
     ``a[i, j, k] = R_k[j, i]`` and ``b[i, k] = (R_k^T t_k)_i``, so ``sum_j p_j a[i, j, k] - b[i, k]``
     is the object-frame coordinate i of point p for particle k.
+
+    ``cutoff`` [m]: a caller that reads distances only up to some range (the objective: ``h``
+    is 0 beyond ``d_max``, Sec. II.A) may pass it; a mesh then skips its grid for pairs whose
+    bounding-box distance already exceeds it and returns that lower bound (> ``cutoff``).
+    Every value <= ``cutoff`` is unchanged. The closed forms ignore it (they cost no more than
+    the bound). Default: exact everywhere.
     """
 
-    def __init__(self, rotations: ArrayLike, translations: ArrayLike, shape: Any) -> None:
+    def __init__(self, rotations: ArrayLike, translations: ArrayLike, shape: Any,
+                 cutoff: float = math.inf) -> None:
         from .. import kernels  # compiled on first use; numpy-only users of this module skip it
 
         rot = np.asarray(rotations, dtype=float)
@@ -321,7 +329,9 @@ class ParticleFrames:
             sdf = shape.sdf()
             self._kernel = kernels.grid_distances
             n0, n1, n2 = (int(v) for v in sdf.n)
-            self._dims = (sdf.cells, n0, n1, n2, np.asarray(sdf.lo, dtype=float), float(sdf.h))
+            lo, hi = (np.asarray(v, dtype=float) for v in shape.aabb)
+            self._dims = (sdf.cells, n0, n1, n2, np.asarray(sdf.lo, dtype=float), float(sdf.h),
+                          0.5 * (lo + hi), 0.5 * (hi - lo), float(cutoff))
 
     def distances(self, pts: NDArray[np.float64], prad: NDArray[np.float64], n: int,
                   out: NDArray[np.float64]) -> None:

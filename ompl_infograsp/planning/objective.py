@@ -168,7 +168,9 @@ class InformationGainObjective(ob.OptimizationObjective):
         self._rotations = np.ascontiguousarray(belief.rotations)
         self._translations = np.ascontiguousarray(belief.translations)
         self._shape = problem.scene.object_shape
-        self._frames: DistanceStep = distance_step or ParticleFrames(self._rotations, self._translations, self._shape)
+        # J reads the distances only up to d_max (h = 0 beyond): a mesh may skip its grid there
+        self._frames: DistanceStep = distance_step or ParticleFrames(
+            self._rotations, self._translations, self._shape, cutoff=problem.observation.d_max)
         # Broad phase: a sensor can be within d_max of a particle only if the palm is within
         # `near` of its origin, hence within `near + rho` of the centre of all particle origins.
         near = self.hand.reach_radius + problem.observation.d_max + bounding_radius(self._shape)

@@ -302,6 +302,38 @@ def test_compiled_grid_step_equals_the_numpy_grid(name: str) -> None:
     assert (ref > 0.1).any() and (ref < 0.01).any()  # far-field and near-surface points both checked
 
 
+@pytest.mark.parametrize("cutoff", [0.0, 0.015, 0.05])
+def test_grid_step_cutoff_keeps_every_value_up_to_it(cutoff: float) -> None:
+    """``ParticleFrames(cutoff=...)`` (what the objective passes: d_max) returns the grid's value
+    wherever that is <= cutoff, and a value > cutoff (never below the true distance) elsewhere;
+    so h and J (Eq. 3), which read distances only up to d_max, are unchanged."""
+    from ompl_infograsp import kernels
+    from ompl_infograsp.geometry.distances import ParticleFrames
+
+    mesh = object_shape({"shape": "mesh", "file": str(OBJECTS / "bracket.obj"),
+                         "sdf_resolution": RESOLUTION["bracket"]}, OBJECTS)
+    rng = np.random.default_rng(11)
+    k = 24
+    rot = np.stack([_yaw(a) for a in rng.uniform(-0.5, 0.5, k)])
+    tr = np.column_stack([rng.normal(0.0, 0.04, k), rng.normal(0.0, 0.003, k), np.zeros(k)])
+    pts = rng.uniform(-0.12, 0.12, (300, 3))
+    prad = rng.uniform(0.0, 0.012, 300)
+    exact, cut = np.empty((300, k)), np.empty((300, k))
+    ParticleFrames(rot, tr, mesh).distances(pts, prad, 300, exact)
+    ParticleFrames(rot, tr, mesh, cutoff=cutoff).distances(pts, prad, 300, cut)
+    near = exact <= cutoff
+    assert near.any() and (~near).mean() > 0.3 and (cut != exact).any()   # both cases exercised
+    assert np.array_equal(cut[near], exact[near])
+    assert np.all(cut[~near] > cutoff)
+    assert np.all(cut <= exact + 1e-3)             # a lower bound of the true distance (grid error < 1 mm)
+    if cutoff > 0:
+        j_exact, j_cut = np.empty(1), np.empty(1)
+        starts = np.zeros(1, dtype=np.int64)
+        kernels.information_factors(exact, starts, 300, 1.0, 100.0, cutoff, 0.01, 0.0, j_exact)
+        kernels.information_factors(cut, starts, 300, 1.0, 100.0, cutoff, 0.01, 0.0, j_cut)
+        assert j_exact[0] == j_cut[0] and j_exact[0] < 1.0
+
+
 def test_compiled_capsule_step_equals_the_closed_form() -> None:
     from ompl_infograsp.geometry.distances import ParticleFrames
 
