@@ -101,6 +101,17 @@ def _object_frame(px, py, pz, a, b, i):
     return x, y, z
 
 
+# ----------------------------------------------------------------------------- validity
+@_jit
+def outside_limits(q, lower, upper):
+    """True if some ``q[i]`` is below ``lower[i]`` or above ``upper[i]`` (the validity checker's
+    joint-limit test: a tenth of two numpy comparisons and ``any``s on a 6-vector)."""
+    for i in range(q.shape[0]):
+        if q[i] < lower[i] or q[i] > upper[i]:
+            return True
+    return False
+
+
 # ----------------------------------------------------------------------------- kinematics
 @_jit
 def palm_placement(q, jrot, jpos, jtype, jaxis, jq, parents, frot, fpos, fjoint, orot, opos, pos_out, rot_out):

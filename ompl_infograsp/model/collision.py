@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ModelError
+from ..kernels import outside_limits
 from .robot import RobotModel
 from .scene import Scene
 
@@ -79,10 +80,8 @@ class CollisionChecker:
         self._bp_arm = _broadphase(self.model, self.geom_model_arm, self.geom_data_arm, self.broadphase)
         self._bp_full = _broadphase(self.model, self.geom_model, self.geom_data, self.broadphase)
 
-        self._lower = robot.lower
-        self._upper = robot.upper
-        self._arm_lower = robot.arm_lower
-        self._arm_upper = robot.arm_upper
+        self._lower, self._upper, self._arm_lower, self._arm_upper = (
+            np.ascontiguousarray(v, dtype=float) for v in (robot.lower, robot.upper, robot.arm_lower, robot.arm_upper))
         self._q = robot.full_q(np.zeros(len(robot.arm_joint_names)))
         idx = robot.arm_idx_q
         self._arm_slice = (slice(int(idx[0]), int(idx[-1]) + 1)
@@ -156,15 +155,15 @@ class CollisionChecker:
     # ------------------------------------------------------------------ queries
     def is_valid(self, q_full: np.ndarray) -> bool:
         """True if q (21,) is inside the joint limits and nothing collides."""
-        q = np.asarray(q_full, dtype=float)
-        if (q < self._lower).any() or (q > self._upper).any():
+        q = np.ascontiguousarray(q_full, dtype=float)
+        if outside_limits(q, self._lower, self._upper):
             return False
         return not self._bp_full(q)
 
     def is_valid_arm(self, q_arm: np.ndarray) -> bool:
         """True if the arm configuration (6,) with the hand open is valid."""
-        q_arm = np.asarray(q_arm, dtype=float)
-        if (q_arm < self._arm_lower).any() or (q_arm > self._arm_upper).any():
+        q_arm = np.ascontiguousarray(q_arm, dtype=float)
+        if outside_limits(q_arm, self._arm_lower, self._arm_upper):
             return False
         q = self._q
         q[self._arm_slice] = q_arm

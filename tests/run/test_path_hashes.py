@@ -39,6 +39,7 @@ pytestmark = pytest.mark.slow  # 12 plans, about a minute on 2 cores
 def _plan(tmp: Path, scenario: str, seed: int) -> str:
     raw = yaml.safe_load((ROOT / "configs" / f"{scenario}.yaml").read_text())
     raw["output"] = {"figure": False, "html": False}
+    raw["smoothing"] = {"enabled": False}     # path.q is the planner's raw path either way
     cfg = tmp / f"{scenario}_{seed}.yaml"
     cfg.write_text(yaml.safe_dump(raw))
     tmp.mkdir(parents=True, exist_ok=True)

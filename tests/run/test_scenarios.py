@@ -14,7 +14,11 @@ direction varies from seed to seed, so (b)/(c) use 16 seeds):
 (b) vs (c), the objective's own doing: with the belief-blind ``goal`` sampler the roadmap is the
     same under x and under y uncertainty (``path_length`` plans the very same path), and the
     information objective's x share of the near-object motion, sum|dx| / (sum|dx| + sum|dy|),
-    is larger under x uncertainty than under y uncertainty.
+    is larger under x uncertainty than under y uncertainty. These 40 more plans run with the
+    README's experiments (``python -m pytest -m experiment``), not in the default suite.
+
+The figure and the interactive view are drawn for seed 1 of each scenario and objective only
+(they do not change the plan; drawing them on all 72 runs cost about a fifth of this module).
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ import numpy as np
 import pytest
 import yaml
 
-pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]  # about 4.5 minutes on 2 idle cores
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ("no_uncertainty", "x_uncertainty", "y_uncertainty")
@@ -64,21 +68,23 @@ def goal_sampler_config(base: Path, scenario: str) -> Path:
     return path
 
 
-def shipped_config(base: Path, scenario: str) -> Path:
+def shipped_config(base: Path, scenario: str, drawn: bool) -> Path:
     """The scenario's config as shipped, without the smoothing that follows planning: these tests
-    judge the planned path (``path.q`` and ``metrics`` are the raw path's either way)."""
+    judge the planned path (``path.q`` and ``metrics`` are the raw path's either way). ``drawn``:
+    with the shipped figure and view (seed 1 of each scenario), else without them (they do not
+    change the plan)."""
     raw = yaml.safe_load((ROOT / "configs" / f"{scenario}.yaml").read_text())
     raw["smoothing"] = {"enabled": False}
-    path = base / f"{scenario}_shipped.yaml"
+    if not drawn:
+        raw["output"] = {**raw.get("output", {}), "figure": False, "html": False}
+    path = base / f"{scenario}_{'drawn' if drawn else 'plain'}.yaml"
     path.write_text(yaml.safe_dump(raw))
     return path
 
 
-@pytest.fixture(scope="module")
-def all_results(tmp_path_factory) -> dict[tuple, dict]:
-    base = tmp_path_factory.mktemp("scenarios")
-    configs = {(s, "shipped"): shipped_config(base, s) for s in SCENARIOS}
-    configs.update({(s, "goal"): goal_sampler_config(base, s) for s in ("x_uncertainty", "y_uncertainty")})
+def run_plans(base: Path, configs: dict[tuple[str, str], Path], jobs: list[tuple[str, str, int, str]]) -> dict[tuple, dict]:
+    """``plan`` for every (scenario, objective, seed, variant), a fresh process each (OMPL's RNG is
+    seeded once per process), two at a time; result.json of each, by job."""
 
     def one(job: tuple[str, str, int, str]) -> tuple[tuple, dict]:
         scenario, objective, seed, variant = job
@@ -90,25 +96,35 @@ def all_results(tmp_path_factory) -> dict[tuple, dict]:
         )
         assert p.returncode == 0, p.stderr[-3000:]
         r = json.loads((out / "result.json").read_text())
-        r["_figure"] = (out / "figure.png").stat().st_size if variant == "shipped" else None
+        r["_figure"] = (out / "figure.png").stat().st_size if variant == "drawn" else None
         return job, r
 
-    jobs = [(s, o, seed, "shipped") for s in SCENARIOS for o in OBJECTIVES for seed in SEEDS[s]]
-    jobs += [(s, o, seed, "goal") for s, o, seed in ABLATION]
     with ThreadPoolExecutor(max_workers=2) as pool:
         return dict(pool.map(one, jobs))
 
 
 @pytest.fixture(scope="module")
-def results(all_results) -> dict[tuple[str, str, int], dict]:
-    """The shipped configs' runs, by (scenario, objective, seed)."""
-    return {job[:3]: r for job, r in all_results.items() if job[3] == "shipped"}
+def drawn_and_plain(tmp_path_factory) -> dict[tuple, dict]:
+    """The shipped configs' runs (72 plans: (a) 4 seeds, (b)/(c) 16, two objectives)."""
+    base = tmp_path_factory.mktemp("scenarios")
+    configs = {(s, v): shipped_config(base, s, v == "drawn") for s in SCENARIOS for v in ("drawn", "plain")}
+    jobs = [(s, o, seed, "drawn" if seed == 1 else "plain") for s in SCENARIOS for o in OBJECTIVES for seed in SEEDS[s]]
+    return run_plans(base, configs, jobs)
 
 
 @pytest.fixture(scope="module")
-def ablation(all_results) -> dict[tuple[str, str, int], dict]:
-    """The belief-blind ``goal`` sampler's runs, by (scenario, objective, seed)."""
-    return {job[:3]: r for job, r in all_results.items() if job[3] == "goal"}
+def results(drawn_and_plain) -> dict[tuple[str, str, int], dict]:
+    """The shipped configs' runs, by (scenario, objective, seed)."""
+    return {job[:3]: r for job, r in drawn_and_plain.items()}
+
+
+@pytest.fixture(scope="module")
+def ablation(tmp_path_factory) -> dict[tuple[str, str, int], dict]:
+    """The belief-blind ``goal`` sampler's runs (40 plans), by (scenario, objective, seed)."""
+    base = tmp_path_factory.mktemp("ablation")
+    configs = {(s, "goal"): goal_sampler_config(base, s) for s in ("x_uncertainty", "y_uncertainty")}
+    runs = run_plans(base, configs, [(s, o, seed, "goal") for s, o, seed in ABLATION])
+    return {job[:3]: r for job, r in runs.items()}
 
 
 def mean_over_seeds(results, scenario: str, objective: str, f) -> float:
@@ -123,10 +139,12 @@ def joint_length(r: dict) -> float:
     return r["metrics"]["joint_path_length"]
 
 
-def test_every_scenario_plans_exactly_and_draws_its_figure(results):
-    for job, r in results.items():
+def test_every_scenario_plans_exactly_and_draws_its_figure(drawn_and_plain):
+    for job, r in drawn_and_plain.items():
         assert r["status"] == "exact", job
-        assert r["_figure"] > 10_000, job
+        if job[3] == "drawn":
+            assert r["_figure"] > 10_000, job
+    assert sum(job[3] == "drawn" for job in drawn_and_plain) == 2 * len(SCENARIOS)
 
 
 def test_a_no_uncertainty_goes_almost_directly(results):
@@ -157,6 +175,7 @@ def x_share(r: dict) -> float:
     return dx / (dx + dy) if dx + dy > 0 else 0.5
 
 
+@pytest.mark.experiment
 def test_bc_the_objective_itself_steers_the_sweep(ablation):
     # the goal sampler's roadmap ignores the belief: path_length's path is the same in both
     for seed in SEEDS_A:
@@ -168,7 +187,7 @@ def test_bc_the_objective_itself_steers_the_sweep(ablation):
     assert under_x > under_y, (under_x, under_y)
 
 
-def test_report(results, ablation, capsys):
+def test_report(results, capsys):
     rows = []
     for scenario in SCENARIOS:
         for objective in OBJECTIVES:
@@ -179,11 +198,19 @@ def test_report(results, ablation, capsys):
             share = np.mean([x_share(results[(scenario, objective, s)]) for s in seeds])
             rows.append(f"{scenario:15s} {objective:12s} coverage {np.round(cov, 2).tolist()} mean {np.mean(cov):.2f}  "
                         f"joint length mean {np.mean(jl):.2f}  near-object |dx|,|dy| {np.round(mot, 3).tolist()}  x share {share:.2f}")
+    with capsys.disabled():
+        print("\n" + "\n".join(rows))
+    for r in results.values():
+        assert 0.0 <= coverage(r) <= 1.0
+
+
+@pytest.mark.experiment
+def test_report_ablation(ablation, capsys):
+    rows = []
     for scenario in ("x_uncertainty", "y_uncertainty"):
         for objective, seeds in (("information", SEEDS_BC), ("path_length", SEEDS_A)):
             share = np.mean([x_share(ablation[(scenario, objective, s)]) for s in seeds])
             rows.append(f"goal sampler {scenario:15s} {objective:12s} x share {share:.2f} (seeds {seeds[0]}-{seeds[-1]})")
     with capsys.disabled():
         print("\n" + "\n".join(rows))
-    for r in results.values():
-        assert 0.0 <= coverage(r) <= 1.0
+    assert len(ablation) == len(ABLATION)
