@@ -169,3 +169,17 @@ def test_space_information(robot, checker):
     assert arm.validity.calls > 0 and arm.dimension == 6 and arm.motion_validator is None
     with pytest.raises(ConfigError, match="resolution"):
         make_space_information(robot, checker, resolution=0.0)
+
+
+def test_compiled_limit_test_equals_numpy():
+    """``kernels.outside_limits`` (the checker's joint-limit test) against numpy's comparisons,
+    on the boundaries too (a value equal to a limit is inside)."""
+    from ompl_infograsp.kernels import outside_limits
+
+    rng = np.random.default_rng(5)
+    lo, hi = -rng.uniform(0.5, 3.0, 7), rng.uniform(0.5, 3.0, 7)
+    qs = rng.uniform(-3.5, 3.5, (4000, 7))
+    qs[:50] = np.where(rng.random((50, 7)) < 0.5, lo, hi)       # exactly on a limit
+    got = np.array([outside_limits(q, lo, hi) for q in qs])
+    assert np.array_equal(got, (qs < lo).any(axis=1) | (qs > hi).any(axis=1))
+    assert got.any() and not got.all() and not got[:50].any()
