@@ -104,8 +104,9 @@ def _object_frame(px, py, pz, a, b, i):
 # ----------------------------------------------------------------------------- validity
 @_jit
 def outside_limits(q, lower, upper):
-    """True if some ``q[i]`` is below ``lower[i]`` or above ``upper[i]`` (the validity checker's
-    joint-limit test: a tenth of two numpy comparisons and ``any``s on a 6-vector)."""
+    """True if some ``q[i]`` is below ``lower[i]`` or above ``upper[i]``: the validity checker's
+    joint-limit test (measured: 0.9 us against 6.7 us for two numpy comparisons and ``any``s on a
+    6-vector, called ~100k times per plan)."""
     for i in range(q.shape[0]):
         if q[i] < lower[i] or q[i] > upper[i]:
             return True
@@ -458,8 +459,9 @@ def grid_distances(pts, prad, n, a, b, cells, n0, n1, n2, lo, h, box_c, box_half
     Two passes per sensor row: the first (object frame, cell, fractions, far field, and the
     distance to the mesh's bounding box ``box_c +- box_half``) has no branch and no gather, so it
     runs on SIMD lanes (cells and their indices in float / int32); the second reads the cells (a
-    gather, scalar) and interpolates. Measured: about 2x faster than one fused scalar loop
-    (benchmarks/bench_mesh_distances.py).
+    gather, scalar) and interpolates. Measured side by side at k = 64: about 7 us per
+    configuration against 10-45 us for the one fused scalar loop it replaced
+    (benchmarks/bench_mesh_distances.py; README "Objects").
 
     ``cutoff``: a pair whose bounding-box distance (a lower bound of the mesh's: the mesh is in
     its box) minus the sensor radius exceeds it gets that bound instead of the grid value, so
