@@ -13,13 +13,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-PANDA_RATIO = pytest.mark.xfail(
-    strict=True, reason="the Panda's coverage ratio is 1.23 (0.597 / 0.484) with the broad-phase checker; "
-    "1.30 before was partly an artefact of the pairwise checker's history dependence (README)")
-
 
 @pytest.mark.experiment
-@pytest.mark.parametrize("robot", ["ur5_fivefinger", "ur5_allegro", pytest.param("panda", marks=PANDA_RATIO)])
+@pytest.mark.parametrize("robot", ["ur5_fivefinger", "ur5_allegro", "panda"])
 def test_robot_plans(robot: str) -> None:
     import robots_plans as rp
     rows = rp.run_all((robot,), (1, 2, 3, 4))
