@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""The scenario start of a config: the hand ``--back`` m behind and ``--up`` m above the
-pre-grasp, same orientation, found by IK continuation (README "The scenario configs fix what
+"""The scenario start of a config: the hand ``--back`` m behind (against the palm normal; for a
+top grasp, horizontally towards the robot base) and ``--up`` m above the pre-grasp, same orientation, found by IK continuation (README "The scenario configs fix what
 the paper leaves open").
 
     python robots/scenario_start.py configs/panda_x_uncertainty.yaml [--back 0.25] [--up 0.12]
@@ -26,12 +26,25 @@ from ompl_infograsp.run.pipeline import build_setup
 from ompl_infograsp.seeding import Stream, generator
 
 
+def back_direction(setup, M: pin.SE3) -> np.ndarray:
+    """The unit direction "behind" a pre-grasp palm pose ``M``: against the palm normal, or for a
+    top grasp (normal pointing down) horizontally from the object towards the robot base."""
+    n = M.rotation[:, 2]
+    if abs(n[2]) < 0.9:
+        return -n
+    base = setup.robot.model.jointPlacements[int(setup.robot.model.getJointId(setup.robot.arm_joint_names[0]))]
+    d = base.translation[:2] - M.translation[:2]
+    d = d / max(float(np.linalg.norm(d)), 1e-9)
+    return np.array([d[0], d[1], 0.0])
+
+
 def continuation(setup, q_goal: np.ndarray, back: float, up: float, step: float = 0.005) -> np.ndarray | None:
-    """Arm configuration with the palm moved from its pre-grasp pose by ``-back`` along the palm
-    normal and ``+up`` along world z, in ``step`` m increments, each IK seeded by the last."""
+    """Arm configuration with the palm moved from its pre-grasp pose by ``back`` along
+    :func:`back_direction` and ``+up`` along world z, in ``step`` m increments, each IK seeded by
+    the last."""
     robot, opt = setup.robot, None
     M = robot.frame_placement(robot.full_q(q_goal), robot.palm_frame)
-    offset = -back * M.rotation[:, 2] + np.array([0.0, 0.0, up])
+    offset = back * back_direction(setup, M) + np.array([0.0, 0.0, up])
     n = max(1, int(np.ceil(np.linalg.norm(offset) / step)))
     q = np.asarray(q_goal, dtype=float)
     for s in np.linspace(0.0, 1.0, n + 1)[1:]:
@@ -57,7 +70,8 @@ def main() -> None:
     q_start = np.array(cfg.robot.start) if cfg.robot.start is not None else robot.q_start[robot.arm_idx_q]
     q_goal_prev = None
     for it in range(a.iterations):
-        cands = find_pregrasp(robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, Stream.GRASP), q_start)
+        cands = find_pregrasp(robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, Stream.GRASP), q_start,
+                              cfg.grasp_quality)
         q_goal = np.asarray(cands[0].q_arm, dtype=float)
         q_new = continuation(setup, q_goal, a.back, a.up)
         if q_new is None:
@@ -72,7 +86,7 @@ def main() -> None:
     Ms = robot.frame_placement(robot.full_q(q_start), robot.palm_frame)
     d = Ms.translation - Mg.translation
     print(f"start: {np.round(q_start, 4).tolist()}")
-    print(f"valid: {free}; palm offset: back {-float(d @ Mg.rotation[:, 2]):.3f} m, up {d[2]:.3f} m, "
+    print(f"valid: {free}; palm offset: back {float(d @ back_direction(setup, Mg)):.3f} m, up {d[2]:.3f} m, "
           f"rotation error {float(np.linalg.norm(pin.log3(Ms.rotation.T @ Mg.rotation))):.2e} rad; "
           f"joint distance to the goal {float(np.linalg.norm(q_start - q_goal)):.3f} rad")
 

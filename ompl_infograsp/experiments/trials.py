@@ -249,7 +249,8 @@ class ObjectiveTrial:
         self.q_root = dense[r].copy()
         try:
             cands = find_pregrasp(robot, scene, self.checker, self.cfg.grasp,
-                                  generator(self.seed, Stream.REGRASP, self.replans), self.q_root)
+                                  generator(self.seed, Stream.REGRASP, self.replans), self.q_root,
+                                  self.cfg.grasp_quality)
         except ConfigError:
             return False
         self.q_goal = np.asarray(cands[0].q_arm, float)

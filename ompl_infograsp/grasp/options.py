@@ -8,7 +8,10 @@ from dataclasses import dataclass
 from .. import validate
 from ..errors import ConfigError
 
-__all__ = ["GraspOptions"]
+__all__ = ["GraspOptions", "APPROACHES"]
+
+#: Pre-grasp approach families (``grasp.approach``).
+APPROACHES: tuple[str, ...] = ("side", "top")
 
 @dataclass(frozen=True)
 class GraspOptions:
@@ -17,8 +20,13 @@ class GraspOptions:
     Attributes:
         standoff: gap [m] between the palm's contact face and the cylinder's lateral surface at
             the pre-grasp (>= 0).
-        approach_yaw: world yaw [rad] of the approach direction (palm normal); None: the
-            horizontal direction from the robot base to the object.
+        approach: ``side`` (the paper's: the palm normal horizontal, towards the object's
+            vertical axis) or ``top`` (the palm normal pointing down onto the object, for
+            objects too wide for a side grasp; :func:`~ompl_infograsp.grasp.pregrasp.pregrasp_pose`).
+        approach_yaw: side: world yaw [rad] of the approach direction (palm normal); top:
+            world yaw of the palm's x (the closing direction across the object). None: side,
+            the horizontal direction from the robot base to the object; top, the object's
+            narrower horizontal axis, the sign facing away from the base.
         candidates: number of (approach yaw, finger direction) variants tried (>= 1): yaws
             nominal, +step, -step, +2 step, ... each with both finger directions.
         yaw_step: spacing [rad] of the candidate approach yaws (> 0).
@@ -43,6 +51,7 @@ class GraspOptions:
         return 0.0 if self.grasp_standoff is None else self.standoff - self.grasp_standoff
 
     standoff: float = 0.02
+    approach: str = "side"
     approach_yaw: float | None = None
     candidates: int = 8
     yaw_step: float = math.radians(20.0)
@@ -67,6 +76,8 @@ class GraspOptions:
             if g > s:
                 raise ConfigError("grasp.grasp_standoff", f"must be in [0, standoff = {s}], got {g}")
             object.__setattr__(self, "grasp_standoff", g)
+        if self.approach not in APPROACHES:
+            raise ConfigError("grasp.approach", f"must be one of {', '.join(APPROACHES)}, got {self.approach!r}")
         if self.approach_yaw is not None:
             object.__setattr__(self, "approach_yaw", num("grasp.approach_yaw", self.approach_yaw))
         for name, lo in (("candidates", 1), ("ik_max_iter", 1), ("ik_seeds", 1), ("close_steps", 4)):

@@ -29,6 +29,7 @@ scene), which is what :func:`ompl_infograsp.grasp.quality.judge_grasp` asks for.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -40,11 +41,14 @@ from ..model.collision import CollisionChecker
 from ..errors import ConfigError
 from ..model.robot import RobotModel
 from ..model.scene import Cylinder, Scene
-from ..model.shapes import grasp_centre
+from ..model.shapes import grasp_centre, top_height
 from .ik import ik_solutions, solve_ik
 from .options import GraspOptions
+from .closing import close_fingers
+from .quality import GraspCriterion, judge_robot_grasp
 
-__all__ = ["GraspCandidate", "pregrasp_pose", "nominal_approach_yaw", "reach_in", "find_pregrasp"]
+__all__ = ["GraspCandidate", "pregrasp_pose", "top_pregrasp_pose", "top_closing_yaw", "nominal_approach_yaw",
+           "reach_in", "find_pregrasp"]
 
 @dataclass(frozen=True, eq=False)
 class GraspCandidate:
@@ -59,6 +63,7 @@ class GraspCandidate:
     collision_free: bool         # checker.is_valid on the full q with the open hand
     joint_distance: float        # ||q_arm - q_start_arm|| [rad]
     score: float                 # ranking key (lower is better)
+    grasp_ok: bool | None = None  # the closed grasp's verdict (find_pregrasp's criterion); None: not closed
 
 
 
@@ -74,9 +79,9 @@ def nominal_approach_yaw(robot: RobotModel, object_position: np.ndarray) -> floa
 
 
 def pregrasp_pose(scene_object_pose: pin.SE3, cylinder: Cylinder, approach_yaw: float,
-                  standoff: float, flip: bool = False) -> pin.SE3:
+                  standoff: float, flip: bool = False, approach: str = "side") -> pin.SE3:
     """The ``palm_center`` target of a side grasp of ``cylinder`` (any object shape) at
-    ``scene_object_pose``.
+    ``scene_object_pose``, or with ``approach="top"`` of a top grasp (:func:`top_pregrasp_pose`).
 
     Any shape other than a cylinder: the palm centre is on the horizontal line through the
     object's centroid (:func:`~ompl_infograsp.model.shapes.grasp_centre`) along the approach, at the
@@ -91,6 +96,8 @@ def pregrasp_pose(scene_object_pose: pin.SE3, cylinder: Cylinder, approach_yaw: 
     rotates the hand by pi about the palm normal (fingers the other way round the cylinder, the
     thumb at the other end).
     """
+    if approach == "top":
+        return top_pregrasp_pose(scene_object_pose, cylinder, approach_yaw, standoff, flip)
     R_obj = np.asarray(scene_object_pose.rotation)
     c = np.asarray(scene_object_pose.translation, float)
     axis = R_obj[:, 2] / np.linalg.norm(R_obj[:, 2])
@@ -108,6 +115,61 @@ def pregrasp_pose(scene_object_pose: pin.SE3, cylinder: Cylinder, approach_yaw: 
         centre = c + R_obj @ grasp_centre(cylinder)
         p = centre - z * _standoff_offset(cylinder, scene_object_pose, centre, z, float(standoff))
     return pin.SE3(R, p)
+
+
+def top_pregrasp_pose(scene_object_pose: pin.SE3, shape: object, closing_yaw: float,
+                      standoff: float, flip: bool = False) -> pin.SE3:
+    """The ``palm_center`` target of a top grasp: the palm normal (z) points straight down (world
+    -z), the palm centre is on the vertical line through the object's centroid
+    (:func:`~ompl_infograsp.model.shapes.grasp_centre`; any shape, any object pose) where coal's
+    distance to the real surface first drops to ``standoff`` coming down from above, but at
+    least ``standoff`` above the object's highest point
+    (:func:`~ompl_infograsp.model.shapes.top_height`: the open palm clears a rim or a flange off
+    the centroid's vertical, and a mug's centroid, in its cavity, is never that close), and the
+    palm's x (along the fingers, the direction they close across; a gripper's jaw axis) is the
+    horizontal direction of world yaw ``closing_yaw``. ``flip`` turns the hand by pi about the
+    normal. The grasp then spans the object along x: :func:`top_closing_yaw` picks its narrower
+    horizontal side."""
+    R_obj = np.asarray(scene_object_pose.rotation)
+    c = np.asarray(scene_object_pose.translation, float)
+    z = np.array([0.0, 0.0, -1.0])
+    x = np.array([math.cos(closing_yaw), math.sin(closing_yaw), 0.0])
+    if flip:
+        x = -x
+    y = np.cross(z, x)
+    centre = c + R_obj @ grasp_centre(shape)
+    rise = max(_standoff_offset(shape, scene_object_pose, centre, z, float(standoff)),
+               top_height(shape, R_obj, c) + float(standoff) - float(centre[2]))
+    return pin.SE3(np.column_stack([x, y, z]), centre - z * rise)
+
+
+def top_closing_yaw(robot: RobotModel, scene_object_pose: pin.SE3, shape: object) -> float:
+    """World yaw [rad] of a top grasp's closing direction: the object's narrower horizontal
+    extent (of its frame's x and y axes, by its bounding box: a box's or a mug's short side), the
+    sign facing away from the robot base. A round object (equal extents, or axes not horizontal)
+    closes along the base -> object direction."""
+    base_yaw = nominal_approach_yaw(robot, scene_object_pose.translation)
+    R_obj = np.asarray(scene_object_pose.rotation)
+    half = _horizontal_half_extents(shape)
+    ax = R_obj[:, 0] if half[0] <= half[1] else R_obj[:, 1]
+    if abs(half[0] - half[1]) < 1e-6 or math.hypot(ax[0], ax[1]) < 0.5:
+        return base_yaw
+    yaw = math.atan2(ax[1], ax[0])
+    if math.cos(yaw - base_yaw) < 0.0:
+        yaw += math.pi
+    return float(math.atan2(math.sin(yaw), math.cos(yaw)))
+
+
+def _horizontal_half_extents(shape: object) -> tuple[float, float]:
+    """Half extents [m] of the shape along its frame's x and y (primitives' dimensions, a mesh's
+    bounding box)."""
+    kind = getattr(shape, "kind", None)
+    if kind == "box":
+        return float(shape.size[0]) / 2, float(shape.size[1]) / 2
+    if kind in ("cylinder", "sphere", "capsule"):
+        return float(shape.radius), float(shape.radius)
+    lo, hi = shape.aabb
+    return float(hi[0] - lo[0]) / 2, float(hi[1] - lo[1]) / 2
 
 
 def _point_distance(geom: "coal.CollisionGeometry", obj_tf: "coal.Transform3s",
@@ -195,14 +257,22 @@ def _candidate_variants(nominal: float, step: float, n: int) -> list[tuple[float
 
 def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
                   options: GraspOptions, rng: np.random.Generator,
-                  q_start_arm: np.ndarray | None = None) -> list[GraspCandidate]:
-    """Collision-free pre-grasp configurations for a side grasp of the object, best first.
+                  q_start_arm: np.ndarray | None = None,
+                  criterion: GraspCriterion | None = None) -> list[GraspCandidate]:
+    """Collision-free pre-grasp configurations for a side (or, ``options.approach`` "top", a top)
+    grasp of the object, best first.
 
     Variants: ``options.candidates`` (approach yaw, flip) pairs around the nominal yaw (the
-    option, or base -> object); for each, :func:`pregrasp_pose` then :func:`solve_ik` (start +
+    option; else base -> object for a side grasp, :func:`top_closing_yaw` for a top grasp); for each, :func:`pregrasp_pose` then :func:`solve_ik` (start +
     random seeds). Kept: converged and ``checker.is_valid`` on the full q with the open hand
     (the object is in the checker, so the open hand must not touch it). Ranked by
     ``||q - q_start|| + limit_weight * limit_penalty``.
+
+    ``criterion`` (the run's ``grasp_quality``): the candidates are also closed, in ranking order,
+    until one's grasp holds (:func:`reach_in` to ``grasp_standoff``, :func:`close_fingers` on the
+    scene's object, :func:`~ompl_infograsp.grasp.quality.judge_robot_grasp`); that one moves to
+    the front, the order of the others is kept (``grasp_ok`` records the verdicts; None: not
+    closed). No candidate holding keeps the ranking. Without it, nothing is closed.
 
     Raises:
         ConfigError("scene.object", ...) if no variant gives a collision-free pre-grasp.
@@ -210,12 +280,16 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
     q_start_arm = (robot.q_start[robot.arm_idx_q] if q_start_arm is None
                    else np.asarray(q_start_arm, float))
     obj = scene.object_shape
-    nominal = (options.approach_yaw if options.approach_yaw is not None
-               else nominal_approach_yaw(robot, scene.object_pose.translation))
+    if options.approach_yaw is not None:
+        nominal = options.approach_yaw
+    elif options.approach == "top":
+        nominal = top_closing_yaw(robot, scene.object_pose, obj)
+    else:
+        nominal = nominal_approach_yaw(robot, scene.object_pose.translation)
     out: list[GraspCandidate] = []
     best_err = math.inf
     for yaw, flip in _candidate_variants(nominal, options.yaw_step, options.candidates):
-        target = pregrasp_pose(scene.object_pose, obj, yaw, options.standoff, flip)
+        target = pregrasp_pose(scene.object_pose, obj, yaw, options.standoff, flip, options.approach)
         sols = ik_solutions(robot, target, q_start_arm, options, rng)
         if not sols:
             _, pe, _, _ = solve_ik(robot, target, q_start_arm, options, rng, n_seeds=1)
@@ -235,8 +309,30 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
             out.append(best)
     if not out:
         p = np.round(np.asarray(scene.object_pose.translation), 3).tolist()
+        why = ("every IK solution collides (the open hand with the object or the table; a low or wide "
+               "object may need grasp.approach: top)" if best_err == 0.0 else
+               f"best IK position error {best_err:.3f} m: object out of reach")
         raise ConfigError("scene.object", f"no collision-free pre-grasp found for the object at "
-                          f"{p} ({options.candidates} approach variants; best IK position error "
-                          f"{best_err:.3f} m): object out of reach")
+                          f"{p} ({options.candidates} {options.approach} approach variants; {why})")
     out.sort(key=lambda c: c.score)
+    if criterion is not None:
+        out = _grasping_first(robot, scene, options, criterion, out)
     return out
+
+
+def _grasping_first(robot: RobotModel, scene: Scene, options: GraspOptions,
+                    criterion: GraspCriterion, ranked: list[GraspCandidate]) -> list[GraspCandidate]:
+    """``ranked`` with its first candidate whose closed grasp holds moved to the front
+    (:func:`find_pregrasp`'s ``criterion``)."""
+    R = scene.object_pose.rotation
+    t = scene.object_pose.translation
+    for i, c in enumerate(ranked):
+        approach = reach_in(robot, c.q_arm, options.reach_in_distance, options)
+        q_close = approach[-1] if len(approach) else c.q_arm
+        closure = close_fingers(robot, scene.object_pose, scene.object_shape, q_close, options)
+        ok = bool(judge_robot_grasp(robot, robot.sensor_positions(closure.q), R, t,
+                                    scene.object_shape, criterion).success)
+        ranked[i] = dataclasses.replace(c, grasp_ok=ok)
+        if ok:
+            return [ranked[i]] + ranked[:i] + ranked[i + 1:]
+    return ranked

@@ -19,6 +19,8 @@ Shapes (all in the object frame; the config's ``position``/``rpy`` place that fr
 
 from __future__ import annotations
 
+import math
+
 import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -370,6 +372,25 @@ def nearest_surface(shape: Any, rotation: np.ndarray, translation: np.ndarray,
                           for j in range(3)])
             normals[i] = g / max(float(np.linalg.norm(g)), 1e-12)
     return near, normals, sd
+
+
+def top_height(shape: Any, rotation: np.ndarray, translation: np.ndarray) -> float:
+    """World height [m] of the shape's highest point at the pose (rotation, translation): the
+    closed forms of the primitives at any orientation, a mesh's highest vertex."""
+    R = np.asarray(rotation, dtype=float)
+    cz = float(np.asarray(translation, dtype=float).reshape(3)[2])
+    kind = getattr(shape, "kind", None)
+    az = abs(float(R[2, 2]))                           # the local z axis' vertical component
+    if kind == "cylinder":
+        return cz + 0.5 * float(shape.height) * az + float(shape.radius) * math.sqrt(max(0.0, 1.0 - az * az))
+    if kind == "capsule":
+        return cz + 0.5 * float(shape.height) * az + float(shape.radius)
+    if kind == "sphere":
+        return cz + float(shape.radius)
+    if kind == "box":
+        return cz + 0.5 * float(np.abs(R[2]) @ np.asarray(shape.size, dtype=float))
+    verts = np.asarray(shape.triangles, dtype=float).reshape(-1, 3)
+    return cz + float(np.max(verts @ R[2]))
 
 
 def grasp_centre(shape: Any) -> np.ndarray:

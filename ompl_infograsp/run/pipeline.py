@@ -229,7 +229,8 @@ def prepare_query(cfg: RunConfig, setup: Setup, belief: PoseBelief, q_root: np.n
 def pregrasp_goal(cfg: RunConfig, setup: Setup, q_root: np.ndarray) -> Goal:
     """The pre-grasp by IK on the set-up's scene (object at p^1), seeded by ``Stream.GRASP``."""
     t0 = time.perf_counter()
-    candidates = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, STREAM_GRASP), q_root)
+    candidates = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, STREAM_GRASP), q_root,
+                               cfg.grasp_quality)
     return Goal(candidates, np.asarray(candidates[0].q_arm, dtype=float), time.perf_counter() - t0)
 
 

@@ -184,7 +184,8 @@ def result_dict(o: RunOutcome, model_files: dict[str, str]) -> dict[str, Any]:
         "sensor_positions": sensor_pos,
         "palm_positions": palm_pos,
         "grasp_candidates": [
-            {"q_arm": np.asarray(c.q_arm).tolist(), "approach_yaw": float(c.approach_yaw), "score": float(c.score)}
+            {"q_arm": np.asarray(c.q_arm).tolist(), "approach_yaw": float(c.approach_yaw), "score": float(c.score),
+             "grasp_ok": c.grasp_ok}
             for c in o.grasp_candidates
         ],
         "geometry": geometry_along(robot, display_q),

@@ -52,6 +52,8 @@ CORPUS: list[tuple[str, str]] = [
     ("grasp.close_steps", "grasp: {close_steps: 1000000000}"),
     ("grasp.candidates", "grasp: {candidates: 0}"),
     ("grasp.approach_yaw", "grasp: {approach_yaw: .inf}"),
+    ("grasp.approach", "grasp: {approach: bottom}"),
+    ("grasp.approach", "grasp: {approach: [top]}"),
     ("grasp.ik_seeds", "grasp: {ik_seeds: 2.0}"),
     ("scene.table.size", "scene: {table: {size: [1, 1]}}"),
     ("scene.table.size", "scene: {table: {size: [1, -1, 0.05]}}"),

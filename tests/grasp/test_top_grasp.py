@@ -1,0 +1,183 @@
+"""The top grasp (``grasp.approach: top``): the pre-grasp pose above the object, the closing
+direction across its narrower side, the criterion-checked candidate order, and the shipped
+``configs/wide_box_top.yaml`` planned and closed end to end."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ompl_infograsp.errors import ConfigError
+from ompl_infograsp.grasp.options import GraspOptions
+from ompl_infograsp.grasp.pregrasp import find_pregrasp, top_closing_yaw, top_pregrasp_pose
+from ompl_infograsp.grasp.quality import judge_robot_grasp
+from ompl_infograsp.model.robot import load_robot
+from ompl_infograsp.model.scene import Box, Cylinder, Sphere
+from ompl_infograsp.model.shapes import load_mesh
+from ompl_infograsp.run.config import load_config
+from ompl_infograsp.run.pipeline import build_setup
+
+ROOT = Path(__file__).resolve().parents[2]
+WIDE = ROOT / "configs" / "wide_box_top.yaml"
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot()
+
+
+@pytest.fixture(scope="module")
+def wide():
+    cfg = load_config(WIDE)
+    return cfg, build_setup(cfg)
+
+
+def _coal_distance(shape, pose: pin.SE3, point: np.ndarray) -> float:
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    return float(coal.distance(coal.Sphere(0.0), coal.Transform3s(np.eye(3), point), shape.to_coal(),
+                               coal.Transform3s(np.ascontiguousarray(pose.rotation), np.ascontiguousarray(pose.translation)),
+                               req, coal.DistanceResult()))
+
+
+def test_option_is_validated():
+    assert GraspOptions().approach == "side"
+    with pytest.raises(ConfigError) as e:
+        GraspOptions(approach="bottom")
+    assert e.value.key == "grasp.approach"
+
+
+@pytest.mark.parametrize("flip", [False, True])
+def test_box_pose_by_hand(flip):
+    """A 6 cm box on the table: the palm 5 cm above its top (z = 0.11), over its centre, normal
+    down, x along the closing yaw (flipped: reversed), right-handed."""
+    pose = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.4), np.array([0.5, 0.1, 0.03]))
+    T = top_pregrasp_pose(pose, Box((0.07, 0.22, 0.06)), 0.4, 0.05, flip)
+    R = T.rotation
+    assert np.allclose(R.T @ R, np.eye(3), atol=1e-12) and np.linalg.det(R) > 0
+    assert np.allclose(R[:, 2], [0.0, 0.0, -1.0], atol=1e-12)
+    s = -1.0 if flip else 1.0
+    assert np.allclose(R[:, 0], s * np.array([math.cos(0.4), math.sin(0.4), 0.0]), atol=1e-12)
+    assert np.allclose(T.translation, [0.5, 0.1, 0.11], atol=2e-5)
+
+
+def test_mug_pose_clears_the_rim():
+    """The mug (its centroid in the cavity, 3.15 cm from the inner wall): the palm is on the
+    vertical through the volume centroid, the stand-off above the rim (the mesh's highest vertex,
+    12 cm), and no closer than the stand-off to the mesh (coal)."""
+    mug = load_mesh(str(ROOT / "objects" / "mug.obj"))
+    pose = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 1.0), np.array([0.45, -0.05, 0.06]))
+    T = top_pregrasp_pose(pose, mug, 0.0, 0.03)
+    centre = pose.rotation @ mug.centroid + pose.translation
+    assert np.allclose(T.translation[:2], centre[:2], atol=1e-12)
+    top = float(np.max(mug.triangles.reshape(-1, 3) @ pose.rotation.T[:, 2] + pose.translation[2]))
+    assert top == pytest.approx(0.12, abs=1e-6)
+    assert T.translation[2] == pytest.approx(top + 0.03, abs=1e-9)
+    assert _coal_distance(mug, pose, T.translation) >= 0.03 - 1e-9
+
+
+def test_sphere_pose_by_coal():
+    """A sphere (convex, its top on the centroid's vertical): coal's distance from the palm to
+    it is the stand-off, and the two rules agree."""
+    pose = pin.SE3(pin.rpy.rpyToMatrix(0.3, -0.2, 0.1), np.array([0.4, 0.0, 0.05]))
+    T = top_pregrasp_pose(pose, Sphere(0.05), 0.0, 0.04)
+    assert np.allclose(T.translation, [0.4, 0.0, 0.14], atol=2e-5)
+    assert _coal_distance(Sphere(0.05), pose, T.translation) == pytest.approx(0.04, abs=2e-5)
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.7, -2.0])
+def test_closing_yaw_spans_the_narrow_side(robot, yaw):
+    """Closing across the short side (a box's x for size (0.07, 0.22), its y for (0.22, 0.07)),
+    pointing away from the base (cos > 0 against the base -> object direction); a cylinder
+    closes along the base -> object direction."""
+    t = np.array([0.5, 0.1, 0.03])
+    base_yaw = math.atan2(0.1, 0.5)          # the UR5's base is at the origin
+    for size, axis in (((0.07, 0.22, 0.06), 0), ((0.22, 0.07, 0.06), 1)):
+        R = pin.rpy.rpyToMatrix(0.0, 0.0, yaw)
+        c = top_closing_yaw(robot, pin.SE3(R, t), Box(size))
+        d = np.array([math.cos(c), math.sin(c), 0.0])
+        assert abs(abs(float(d @ R[:, axis])) - 1.0) < 1e-9
+        assert math.cos(c - base_yaw) >= 0.0
+    assert top_closing_yaw(robot, pin.SE3(np.eye(3), t), Cylinder(0.04, 0.2)) == pytest.approx(base_yaw)
+
+
+def test_side_grasp_of_the_low_box_is_refused_with_a_hint(wide):
+    cfg, setup = wide
+    side = dataclasses.replace(cfg.grasp, approach="side", approach_yaw=0.7854)
+    with pytest.raises(ConfigError) as e:
+        find_pregrasp(setup.robot, setup.scene, setup.checker, side, np.random.default_rng(0),
+                      np.asarray(cfg.robot.start))
+    assert e.value.key == "scene.object" and "grasp.approach: top" in str(e.value)
+
+
+def test_criterion_moves_a_holding_candidate_first(wide):
+    """Without the criterion the candidates are in score order; with it the first is one whose
+    closed grasp holds (checked here again, independently of the order)."""
+    cfg, setup = wide
+    q0 = np.asarray(cfg.robot.start)
+    plain = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp, np.random.default_rng(0), q0)
+    assert [c.score for c in plain] == sorted(c.score for c in plain)
+    assert all(c.grasp_ok is None for c in plain)
+    checked = find_pregrasp(setup.robot, setup.scene, setup.checker, cfg.grasp, np.random.default_rng(0), q0,
+                            cfg.grasp_quality)
+    assert checked[0].grasp_ok is True
+    assert sorted(c.score for c in checked) == sorted(c.score for c in plain)
+    rest = [c for c in checked[1:]]
+    assert [c.score for c in rest] == sorted(c.score for c in rest)      # the others keep their order
+    assert all(c.grasp_ok is False for c in checked if c.score < checked[0].score)
+
+
+def test_wide_box_plans_and_grasps_from_above(tmp_path, wide):
+    """`plan` on the shipped config: exact, the palm ends over the box, every finger touches and
+    the grasp criterion holds on the true pose."""
+    cfg, setup = wide
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-m", "ompl_infograsp", "plan", str(WIDE), "--out", str(out)],
+                          capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    r = json.loads((out / "result.json").read_text())
+    assert r["status"] == "exact"
+    closure = r["grasp"]["closure"]
+    assert sum(closure["contact"]) >= 3 and closure["max_penetration"] <= cfg.grasp.max_penetration
+    robot = setup.robot
+    q = np.asarray(closure["q"])
+    palm = robot.frame_placement(q, robot.palm_frame)
+    assert palm.rotation[2, 2] < -0.999                                          # normal down
+    assert np.linalg.norm(palm.translation[:2] - setup.scene.object_pose.translation[:2]) < 1e-3
+    v = judge_robot_grasp(robot, robot.sensor_positions(q), setup.scene.object_pose.rotation,
+                          setup.scene.object_pose.translation, setup.scene.object_shape, cfg.grasp_quality)
+    assert v.success, v.reason
+
+
+@pytest.mark.parametrize("rpy", [(0.0, 0.0, 0.0), (0.5, 0.3, 0.2), (1.4, -0.7, 2.0)])
+def test_top_height_against_dense_surface_samples(rpy):
+    """``top_height`` of each primitive at a tilt against the highest of many surface points."""
+    from ompl_infograsp.model.shapes import Capsule, top_height
+
+    R = pin.rpy.rpyToMatrix(*rpy)
+    t = np.array([0.1, -0.2, 0.3])
+    th = np.linspace(0.0, 2 * math.pi, 20001)
+    rng = np.random.default_rng(0)
+    u = rng.normal(size=(200000, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    ring = np.column_stack([np.cos(th), np.sin(th), np.zeros_like(th)])
+    pts = {
+        "cylinder": np.vstack([0.04 * ring + [0, 0, 0.1], 0.04 * ring - [0, 0, 0.1]]),
+        "box": np.array([[sx, sy, sz] for sx in (-0.035, 0.035) for sy in (-0.11, 0.11) for sz in (-0.03, 0.03)]),
+        "capsule": np.vstack([0.03 * u + [0, 0, 0.05], 0.03 * u - [0, 0, 0.05]]),
+        "sphere": 0.05 * u,
+    }
+    shapes = {"cylinder": Cylinder(0.04, 0.2), "box": Box((0.07, 0.22, 0.06)),
+              "capsule": Capsule(0.03, 0.1), "sphere": Sphere(0.05)}
+    for name, shape in shapes.items():
+        sampled = float(np.max(pts[name] @ R[2]) + t[2])
+        assert top_height(shape, R, t) == pytest.approx(sampled, abs=2e-5), name
