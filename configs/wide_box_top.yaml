@@ -7,7 +7,7 @@ robot:
   description: ur5_fivefinger
   # hand 25 cm back towards the base and 12 cm above the pre-grasp, same orientation (IK
   # continuation: python robots/scenario_start.py configs/wide_box_top.yaml)
-  start: [-0.1544, -1.5278, 1.9878, -0.46, -1.7252, -1.5708]
+  start: [-0.0393, -1.5261, 1.9861, -0.4599, -1.9591, -1.5708]
 scene:
   table: {size: [1.0, 1.2, 0.05], position: [0.7, 0.0, -0.025]}
   object: {shape: box, size: [0.07, 0.22, 0.06], position: [0.5, 0.1, 0.03], rpy: [0.0, 0.0, 0.0]}
