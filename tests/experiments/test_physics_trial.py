@@ -86,3 +86,14 @@ def test_a_mujoco_folder_is_not_resumed_as_kinematic(tmp_path):
     claim(out, "trials", "--out", fingerprint(raw)).open()
     with pytest.raises(ConfigError, match="--out"):
         run_trials(cfg, 1, out, ("path_length",), simulator="kinematic")
+
+
+def test_a_top_grasp_lifts_the_wide_box_in_physics():
+    """configs/wide_box_top.yaml (grasp.approach: top), trial 0: MuJoCo executes the reach from
+    above, the fingers close over the box's long sides, and the lift raises it >= 5 cm."""
+    cfg = load_config(ROOT / "configs" / "wide_box_top.yaml")
+    rec = run_trial_job(cfg=cfg, index=0, seed=trial_seed(cfg.seed, 0), objectives=("information",),
+                        simulator="mujoco")
+    r = rec["results"]["information"]
+    assert r["success"], r["outcome"]
+    assert r["closing_checks"][-1]["physics"] and r["closing_checks"][-1]["object_rise"] >= 0.05
