@@ -448,78 +448,107 @@ def capsule_distances(pts, prad, n, a, b, radius, height, d):
 
 
 @_jit
-def grid_distances(pts, prad, n, a, b, cells, n0, n1, n2, lo, h, box_c, box_half, cutoff, d):
+def grid_distances(pts, prad, n, a, b, values, n0, n1, n2, lo, h, box_c, box_half, cutoff, d):
     """As :func:`cylinder_distances` for a mesh given by its signed-distance grid
-    (:class:`geometry.mesh_sdf.MeshSDF`: ``n0 x n1 x n2`` nodes from ``lo`` at spacing ``h``;
-    ``cells`` ((n0-1)(n1-1)(n2-1), 8) the corner values of each cell, corner ``4dx + 2dy + dz``,
-    so one lookup reads one contiguous row): trilinear inside the grid, the nearest grid value
-    plus the distance to the grid box outside, as :meth:`MeshSDF.distance_xyz` (the same
-    arithmetic; equal to rounding).
-
-    Two passes per sensor row: the first (object frame, cell, fractions, far field, and the
-    distance to the mesh's bounding box ``box_c +- box_half``) has no branch and no gather, so it
-    runs on SIMD lanes (cells and their indices in float / int32); the second reads the cells (a
-    gather, scalar) and interpolates. Measured side by side at k = 64: about 7 us per
-    configuration against 10-45 us for the one fused scalar loop it replaced
-    (benchmarks/bench_mesh_distances.py; README "Objects").
+    (:class:`geometry.mesh_sdf.MeshSDF`: ``values`` (n0, n1, n2) at the nodes from ``lo`` at
+    spacing ``h``, C order): trilinear inside the grid, the nearest grid value plus the distance
+    to the grid box outside, as :meth:`MeshSDF.distance_xyz` (the same arithmetic; equal to
+    rounding).
 
     ``cutoff``: a pair whose bounding-box distance (a lower bound of the mesh's: the mesh is in
-    its box) minus the sensor radius exceeds it gets that bound instead of the grid value, so
-    every returned value <= ``cutoff`` is the grid's and every pair whose grid value is <=
-    ``cutoff`` gets it. ``inf``: the grid everywhere."""
+    its box ``box_c +- box_half``) minus the sensor radius exceeds it gets that bound instead of
+    the grid value, so every returned value <= ``cutoff`` is the grid's and every pair whose grid
+    value is <= ``cutoff`` gets it. ``inf``: the grid everywhere.
+
+    Per sensor row, four loops, so that the arithmetic runs on SIMD lanes and only the gather is
+    scalar: (1) every particle's object frame and bounding-box bound (no branch); (2) the pairs
+    within the cutoff, compacted (branch-free: the write index advances by the test);
+    (3) their cells, fractions and far field (no branch, no gather); (4) the 8 corner reads
+    (4 cache lines: z-neighbours are adjacent) and the interpolation. Measured at k = 64
+    (benchmarks/bench_mesh_distances.py; README "Objects"): 2.1-2.6 us per configuration at
+    the 1.5 cm cutoff (2.9-3.7x the cylinder's closed form), 5.4-6.8 us exact, against
+    3.1-4.4 / 6.6-7.3 us for the two-loop kernel on an 8-corner cell table that it replaced
+    (that table took 8x the memory: 90 MB for the mug)."""
     k = a.shape[2]
     inv_h = 1.0 / h
     u_max, v_max, w_max = n0 - 1.0, n1 - 1.0, n2 - 1.0
-    i_max, j_max, k_max = n0 - 2.0, n1 - 2.0, n2 - 2.0
-    s0 = np.int32((n1 - 1) * (n2 - 1))
-    s1 = np.int32(n2 - 1)
+    i_max, j_max, k_max = np.int32(n0 - 2), np.int32(n1 - 2), np.int32(n2 - 2)
+    s0 = np.int32(n1 * n2)
+    s1 = np.int32(n2)
+    flat = values.ravel()
+    xs = np.empty(k)
+    ys = np.empty(k)
+    zs = np.empty(k)
+    bound = np.empty(k)
+    near = np.empty(k, np.int32)
+    nx = np.empty(k)
+    ny = np.empty(k)
+    nz = np.empty(k)
     cell = np.empty(k, np.int32)
     fxs = np.empty(k)
     fys = np.empty(k)
     fzs = np.empty(k)
     far = np.empty(k)
-    bound = np.empty(k)
     cx, cy, cz = box_c[0], box_c[1], box_c[2]
     hx, hy, hz = box_half[0], box_half[1], box_half[2]
+    lx, ly, lz = lo[0], lo[1], lo[2]
     for r in range(n):
         px, py, pz = pts[r, 0], pts[r, 1], pts[r, 2]
-        for i in range(k):
+        rr = prad[r]
+        for i in range(k):                                   # (1) frames and bounds
             x, y, z = _object_frame(px, py, pz, a, b, i)
-            u = (x - lo[0]) * inv_h
-            v = (y - lo[1]) * inv_h
-            w = (z - lo[2]) * inv_h
-            uc = min(max(u, 0.0), u_max)
-            vc = min(max(v, 0.0), v_max)
-            wc = min(max(w, 0.0), w_max)
-            fi = min(math.floor(uc), i_max)
-            fj = min(math.floor(vc), j_max)
-            fk = min(math.floor(wc), k_max)
-            fxs[i] = uc - fi
-            fys[i] = vc - fj
-            fzs[i] = wc - fk
-            cell[i] = np.int32(fi) * s0 + np.int32(fj) * s1 + np.int32(fk)
-            ou = u - uc
-            ov = v - vc
-            ow = w - wc
-            far[i] = h * math.sqrt(ou * ou + ov * ov + ow * ow)      # 0 inside the grid
+            xs[i] = x
+            ys[i] = y
+            zs[i] = z
             qx = max(abs(x - cx) - hx, 0.0)
             qy = max(abs(y - cy) - hy, 0.0)
             qz = max(abs(z - cz) - hz, 0.0)
-            bound[i] = math.sqrt(qx * qx + qy * qy + qz * qz)
-        rr = prad[r]
-        for i in range(k):
-            if bound[i] - rr > cutoff:
-                d[r, i] = bound[i] - rr
-                continue
-            c = cell[i]
-            fx, fy, fz = fxs[i], fys[i], fzs[i]
-            a00 = cells[c, 0] + fz * (cells[c, 1] - cells[c, 0])
-            a01 = cells[c, 2] + fz * (cells[c, 3] - cells[c, 2])
-            a10 = cells[c, 4] + fz * (cells[c, 5] - cells[c, 4])
-            a11 = cells[c, 6] + fz * (cells[c, 7] - cells[c, 6])
+            bd = math.sqrt(qx * qx + qy * qy + qz * qz) - rr
+            bound[i] = bd
+            d[r, i] = bd
+        m = 0
+        for i in range(k):                                   # (2) compaction
+            near[m] = i
+            nx[m] = xs[i]
+            ny[m] = ys[i]
+            nz[m] = zs[i]
+            m += bound[i] <= cutoff
+        for t in range(m):                                   # (3) cells, fractions, far field
+            u = (nx[t] - lx) * inv_h
+            v = (ny[t] - ly) * inv_h
+            w = (nz[t] - lz) * inv_h
+            uc = min(max(u, 0.0), u_max)
+            vc = min(max(v, 0.0), v_max)
+            wc = min(max(w, 0.0), w_max)
+            fi = min(np.int32(uc), i_max)
+            fj = min(np.int32(vc), j_max)
+            fk = min(np.int32(wc), k_max)
+            fxs[t] = uc - np.float64(fi)
+            fys[t] = vc - np.float64(fj)
+            fzs[t] = wc - np.float64(fk)
+            cell[t] = fi * s0 + fj * s1 + fk
+            ou = u - uc
+            ov = v - vc
+            ow = w - wc
+            far[t] = h * math.sqrt(ou * ou + ov * ov + ow * ow)      # 0 inside the grid
+        for t in range(m):                                   # (4) gather, trilinear
+            c = cell[t]
+            fx, fy, fz = fxs[t], fys[t], fzs[t]
+            v0 = flat[c]
+            v1 = flat[c + 1]
+            v2 = flat[c + s1]
+            v3 = flat[c + s1 + 1]
+            v4 = flat[c + s0]
+            v5 = flat[c + s0 + 1]
+            v6 = flat[c + s0 + s1]
+            v7 = flat[c + s0 + s1 + 1]
+            a00 = v0 + fz * (v1 - v0)
+            a01 = v2 + fz * (v3 - v2)
+            a10 = v4 + fz * (v5 - v4)
+            a11 = v6 + fz * (v7 - v6)
             b0 = a00 + fy * (a01 - a00)
             b1 = a10 + fy * (a11 - a10)
-            d[r, i] = (b0 + fx * (b1 - b0) + far[i]) - rr
+            d[r, near[t]] = (b0 + fx * (b1 - b0) + far[t]) - rr
 
 
 # ----------------------------------------------------------------------------- Eq. 3

@@ -330,7 +330,7 @@ class ParticleFrames:
             self._kernel = kernels.grid_distances
             n0, n1, n2 = (int(v) for v in sdf.n)
             lo, hi = (np.asarray(v, dtype=float) for v in shape.aabb)
-            self._dims = (sdf.cells, n0, n1, n2, np.asarray(sdf.lo, dtype=float), float(sdf.h),
+            self._dims = (sdf.values, n0, n1, n2, np.asarray(sdf.lo, dtype=float), float(sdf.h),
                           0.5 * (lo + hi), 0.5 * (hi - lo), float(cutoff))
 
     def distances(self, pts: NDArray[np.float64], prad: NDArray[np.float64], n: int,

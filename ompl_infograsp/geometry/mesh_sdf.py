@@ -23,7 +23,7 @@ every sensor sphere at every waypoint to the object at every particle pose: thou
   the true surface, so outside distances are exact.) Columns of nodes share a ray line, so the cost is
   O(columns x triangles) per axis, not O(nodes x triangles).
 * **Evaluation**: trilinear interpolation of the node values, batched over any array of points
-  (one gather of the 8 corner values of each point's cell, stored contiguously per cell).
+  (8 corner reads per point from the node array, z-neighbours adjacent).
   Outside the grid: the value at the nearest grid point plus the distance to the grid box (an
   upper bound of the true distance by the 1-Lipschitz property; every such point is at least
   ``sdf_margin`` from the object, beyond the observation model's ``d_max``).
@@ -169,23 +169,20 @@ class MeshSDF:
     """Signed distance [m] to a closed mesh (negative inside) from a coal-built grid (module doc).
 
     ``lo`` (3,) is the grid's first node, ``h`` its spacing, ``values`` (nx, ny, nz) the signed
-    distances at the nodes; ``cells`` (nx-1)(ny-1)(nz-1) x 8 the corner values per cell.
+    distances at the nodes (C order: a node's z-neighbour is adjacent in memory).
     """
 
     def __init__(self, lo: NDArray[np.float64], h: float, values: NDArray[np.float64]) -> None:
         self.lo = np.asarray(lo, dtype=float)
         self.h = float(h)
         self.inv_h = 1.0 / self.h
-        self.values = np.asarray(values, dtype=float)
+        self.values = np.ascontiguousarray(values, dtype=float)
         n = np.array(self.values.shape)
         self.n = n
         self.hi = self.lo + (n - 1) * self.h
-        v = self.values
-        corners = [v[dx:n[0] - 1 + dx, dy:n[1] - 1 + dy, dz:n[2] - 1 + dz]
-                   for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)]  # index 4dx + 2dy + dz
-        self.cells = np.ascontiguousarray(np.stack(corners, axis=-1).reshape(-1, 8))
-        self._s0 = int((n[1] - 1) * (n[2] - 1))
-        self._s1 = int(n[2] - 1)
+        self._flat = self.values.ravel()
+        self._s0 = int(n[1] * n[2])
+        self._s1 = int(n[2])
         self._umax = (n - 1).astype(float)
 
     # ------------------------------------------------------------------ construction
@@ -240,13 +237,15 @@ class MeshSDF:
         i *= self._s0
         j *= self._s1
         i += j
-        i += k
-        c = self.cells[i]                                    # (N, 8), corner 4dx + 2dy + dz
-        a = c[:, 0::2]
-        a = a + fz[:, None] * (c[:, 1::2] - a)               # (N, 4): (dx, dy)
-        b = a[:, 0::2]
-        b = b + fy[:, None] * (a[:, 1::2] - b)               # (N, 2): dx
-        d = b[:, 0] + fx * (b[:, 1] - b[:, 0])
+        i += k                                               # flat index of corner (0, 0, 0)
+        g, s0, s1 = self._flat, self._s0, self._s1
+        a00 = g[i] + fz * (g[i + 1] - g[i])
+        a01 = g[i + s1] + fz * (g[i + s1 + 1] - g[i + s1])
+        a10 = g[i + s0] + fz * (g[i + s0 + 1] - g[i + s0])
+        a11 = g[i + s0 + s1] + fz * (g[i + s0 + s1 + 1] - g[i + s0 + s1])
+        b0 = a00 + fy * (a01 - a00)
+        b1 = a10 + fy * (a11 - a10)
+        d = b0 + fx * (b1 - b0)
         out_u = u - uc
         out_v = v - vc
         out_w = w - wc
