@@ -181,3 +181,23 @@ def test_top_height_against_dense_surface_samples(rpy):
     for name, shape in shapes.items():
         sampled = float(np.max(pts[name] @ R[2]) + t[2])
         assert top_height(shape, R, t) == pytest.approx(sampled, abs=2e-5), name
+
+
+def test_a_gripper_grasps_from_above(tmp_path):
+    """The Panda's jaws (palm x = the jaw axis) close from above across a 5 cm wide box: the
+    first candidate holds (both pads on the long sides, squeeze inside the friction cones)."""
+    text = WIDE.read_text().replace("description: ur5_fivefinger", "description: panda")
+    text = "\n".join("  start: null" if line.startswith("  start:") else line for line in text.splitlines())
+    text = text.replace("size: [0.07, 0.22, 0.06]", "size: [0.05, 0.22, 0.06]")
+    text = text.replace("grasp_standoff: 0.02", "grasp_standoff: 0.007")
+    path = tmp_path / "panda_top.yaml"
+    path.write_text(text)
+    cfg = load_config(path)
+    setup = build_setup(cfg)
+    robot = setup.robot
+    assert len(robot.arm_idx_q) == 7                                              # the Panda
+    cands = find_pregrasp(robot, setup.scene, setup.checker, cfg.grasp, np.random.default_rng(0),
+                          robot.q_start[robot.arm_idx_q], cfg.grasp_quality)
+    assert cands[0].grasp_ok is True
+    palm_x = cands[0].target.rotation[:, 0]
+    assert abs(float(palm_x @ setup.scene.object_pose.rotation[:, 0])) > 0.999     # across the 5 cm side
