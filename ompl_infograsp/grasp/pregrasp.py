@@ -41,7 +41,7 @@ from ..model.collision import CollisionChecker
 from ..errors import ConfigError
 from ..model.robot import RobotModel
 from ..model.scene import Cylinder, Scene
-from ..model.shapes import grasp_centre, top_height
+from ..model.shapes import grasp_centre, narrowest_horizontal, support, top_height
 from .ik import ik_solutions, solve_ik
 from .options import GraspOptions
 from .closing import close_fingers
@@ -144,32 +144,22 @@ def top_pregrasp_pose(scene_object_pose: pin.SE3, shape: object, closing_yaw: fl
 
 
 def top_closing_yaw(robot: RobotModel, scene_object_pose: pin.SE3, shape: object) -> float:
-    """World yaw [rad] of a top grasp's closing direction: the object's narrower horizontal
-    extent (of its frame's x and y axes, by its bounding box: a box's or a mug's short side), the
-    sign facing away from the robot base. A round object (equal extents, or axes not horizontal)
-    closes along the base -> object direction."""
+    """World yaw [rad] of a top grasp's closing direction: across the object's narrowest
+    horizontal width at its pose (:func:`~ompl_infograsp.model.shapes.narrowest_horizontal`: a
+    box's or a mug's short side, across a bottle lying down), the sign facing away from the
+    robot base. A shape as wide every way (a sphere, an upright cylinder, within 1 mm) closes
+    along the base -> object direction."""
     base_yaw = nominal_approach_yaw(robot, scene_object_pose.translation)
-    R_obj = np.asarray(scene_object_pose.rotation)
-    half = _horizontal_half_extents(shape)
-    ax = R_obj[:, 0] if half[0] <= half[1] else R_obj[:, 1]
-    if abs(half[0] - half[1]) < 1e-6 or math.hypot(ax[0], ax[1]) < 0.5:
+    R, t = np.asarray(scene_object_pose.rotation), np.asarray(scene_object_pose.translation)
+    d, narrow = narrowest_horizontal(shape, R, t)
+    b = np.array([math.cos(base_yaw), math.sin(base_yaw), 0.0])
+    wide = support(shape, R, t, b) + support(shape, R, t, -b)
+    if wide - narrow < 1e-3:
         return base_yaw
-    yaw = math.atan2(ax[1], ax[0])
+    yaw = math.atan2(d[1], d[0])
     if math.cos(yaw - base_yaw) < 0.0:
         yaw += math.pi
     return float(math.atan2(math.sin(yaw), math.cos(yaw)))
-
-
-def _horizontal_half_extents(shape: object) -> tuple[float, float]:
-    """Half extents [m] of the shape along its frame's x and y (primitives' dimensions, a mesh's
-    bounding box)."""
-    kind = getattr(shape, "kind", None)
-    if kind == "box":
-        return float(shape.size[0]) / 2, float(shape.size[1]) / 2
-    if kind in ("cylinder", "sphere", "capsule"):
-        return float(shape.radius), float(shape.radius)
-    lo, hi = shape.aabb
-    return float(hi[0] - lo[0]) / 2, float(hi[1] - lo[1]) / 2
 
 
 def _point_distance(geom: "coal.CollisionGeometry", obj_tf: "coal.Transform3s",

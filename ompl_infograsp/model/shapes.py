@@ -374,23 +374,51 @@ def nearest_surface(shape: Any, rotation: np.ndarray, translation: np.ndarray,
     return near, normals, sd
 
 
-def top_height(shape: Any, rotation: np.ndarray, translation: np.ndarray) -> float:
-    """World height [m] of the shape's highest point at the pose (rotation, translation): the
-    closed forms of the primitives at any orientation, a mesh's highest vertex."""
+def support(shape: Any, rotation: np.ndarray, translation: np.ndarray, direction: np.ndarray) -> float:
+    """The support function ``max_{x in shape} x . d`` [m] of the shape at the pose (rotation,
+    translation) along the world direction ``d`` (unit): the closed forms of the primitives at any
+    orientation, a mesh's farthest vertex."""
     R = np.asarray(rotation, dtype=float)
-    cz = float(np.asarray(translation, dtype=float).reshape(3)[2])
+    d = np.asarray(direction, dtype=float).reshape(3)
+    c = float(np.asarray(translation, dtype=float).reshape(3) @ d)
+    local = R.T @ d                                    # d in the shape's frame
     kind = getattr(shape, "kind", None)
-    az = abs(float(R[2, 2]))                           # the local z axis' vertical component
+    az = abs(float(local[2]))
     if kind == "cylinder":
-        return cz + 0.5 * float(shape.height) * az + float(shape.radius) * math.sqrt(max(0.0, 1.0 - az * az))
+        return c + 0.5 * float(shape.height) * az + float(shape.radius) * math.sqrt(max(0.0, 1.0 - az * az))
     if kind == "capsule":
-        return cz + 0.5 * float(shape.height) * az + float(shape.radius)
+        return c + 0.5 * float(shape.height) * az + float(shape.radius)
     if kind == "sphere":
-        return cz + float(shape.radius)
+        return c + float(shape.radius)
     if kind == "box":
-        return cz + 0.5 * float(np.abs(R[2]) @ np.asarray(shape.size, dtype=float))
+        return c + 0.5 * float(np.abs(local) @ np.asarray(shape.size, dtype=float))
     verts = np.asarray(shape.triangles, dtype=float).reshape(-1, 3)
-    return cz + float(np.max(verts @ R[2]))
+    return c + float(np.max(verts @ local))
+
+
+def top_height(shape: Any, rotation: np.ndarray, translation: np.ndarray) -> float:
+    """World height [m] of the shape's highest point at the pose: :func:`support` along +z."""
+    return support(shape, rotation, translation, np.array([0.0, 0.0, 1.0]))
+
+
+def narrowest_horizontal(shape: Any, rotation: np.ndarray, translation: np.ndarray,
+                         samples: int = 180) -> tuple[np.ndarray, float]:
+    """The horizontal unit direction across which the shape at the pose is narrowest, and that
+    width [m] (``support(d) + support(-d)``): the minimum over ``samples`` directions in
+    [0, pi) and the horizontal projections of the shape's own axes (where a box's footprint, or
+    any prism's standing upright, is narrowest exactly)."""
+    R = np.asarray(rotation, dtype=float)
+    yaws = list(np.linspace(0.0, math.pi, samples, endpoint=False))
+    for i in range(3):
+        if math.hypot(R[0, i], R[1, i]) > 1e-9:
+            yaws.append(math.atan2(R[1, i], R[0, i]))
+    best, width = np.array([1.0, 0.0, 0.0]), math.inf
+    for yaw in yaws:
+        d = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+        w = support(shape, R, translation, d) + support(shape, R, translation, -d)
+        if w < width - 1e-12:
+            best, width = d, w
+    return best, float(width)
 
 
 def grasp_centre(shape: Any) -> np.ndarray:

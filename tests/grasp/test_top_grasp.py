@@ -22,7 +22,7 @@ from ompl_infograsp.grasp.pregrasp import find_pregrasp, top_closing_yaw, top_pr
 from ompl_infograsp.grasp.quality import judge_robot_grasp
 from ompl_infograsp.model.robot import load_robot
 from ompl_infograsp.model.scene import Box, Cylinder, Sphere
-from ompl_infograsp.model.shapes import load_mesh
+from ompl_infograsp.model.shapes import load_mesh, narrowest_horizontal
 from ompl_infograsp.run.config import load_config
 from ompl_infograsp.run.pipeline import build_setup
 
@@ -161,7 +161,7 @@ def test_wide_box_plans_and_grasps_from_above(tmp_path, wide):
 @pytest.mark.parametrize("rpy", [(0.0, 0.0, 0.0), (0.5, 0.3, 0.2), (1.4, -0.7, 2.0)])
 def test_top_height_against_dense_surface_samples(rpy):
     """``top_height`` of each primitive at a tilt against the highest of many surface points."""
-    from ompl_infograsp.model.shapes import Capsule, top_height
+    from ompl_infograsp.model.shapes import Capsule, support, top_height
 
     R = pin.rpy.rpyToMatrix(*rpy)
     t = np.array([0.1, -0.2, 0.3])
@@ -178,9 +178,27 @@ def test_top_height_against_dense_surface_samples(rpy):
     }
     shapes = {"cylinder": Cylinder(0.04, 0.2), "box": Box((0.07, 0.22, 0.06)),
               "capsule": Capsule(0.03, 0.1), "sphere": Sphere(0.05)}
+    dirs = np.vstack([[0.0, 0.0, 1.0], rng.normal(size=(5, 3))])
+    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
     for name, shape in shapes.items():
         sampled = float(np.max(pts[name] @ R[2]) + t[2])
         assert top_height(shape, R, t) == pytest.approx(sampled, abs=2e-5), name
+        for d in dirs:                                   # the support function along any direction
+            world = pts[name] @ R.T + t
+            assert support(shape, R, t, d) == pytest.approx(float(np.max(world @ d)), abs=2e-5), name
+
+
+def test_a_lying_bottle_is_grasped_across(robot):
+    """A cylinder lying along world y (roll 90 deg): the top grasp closes across it (along x,
+    the 8 cm width, not the 20 cm length), and the palm stands off its top (z = r + r + s)."""
+    pose = pin.SE3(pin.rpy.rpyToMatrix(math.pi / 2, 0.0, 0.0), np.array([0.5, 0.0, 0.04]))
+    cyl = Cylinder(0.04, 0.2)
+    yaw = top_closing_yaw(robot, pose, cyl)
+    assert abs(math.cos(yaw)) == pytest.approx(1.0, abs=1e-9) and math.cos(yaw) > 0   # away from the base
+    d, w = narrowest_horizontal(cyl, pose.rotation, pose.translation)
+    assert w == pytest.approx(0.08, abs=1e-9) and abs(d[0]) == pytest.approx(1.0, abs=1e-9)
+    T = top_pregrasp_pose(pose, cyl, yaw, 0.05)
+    assert np.allclose(T.translation, [0.5, 0.0, 0.04 + 0.04 + 0.05], atol=2e-5)
 
 
 def test_a_gripper_grasps_from_above(tmp_path):
