@@ -4,10 +4,12 @@ The paper's goal state is "a pre-shaped side grasp" of the cylinder at its most 
 reached with the hand open; "an inverse kinematic planner at the end of the reach-and-grasp
 trajectory" then closes the fingers (Sec. I). This package provides both halves (``grasp/ik.py``, ``grasp/closing.py``):
 
-* :func:`pregrasp_pose` -- the ``palm_center`` target of a side grasp (geometry below);
+* :func:`pregrasp_pose` -- the ``palm_center`` target of a side grasp (geometry below), or of a
+  top grasp (:func:`top_pregrasp_pose`, ``grasp.approach: top``);
 * :func:`solve_ik` -- damped least-squares closed-loop IK (CLIK) of the 6 arm joints to that target;
 * :func:`find_pregrasp` -- candidate approach yaws x finger directions, IK, collision filtering
-  with the open hand, ranking by joint distance from the start plus a joint-limit margin term;
+  with the open hand, ranking by joint distance from the start plus a joint-limit margin term
+  (and, given the grasp criterion, the first candidate whose closed grasp holds first);
 * :func:`close_fingers` -- per finger, flex from open towards closed until contact (bisection),
   then keep flexing the joints distal to the contacting link until the fingertip touches.
 
@@ -128,8 +130,8 @@ def top_pregrasp_pose(scene_object_pose: pin.SE3, shape: object, closing_yaw: fl
     the centroid's vertical, and a mug's centroid, in its cavity, is never that close), and the
     palm's x (along the fingers, the direction they close across; a gripper's jaw axis) is the
     horizontal direction of world yaw ``closing_yaw``. ``flip`` turns the hand by pi about the
-    normal. The grasp then spans the object along x: :func:`top_closing_yaw` picks its narrower
-    horizontal side."""
+    normal. The grasp then spans the object along x: :func:`top_closing_yaw` picks its narrowest
+    horizontal width."""
     R_obj = np.asarray(scene_object_pose.rotation)
     c = np.asarray(scene_object_pose.translation, float)
     z = np.array([0.0, 0.0, -1.0])
@@ -253,8 +255,8 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
     grasp of the object, best first.
 
     Variants: ``options.candidates`` (approach yaw, flip) pairs around the nominal yaw (the
-    option; else base -> object for a side grasp, :func:`top_closing_yaw` for a top grasp); for each, :func:`pregrasp_pose` then :func:`solve_ik` (start +
-    random seeds). Kept: converged and ``checker.is_valid`` on the full q with the open hand
+    option; else base -> object for a side grasp, :func:`top_closing_yaw` for a top grasp); for
+    each, :func:`pregrasp_pose` then :func:`solve_ik` (start + random seeds). Kept: converged and ``checker.is_valid`` on the full q with the open hand
     (the object is in the checker, so the open hand must not touch it). Ranked by
     ``||q - q_start|| + limit_weight * limit_penalty``.
 
