@@ -374,26 +374,29 @@ def nearest_surface(shape: Any, rotation: np.ndarray, translation: np.ndarray,
     return near, normals, sd
 
 
-def support(shape: Any, rotation: np.ndarray, translation: np.ndarray, direction: np.ndarray) -> float:
+def support(shape: Any, rotation: np.ndarray, translation: np.ndarray, direction: np.ndarray) -> Any:
     """The support function ``max_{x in shape} x . d`` [m] of the shape at the pose (rotation,
-    translation) along the world direction ``d`` (unit): the closed forms of the primitives at any
-    orientation, a mesh's farthest vertex."""
+    translation) along the world direction ``d`` (unit; or (M, 3) of them, giving (M,)): the
+    closed forms of the primitives at any orientation, a mesh's farthest vertex."""
     R = np.asarray(rotation, dtype=float)
-    d = np.asarray(direction, dtype=float).reshape(3)
-    c = float(np.asarray(translation, dtype=float).reshape(3) @ d)
-    local = R.T @ d                                    # d in the shape's frame
+    d = np.asarray(direction, dtype=float)
+    dirs = d.reshape(-1, 3)
+    c = dirs @ np.asarray(translation, dtype=float).reshape(3)
+    local = dirs @ R                                   # the directions in the shape's frame
     kind = getattr(shape, "kind", None)
-    az = abs(float(local[2]))
+    az = np.abs(local[:, 2])
     if kind == "cylinder":
-        return c + 0.5 * float(shape.height) * az + float(shape.radius) * math.sqrt(max(0.0, 1.0 - az * az))
-    if kind == "capsule":
-        return c + 0.5 * float(shape.height) * az + float(shape.radius)
-    if kind == "sphere":
-        return c + float(shape.radius)
-    if kind == "box":
-        return c + 0.5 * float(np.abs(local) @ np.asarray(shape.size, dtype=float))
-    verts = np.asarray(shape.triangles, dtype=float).reshape(-1, 3)
-    return c + float(np.max(verts @ local))
+        out = c + 0.5 * float(shape.height) * az + float(shape.radius) * np.sqrt(np.maximum(0.0, 1.0 - az * az))
+    elif kind == "capsule":
+        out = c + 0.5 * float(shape.height) * az + float(shape.radius)
+    elif kind == "sphere":
+        out = c + float(shape.radius)
+    elif kind == "box":
+        out = c + 0.5 * (np.abs(local) @ np.asarray(shape.size, dtype=float))
+    else:
+        verts = np.asarray(shape.triangles, dtype=float).reshape(-1, 3)
+        out = c + np.max(verts @ local.T, axis=0)
+    return float(out[0]) if d.ndim == 1 else out
 
 
 def top_height(shape: Any, rotation: np.ndarray, translation: np.ndarray) -> float:
@@ -408,17 +411,12 @@ def narrowest_horizontal(shape: Any, rotation: np.ndarray, translation: np.ndarr
     [0, pi) and the horizontal projections of the shape's own axes (where a box's footprint, or
     any prism's standing upright, is narrowest exactly)."""
     R = np.asarray(rotation, dtype=float)
-    yaws = list(np.linspace(0.0, math.pi, samples, endpoint=False))
-    for i in range(3):
-        if math.hypot(R[0, i], R[1, i]) > 1e-9:
-            yaws.append(math.atan2(R[1, i], R[0, i]))
-    best, width = np.array([1.0, 0.0, 0.0]), math.inf
-    for yaw in yaws:
-        d = np.array([math.cos(yaw), math.sin(yaw), 0.0])
-        w = support(shape, R, translation, d) + support(shape, R, translation, -d)
-        if w < width - 1e-12:
-            best, width = d, w
-    return best, float(width)
+    axes = [math.atan2(R[1, i], R[0, i]) for i in range(3) if math.hypot(R[0, i], R[1, i]) > 1e-9]
+    yaws = np.concatenate([np.linspace(0.0, math.pi, samples, endpoint=False), axes])
+    dirs = np.column_stack([np.cos(yaws), np.sin(yaws), np.zeros_like(yaws)])
+    widths = support(shape, R, translation, dirs) + support(shape, R, translation, -dirs)
+    i = int(np.argmin(widths))
+    return dirs[i], float(widths[i])
 
 
 def grasp_centre(shape: Any) -> np.ndarray:
