@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The scenario start of a config: the hand ``--back`` m behind (against the palm normal; for a
-top grasp, horizontally towards the robot base) and ``--up`` m above the pre-grasp, same orientation, found by IK continuation (README "The scenario configs fix what
-the paper leaves open").
+top grasp, horizontally towards the robot base) and ``--up`` m above the pre-grasp, same
+orientation, found by IK continuation (README "The scenario configs fix what the paper leaves
+open").
 
     python robots/scenario_start.py configs/panda_x_uncertainty.yaml [--back 0.25] [--up 0.12]
 
@@ -20,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from ompl_infograsp.grasp.ik import solve_ik
-from ompl_infograsp.grasp.pregrasp import find_pregrasp
+from ompl_infograsp.grasp.pregrasp import find_pregrasp, nominal_approach_yaw
 from ompl_infograsp.run.config import load_config
 from ompl_infograsp.run.pipeline import build_setup
 from ompl_infograsp.seeding import Stream, generator
@@ -32,10 +33,8 @@ def back_direction(setup, M: pin.SE3) -> np.ndarray:
     n = M.rotation[:, 2]
     if abs(n[2]) < 0.9:
         return -n
-    base = setup.robot.model.jointPlacements[int(setup.robot.model.getJointId(setup.robot.arm_joint_names[0]))]
-    d = base.translation[:2] - M.translation[:2]
-    d = d / max(float(np.linalg.norm(d)), 1e-9)
-    return np.array([d[0], d[1], 0.0])
+    yaw = nominal_approach_yaw(setup.robot, M.translation)          # base -> palm
+    return -np.array([np.cos(yaw), np.sin(yaw), 0.0])
 
 
 def continuation(setup, q_goal: np.ndarray, back: float, up: float, step: float = 0.005) -> np.ndarray | None:

@@ -25,8 +25,8 @@ class GraspOptions:
             objects too wide for a side grasp; :func:`~ompl_infograsp.grasp.pregrasp.pregrasp_pose`).
         approach_yaw: side: world yaw [rad] of the approach direction (palm normal); top:
             world yaw of the palm's x (the closing direction across the object). None: side,
-            the horizontal direction from the robot base to the object; top, the object's
-            narrower horizontal axis, the sign facing away from the base.
+            the horizontal direction from the robot base to the object; top, across the
+            object's narrowest horizontal width, the sign facing away from the base.
         candidates: number of (approach yaw, finger direction) variants tried (>= 1): yaws
             nominal, +step, -step, +2 step, ... each with both finger directions.
         yaw_step: spacing [rad] of the candidate approach yaws (> 0).
