@@ -31,12 +31,9 @@ planner:
   max_edge: 0.4            # the paper's neighbour threshold [rad]
   bounds_margin: 0.4       # sample the root-goal joint box widened by this [rad]
   simplify: false
-# PRM's milestones: 80% around the grasp hypotheses (the goal moved with the palm to each particle,
-# README "Roadmap sampling"), 20% uniform: the sweeps J rewards must be in the roadmap to be chosen,
-# and 2,000 milestones spread over 7 arm joints leave them sparser than on the 6-joint UR5. Chosen on
-# seeds 1-4 (coverage ratio 1.32, against 1.23 at 0.5); held out, seeds 5-12 give 1.29 (README
-# "Other robots").
-sampler: {type: belief, fraction: 0.8}
+# PRM's milestones: half uniform, half around the grasp hypotheses (the goal moved with the palm to
+# each particle, README "Roadmap sampling"): the sweeps J rewards must be in the roadmap to be chosen.
+sampler: {type: belief, fraction: 0.5}
 # side grasp from 45 deg as the UR5's (head-on, approach_yaw 0, the elbow is folded near its limit at
 # the pre-grasp and the hand cannot start 25 cm further back); jaws centred on the axis at grasp_standoff
 grasp: {standoff: 0.05, grasp_standoff: 0.007, approach_yaw: 0.7854, candidates: 2}

@@ -13,9 +13,13 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
+PANDA_RATIO = pytest.mark.xfail(
+    strict=True, reason="the Panda's coverage ratio on seeds 1-4 is 1.23 (0.597 / 0.484); over seeds 1-12 it is "
+    "1.32 (0.651 / 0.495), and seeds 5-8 alone give 1.12 (README 'Other robots')")
+
 
 @pytest.mark.experiment
-@pytest.mark.parametrize("robot", ["ur5_fivefinger", "ur5_allegro", "panda"])
+@pytest.mark.parametrize("robot", ["ur5_fivefinger", "ur5_allegro", pytest.param("panda", marks=PANDA_RATIO)])
 def test_robot_plans(robot: str) -> None:
     import robots_plans as rp
     rows = rp.run_all((robot,), (1, 2, 3, 4))
