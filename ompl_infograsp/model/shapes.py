@@ -19,9 +19,8 @@ Shapes (all in the object frame; the config's ``position``/``rpy`` place that fr
 
 from __future__ import annotations
 
-import math
-
 import hashlib
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
@@ -394,8 +393,7 @@ def support(shape: Any, rotation: np.ndarray, translation: np.ndarray, direction
     elif kind == "box":
         out = c + 0.5 * (np.abs(local) @ np.asarray(shape.size, dtype=float))
     else:
-        verts = np.asarray(shape.triangles, dtype=float).reshape(-1, 3)
-        out = c + np.max(verts @ local.T, axis=0)
+        out = c + np.max(np.asarray(shape.vertices, dtype=float) @ local.T, axis=0)
     return float(out[0]) if d.ndim == 1 else out
 
 
