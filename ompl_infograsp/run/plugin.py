@@ -27,7 +27,7 @@ may be run as usual, e.g. through ``og.SimpleSetup``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Mapping, Sequence, Union
 
 import numpy as np
 import pinocchio as pin
@@ -41,8 +41,12 @@ from ..planning.planner import PlannerSpec, PlanResult, solve
 from ..planning.problem import PlanningProblem
 from ..model.robot import TactileSensor
 from ..model.scene import Box, Cylinder, Sphere
+from ..model.shapes import Capsule, Mesh
 
 __all__ = ["KinematicRobot", "ObjectModel", "information_objective", "solve_roadmap", "path_information"]
+
+#: the object shapes the objective's distance step supports (closed forms; a mesh's SDF grid)
+ObjectShape = Union[Cylinder, Box, Sphere, Capsule, Mesh]
 
 
 class KinematicRobot:
@@ -124,7 +128,7 @@ class KinematicRobot:
 class ObjectModel:
     """What the objective needs of the scene: the object's shape (``scene.object_shape``)."""
 
-    object_shape: Cylinder | Box | Sphere
+    object_shape: ObjectShape
     object_pose: pin.SE3
 
 
@@ -137,7 +141,7 @@ def information_objective(
     belief: PoseBelief,
     observation: ObservationModel,
     q_goal: Sequence[float],
-    object_shape: Cylinder | Box | Sphere,
+    object_shape: ObjectShape,
     q_root: Sequence[float] | None = None,
     arm_joints: Sequence[str] | None = None,
     q_hand: Mapping[str, float] | Sequence[float] | None = None,
@@ -149,9 +153,14 @@ def information_objective(
     ``q_goal`` (and ``q_root``, used only by c1-bar reports; default ``q_goal``) are arm
     configurations with as many values as ``si``'s state space has dimensions. ``belief``'s
     particle 0 is the most likely pose p^1. ``information=False`` gives the nominal c2 (J = 1,
-    d in place of d_Q) for comparisons. The returned object also evaluates paths
+    d in place of d_Q) for comparisons. ``object_shape``: a primitive, or a mesh from
+    :func:`~ompl_infograsp.model.shapes.load_mesh` (its signed-distance grid is built on first
+    use and cached on disk). The returned object also evaluates paths
     (:func:`path_information`).
     """
+    if not isinstance(object_shape, (Cylinder, Box, Sphere, Capsule, Mesh)):
+        raise ConfigError("object_shape", f"must be a Cylinder, Box, Sphere, Capsule or Mesh "
+                          f"(shapes.load_mesh for a file), got {type(object_shape).__name__}")
     n = int(si.getStateDimension())
     if arm_joints is None:
         arm_joints = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nq == 1][:n]

@@ -1,0 +1,127 @@
+"""The plug-in API (run/plugin.py): the objective built from a bare pinocchio model, any shape."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from ompl import base as ob
+
+from ompl_infograsp.belief.observation import ObservationModel
+from ompl_infograsp.belief.particles import BeliefOptions, PoseBelief
+from ompl_infograsp.errors import ConfigError
+from ompl_infograsp.grasp.ik import solve_ik
+from ompl_infograsp.grasp.pregrasp import pregrasp_pose
+from ompl_infograsp.model.resources import example_robot_data_share
+from ompl_infograsp.model.scene import Box
+from ompl_infograsp.model.shapes import load_mesh
+from ompl_infograsp.run.plugin import KinematicRobot, information_objective
+
+ARM = [f"panda_joint{i}" for i in range(1, 8)]
+OPEN = {"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04}
+SENSORS = [("left", "panda_leftfinger", 0.012), ("right", "panda_rightfinger", 0.012), ("hand", "panda_hand", 0.02)]
+SIZE = (0.05, 0.06, 0.16)
+
+
+def box_obj(path: Path, size: tuple[float, float, float]) -> Path:
+    """A closed 12-triangle box of full extents ``size``, centred, as an OBJ file."""
+    hx, hy, hz = (0.5 * s for s in size)
+    v = [(sx * hx, sy * hy, sz * hz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    lines = [f"v {x} {y} {z}" for x, y, z in v]
+    lines += [f"f {a + 1} {b + 1} {c + 1}\nf {a + 1} {c + 1} {d + 1}" for a, b, c, d in quads]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.fixture(scope="module")
+def panda() -> pin.Model:
+    share = str(example_robot_data_share())
+    return pin.buildModelFromUrdf(f"{share}/example-robot-data/robots/panda_description/urdf/panda.urdf")
+
+
+@pytest.fixture(scope="module")
+def scenario(panda: pin.Model):
+    """The Panda's pre-grasp of the box at p^1 and the pre-grasp of the box at a particle 6 cm
+    along x: the edge between them sweeps the jaws through the particle cloud."""
+    kin = KinematicRobot(panda, ARM, "panda_hand", SENSORS, OPEN)
+    p1 = pin.SE3(np.eye(3), np.array([0.5, 0.0, 0.1]))
+    belief = PoseBelief.sample(p1, BeliefOptions(k=24, std=(0.04, 0.0025, 0.0)), np.random.default_rng(3))
+    q0 = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    qs = []
+    for dx in (0.0, 0.06):
+        pose = pin.SE3(np.eye(3), p1.translation + np.array([dx, 0.0, 0.0]))
+        # the Panda's hand frame: z along the approach (pregrasp_pose's palm normal convention)
+        target = pregrasp_pose(pose, Box(SIZE), approach_yaw=0.0, standoff=0.03) * pin.SE3(
+            pin.rpy.rpyToMatrix(0.0, 0.0, -math.pi / 2), np.zeros(3))
+        q, err, _, ok = solve_ik(kin, target, q0, rng=np.random.default_rng(1))
+        assert ok, err
+        qs.append(q)
+    space = ob.RealVectorStateSpace(7)
+    bounds = ob.RealVectorBounds(7)
+    for i in range(7):
+        bounds.setLow(i, float(kin.arm_lower[i]))
+        bounds.setHigh(i, float(kin.arm_upper[i]))
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+    si.setStateValidityChecker(lambda s: True)
+    si.setup()
+    return si, belief, qs
+
+
+def objective(si, panda, belief, q_goal, shape):
+    # noise_std 1: J stays mid-range on the sweep (at 0.1 it is ~1e-10, the same for any shape)
+    return information_objective(si, panda, palm_frame="panda_hand", sensors=SENSORS, belief=belief,
+                                 observation=ObservationModel(lam=100.0, d_max=0.015, noise_std=1.0), q_goal=q_goal,
+                                 arm_joints=ARM, q_hand=OPEN, object_shape=shape)
+
+
+def test_a_mesh_object_costs_as_its_primitive(panda, scenario, tmp_path: Path) -> None:
+    """The same box as a primitive (closed form) and as an OBJ mesh (coal -> SDF grid): the
+    objective's J and cost on an edge through the particles agree; the edge does see particles.
+    (Measured: J 0.1606 / 0.1612; the mesh moved by 2 mm gives 0.1554, by 5 mm 0.1407.)"""
+    si, belief, (q_goal, q_side) = scenario
+    mesh = load_mesh(str(box_obj(tmp_path / "box.obj", SIZE)), sdf_resolution=0.002)
+    prim = objective(si, panda, belief, q_goal, Box(SIZE)).edge_terms(q_side, q_goal)
+    grid = objective(si, panda, belief, q_goal, mesh).edge_terms(q_side, q_goal)
+    assert 0.05 < prim.J < 0.9                             # the sweep is informative, not saturated
+    assert grid.J == pytest.approx(prim.J, abs=0.002)
+    assert grid.cost == pytest.approx(prim.cost, rel=1e-3)
+    assert grid.d_bound == prim.d_bound                    # kinematics: shape-independent
+
+
+def test_the_objective_runs_under_an_ompl_planner_with_a_mesh(panda, scenario, tmp_path: Path) -> None:
+    """motionCost through OMPL's own Path.cost equals the sum of edge costs (mesh object)."""
+    from ompl import geometric as og
+
+    from ompl_infograsp.planning.space import arm_state
+
+    si, belief, (q_goal, q_side) = scenario
+    mesh = load_mesh(str(box_obj(tmp_path / "box.obj", SIZE)))
+    obj = objective(si, panda, belief, q_goal, mesh)
+    mid = 0.5 * (q_goal + q_side)
+    path = og.PathGeometric(si)
+    for q in (q_side, mid, q_goal):
+        path.append(arm_state(si, q))
+    total = obj.edge_cost(q_side, mid) + obj.edge_cost(mid, q_goal)
+    assert path.cost(obj).value() == pytest.approx(total, rel=1e-12)
+
+
+@pytest.mark.parametrize("kwargs, key", [
+    ({"object_shape": "mug.obj"}, "object_shape"),
+    ({"arm_joints": ARM[:6]}, "arm_joints"),
+    ({"sensors": {}}, "sensors"),
+    ({"palm_frame": "no_such_frame"}, "frame"),
+    ({"q_hand": {"no_such_joint": 0.0}}, "q_hand"),
+])
+def test_bad_arguments_name_the_argument(panda, scenario, kwargs, key) -> None:
+    si, belief, (q_goal, _) = scenario
+    args = dict(palm_frame="panda_hand", sensors=SENSORS, belief=belief, observation=ObservationModel(),
+                q_goal=q_goal, arm_joints=ARM, q_hand=OPEN, object_shape=Box(SIZE))
+    args.update(kwargs)
+    with pytest.raises(ConfigError) as err:
+        information_objective(si, panda, **args)
+    assert err.value.key == key
