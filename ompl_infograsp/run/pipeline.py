@@ -117,12 +117,17 @@ class Goal:
 
 
 def joint_box(robot: RobotModel, q_root: np.ndarray | None = None, q_goal: np.ndarray | None = None, margin: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Sampling bounds: the arm's limits within [-pi, pi], or the root-goal box widened by ``margin``."""
+    """Sampling bounds: the arm's limits within [-pi, pi], or the root-goal box widened by ``margin``.
+    Given a root and a goal, the box always holds both: a joint whose limits go beyond [-pi, pi]
+    (a +-2 pi wrist) may start outside [-pi, pi], and OMPL drops a start outside its bounds."""
     lo = np.maximum(robot.arm_lower, -np.pi)
     hi = np.minimum(robot.arm_upper, np.pi)
-    if margin is not None and q_root is not None and q_goal is not None:
-        lo = np.maximum(lo, np.minimum(q_root, q_goal) - margin)
-        hi = np.minimum(hi, np.maximum(q_root, q_goal) + margin)
+    if q_root is not None and q_goal is not None:
+        ends_lo, ends_hi = np.minimum(q_root, q_goal), np.maximum(q_root, q_goal)
+        if margin is not None:
+            lo = np.maximum(lo, ends_lo - margin)
+            hi = np.minimum(hi, ends_hi + margin)
+        lo, hi = np.minimum(lo, ends_lo), np.maximum(hi, ends_hi)
     return lo, hi
 
 
@@ -203,13 +208,15 @@ def make_problem(cfg: RunConfig, setup: Setup, belief: PoseBelief, q_root: np.nd
 
 def query_space(cfg: RunConfig, setup: Setup, q_root: np.ndarray, q_goal: np.ndarray) -> ArmSpace:
     """The query's SpaceInformation: with ``planner.bounds_margin``, a new one on the root-goal
-    box widened by the margin; without it, a new one on the full box if a roadmap sampler will be
-    installed on it; otherwise the set-up's own (nothing is installed on it)."""
+    box widened by the margin; without it, a new one on the full box (widened to hold the root and
+    the goal) if a roadmap sampler will be installed on it or the root or goal lies outside the
+    set-up's box; otherwise the set-up's own (nothing is installed on it)."""
     if cfg.planner.bounds_margin is not None:
         box = joint_box(setup.robot, q_root, q_goal, cfg.planner.bounds_margin)
         return space_information(cfg, setup.robot, setup.checker, *box)
-    if cfg.sampler.type != "uniform":
-        return space_information(cfg, setup.robot, setup.checker, *joint_box(setup.robot))
+    box = joint_box(setup.robot, q_root, q_goal)
+    if cfg.sampler.type != "uniform" or not np.array_equal(np.stack(box), np.stack(joint_box(setup.robot))):
+        return space_information(cfg, setup.robot, setup.checker, *box)
     return setup.space
 
 

@@ -107,3 +107,26 @@ def test_parameters_map_to_setters() -> None:
     assert planner_parameters("PRM")["max_nearest_neighbors"] == "setMaxNearestNeighbors"
     assert planner_parameters("BITstar")["samples_per_batch"] == "setSamplesPerBatch"
     assert set(PLANNER_TYPES) >= {"PRM", "PRMstar", "RRTstar", "InformedRRTstar", "BITstar", "FMT"}
+
+
+@pytest.mark.parametrize("margin,sampler", [(0.4, "belief"), (None, "belief"), (None, "uniform")])
+def test_query_box_holds_a_start_beyond_pi(margin, sampler) -> None:
+    """A UR5 wrist (limits +-2 pi) at -0.32 + 2 pi rad: the query's bounds hold the root and the
+    goal (the box was cut at pi, and OMPL's PRM dropped the root: 'invalid bounds', no path)."""
+    from ompl_infograsp.planning.space import arm_state
+    from ompl_infograsp.run import pipeline
+    from ompl_infograsp.run.config import load_yaml, parse_config
+
+    raw = load_yaml(X_CONFIG)
+    raw["planner"]["bounds_margin"] = margin
+    raw["sampler"] = {"type": sampler}
+    cfg = parse_config(raw)
+    setup = pipeline.build_setup(cfg)
+    q_root = np.array(cfg.robot.start)
+    q_root[3] += 2 * np.pi
+    assert setup.checker.is_valid_arm(q_root)
+    q_goal = pipeline.pregrasp_goal(cfg, setup, q_root).q
+    si = pipeline.query_space(cfg, setup, q_root, q_goal).si
+    assert si.satisfiesBounds(arm_state(si, q_root)) and si.satisfiesBounds(arm_state(si, q_goal))
+    lo, hi = pipeline.joint_box(setup.robot, q_root, q_goal, margin)
+    assert np.all(lo <= np.minimum(q_root, q_goal)) and np.all(hi >= np.maximum(q_root, q_goal))
