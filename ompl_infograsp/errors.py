@@ -21,4 +21,15 @@ class ConfigError(InfograspError, ValueError):
 
 
 class ModelError(InfograspError, ValueError):
-    """A robot description problem: a missing URDF, an unknown frame, joint or sensor."""
+    """A robot description problem: a missing URDF, an unknown frame, joint or sensor.
+
+    ``key`` (optional) is the description key at fault (``frames``, ``hand_open``, ``hand.joints``,
+    ...) and ``problem`` the message without the file it was read from, so that ``robot init``
+    can name its own flag instead."""
+
+    def __init__(self, message: str, key: str | None = None, problem: str | None = None,
+                 item: str | None = None) -> None:
+        self.key = key
+        self.problem = problem if problem is not None else message
+        self.item = item
+        super().__init__(message)

@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import kernels
-from .robot import RobotModel
+from .robot import RobotModel, frame_index
 
 #: pinocchio joint model short names -> :mod:`ompl_infograsp.kernels` joint codes.
 _JOINT_CODES: dict[str, int] = {
@@ -54,7 +54,7 @@ class RigidHand:
         locked = [robot.model.getJointId(n) for n in robot.hand_joint_names]
         self.arm_model = pin.buildReducedModel(robot.model, locked, self.q_template)
         self.arm_data = self.arm_model.createData()
-        self.arm_palm_id = self.arm_model.getFrameId(robot.palm_frame)
+        self.arm_palm_id = frame_index(self.arm_model, robot.palm_frame, robot.model.frames[self.palm_id].type)
         arm_ids = [self.arm_model.getJointId(n) for n in robot.arm_joint_names]
         self.arm_order = np.array([self.arm_model.joints[j].idx_q for j in arm_ids])
         #: The arm chain packed for the compiled FK (:meth:`chain`).

@@ -43,6 +43,22 @@ class TactileSensor:
     radius: float      # sensor sphere radius [m]
 
 
+#: Which frame a name means when several share it (a URDF fixed joint named as its child link
+#: gives a FIXED_JOINT and a BODY frame of that name): the link first.
+_FRAME_ORDER = (pin.FrameType.BODY, pin.FrameType.OP_FRAME, pin.FrameType.FIXED_JOINT,
+                pin.FrameType.JOINT, pin.FrameType.SENSOR)
+
+
+def frame_index(model: pin.Model, name: str, kind: "pin.FrameType | None" = None) -> int | None:
+    """The id of the frame called ``name`` (of type ``kind`` if given), None if there is none.
+    Unlike ``model.getFrameId(name)``, a name shared by several frames is no error: the BODY frame
+    (the link) is preferred, then an OP_FRAME, a FIXED_JOINT, a JOINT, a SENSOR frame."""
+    for t in ((kind,) if kind is not None else _FRAME_ORDER):
+        if model.existFrame(name, t):
+            return int(model.getFrameId(name, t))
+    return None
+
+
 def _shape_from_spec(spec: dict[str, Any], where: str) -> coal.CollisionGeometry:
     """A coal primitive from one overlay entry."""
     kind = spec.get("shape")
@@ -75,9 +91,9 @@ def add_overlay_geometry(model: pin.Model, geom_model: pin.GeometryModel, overla
     count: dict[str, int] = {}
     for entry in entries:
         link = entry.get("link")
-        if not model.existFrame(link):
+        fid = frame_index(model, str(link))
+        if fid is None:
             raise ModelError(f"{overlay_path}: unknown link frame {link!r}")
-        fid = model.getFrameId(link)
         frame = model.frames[fid]
         shape = _shape_from_spec(entry, str(overlay_path))
         i = count.get(link, 0)
@@ -107,6 +123,9 @@ class RobotModel:
         self.name: str = str(spec.get("name", spec_path.stem))
         here = spec_path.parent
 
+        def fail(key: str, problem: str, item: str | None = None) -> ModelError:
+            return ModelError(f"{spec_path}: {problem}", key=key, problem=problem, item=item)
+
         def need(d: dict, key: str, where: str) -> Any:
             if not isinstance(d, dict) or key not in d:
                 raise ModelError(f"{spec_path}: missing {where}{key}")
@@ -124,12 +143,13 @@ class RobotModel:
             hand_urdf = resolve(hand["urdf"], here)
             hand_model = pin.buildModelFromUrdf(str(hand_urdf))
             mount_frame = str(need(mount, "frame", "mount."))
-            if not arm_model.existFrame(mount_frame):
-                raise ModelError(f"{spec_path}: mount frame {mount_frame!r} not in {arm_urdf.name}")
+            mount_id = frame_index(arm_model, mount_frame)
+            if mount_id is None:
+                raise fail("mount.frame", f"mount frame {mount_frame!r} not in {arm_urdf.name}")
             arm_joint_names = tuple(arm.get("joints") or arm_model.names[1:])
             hand_joint_names = tuple(hand.get("joints") or hand_model.names[1:])
             self.model: pin.Model = pin.appendModel(
-                arm_model, hand_model, arm_model.getFrameId(mount_frame),
+                arm_model, hand_model, mount_id,
                 _placement(mount.get("xyz"), mount.get("rpy")))
             sources = [(arm_urdf, arm.get("collision")), (hand_urdf, hand.get("collision"))]
         else:
@@ -138,6 +158,10 @@ class RobotModel:
             hand_joint_names = tuple(hand.get("joints") or ())
             arm_joint_names = tuple(arm.get("joints") or
                                     [n for n in arm_model.names[1:] if n not in hand_joint_names])
+            for group, names in (("hand.joints", hand_joint_names), ("arm.joints", arm_joint_names)):
+                for jn in names:
+                    if not arm_model.existJointName(jn):
+                        raise fail(group, f"unknown joint {jn!r} (joints: {', '.join(arm_model.names[1:])})")
             self.model = arm_model
             sources = [(arm_urdf, arm.get("collision") or spec.get("collision"))]
             if hand_joint_names:
@@ -149,19 +173,26 @@ class RobotModel:
             sources = [(arm_urdf, spec["collision"])]
         if not use_overlay:         # the URDFs' own collision geometry (meshes), for reference checks
             sources = [(arm_urdf, None)] + ([(resolve(hand["urdf"], here), None)] if hand.get("urdf") else [])
-        for jn in arm_joint_names + hand_joint_names:
-            if not self.model.existJointName(jn):
-                raise ModelError(f"{spec_path}: unknown joint {jn!r}")
+        for group, names in (("arm.joints", arm_joint_names), ("hand.joints", hand_joint_names)):
+            for jn in names:
+                if not self.model.existJointName(jn):
+                    raise fail(group, f"unknown joint {jn!r}")
+        both = sorted(set(arm_joint_names) & set(hand_joint_names))
+        if both:
+            raise fail("hand.joints", f"{', '.join(both)}: both an arm and a hand joint")
         self.mount_frame: str = mount_frame
         self.model.name = self.name
         # Extra frames (a palm frame, sensor frames) on existing ones: {name, parent, xyz, rpy}.
         for fr in spec.get("frames") or []:
             parent = str(need(fr, "parent", "frames[]."))
-            if not self.model.existFrame(parent):
-                raise ModelError(f"{spec_path}: frames: unknown parent frame {parent!r}")
-            pf = self.model.frames[self.model.getFrameId(parent)]
-            self.model.addFrame(pin.Frame(str(need(fr, "name", "frames[].")), pf.parentJoint,
-                                          self.model.getFrameId(parent),
+            parent_id = frame_index(self.model, parent)
+            if parent_id is None:
+                raise fail("frames", f"frames: unknown parent frame {parent!r}", fr.get("name"))
+            fname = str(need(fr, "name", "frames[]."))
+            if self.model.existFrame(fname):
+                raise fail("frames", f"frames: {fname!r} is already a frame of the model (pick another name)", fname)
+            pf = self.model.frames[parent_id]
+            self.model.addFrame(pin.Frame(fname, pf.parentJoint, parent_id,
                                           pf.placement * _placement(fr.get("xyz"), fr.get("rpy")),
                                           pin.FrameType.OP_FRAME))
         self.data: pin.Data = self.model.createData()
@@ -218,11 +249,11 @@ class RobotModel:
         if isinstance(hand_open, dict):
             for jn, v in hand_open.items():
                 if jn not in hand_joint_names:
-                    raise ModelError(f"{spec_path}: hand_open: unknown hand joint {jn!r}")
+                    raise fail("hand_open", f"hand_open: unknown hand joint {jn!r}")
                 q_open[hand_joint_names.index(jn)] = float(v)
         else:
             if len(hand_open) != len(hand_joint_names):
-                raise ModelError(f"{spec_path}: hand_open needs {len(hand_joint_names)} values")
+                raise fail("hand_open", f"hand_open needs {len(hand_joint_names)} values")
             q_open = np.asarray(hand_open, dtype=float)
         self.q_hand_open: np.ndarray = q_open
         #: the fully closed hand posture closing moves towards (``hand_closed``, by joint name;
@@ -230,20 +261,29 @@ class RobotModel:
         q_closed = self.upper[self.hand_idx_q].copy()
         for jn, v in (spec.get("hand_closed") or {}).items():
             if jn not in hand_joint_names:
-                raise ModelError(f"{spec_path}: hand_closed: unknown hand joint {jn!r}")
+                raise fail("hand_closed", f"hand_closed: unknown hand joint {jn!r}")
             q_closed[hand_joint_names.index(jn)] = float(v)
         self.q_hand_closed: np.ndarray = q_closed
+        hand_lo, hand_hi = self.lower[self.hand_idx_q], self.upper[self.hand_idx_q]
+        for key, posture in (("hand_open", q_open), ("hand_closed", q_closed)):
+            for jn, v, lo_, hi_ in zip(hand_joint_names, posture, hand_lo, hand_hi):
+                if not lo_ - 1e-9 <= v <= hi_ + 1e-9:
+                    raise fail(key, f"{key}: {jn} = {v:g} is outside its limits [{lo_:g}, {hi_:g}]")
         start_arm = np.asarray(need(spec, "start_arm", ""), dtype=float)
         if start_arm.shape != (len(arm_joint_names),):
-            raise ModelError(f"{spec_path}: start_arm needs {len(arm_joint_names)} values")
+            raise fail("start_arm", f"start_arm needs {len(arm_joint_names)} values")
         self.q_start: np.ndarray = self.full_q(start_arm)
 
         # Frames and sensors.
         self.palm_frame: str = str(need(spec, "palm_frame", ""))
+        if frame_index(self.model, self.palm_frame) is None:
+            raise fail("palm_frame", f"palm_frame: unknown frame {self.palm_frame!r}")
         self.palm_frame_id: int = self.frame_id(self.palm_frame)
         sensors = []
         for s in need(spec, "sensors", ""):
             frame = str(s["frame"])
+            if frame_index(self.model, frame) is None:
+                raise fail("sensors", f"sensors: unknown frame {frame!r}")
             sensors.append(TactileSensor(str(s["name"]), frame, self.frame_id(frame), float(s["radius"])))
         self.sensors: tuple[TactileSensor, ...] = tuple(sensors)
         self._sensor_frame_ids = np.array([s.frame_id for s in self.sensors], dtype=int)
@@ -257,9 +297,10 @@ class RobotModel:
 
     def frame_id(self, frame: str) -> int:
         """The pinocchio frame id of ``frame``; ModelError naming it if unknown."""
-        if not self.model.existFrame(frame):
+        fid = frame_index(self.model, frame)
+        if fid is None:
             raise ModelError(f"unknown frame {frame!r} in robot {self.name}")
-        return int(self.model.getFrameId(frame))
+        return fid
 
     def joint_q_index(self, joint: str) -> int:
         """Index in q of a 1-DOF joint; ModelError naming it if unknown."""

@@ -35,6 +35,7 @@ import yaml
 
 from ..errors import ConfigError, ModelError
 from .resources import example_robot_data_share
+from .robot import frame_index
 
 __all__ = ["fit_vertices", "fit_link_geometry", "disabled_pairs", "InitOptions", "init_robot", "create_robot"]
 
@@ -153,8 +154,8 @@ def _link_pairs(model: pin.Model, gm: pin.GeometryModel) -> dict[tuple[str, str]
 
 def _adjacent(model: pin.Model, link_a: str, link_b: str) -> bool:
     """Rigid to each other, or joined by one joint."""
-    ja = int(model.frames[model.getFrameId(link_a)].parentJoint)
-    jb = int(model.frames[model.getFrameId(link_b)].parentJoint)
+    ja = int(model.frames[frame_index(model, link_a)].parentJoint)
+    jb = int(model.frames[frame_index(model, link_b)].parentJoint)
     return ja == jb or int(model.parents[jb]) == ja or int(model.parents[ja]) == jb
 
 
@@ -290,6 +291,9 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
         start = np.clip(np.zeros(n_arm), robot.arm_lower, robot.arm_upper) if o.start is None else np.asarray(o.start, float)
         if start.shape != (n_arm,):
             raise ConfigError("--start", f"needs {n_arm} values (arm joints {', '.join(robot.arm_joint_names)})")
+        for jn, v, lo, hi in zip(robot.arm_joint_names, start, robot.arm_lower, robot.arm_upper):
+            if not lo <= v <= hi:
+                raise ConfigError("--start", f"{jn} = {v:g} is outside its limits [{lo:g}, {hi:g}]")
         sensors = []
         for pattern, radius in o.sensors:
             rx = re.compile(pattern)
@@ -352,6 +356,22 @@ def _load(path: Path, spec: dict[str, Any], lenient_start: bool = False):
 
 
 # ------------------------------------------------------------------------------ the typed entry point
+#: The ``robot init`` flag behind each description key a :class:`ModelError` can name.
+_FLAGS = {"mount.frame": "--mount-frame", "arm.joints": "--arm-joints", "hand.joints": "--hand-joints",
+          "hand_open": "--hand-open", "hand_closed": "--hand-closed", "start_arm": "--start",
+          "palm_frame": "--palm-frame", "sensors": "--sensors", "frames": "--frame"}
+
+
+def _flag(o: InitOptions, exc: ModelError) -> str:
+    """The flag a description error comes from (a frame made by ``--palm-frame NAME=...`` is that
+    flag's); ``--arm-urdf`` for the URDFs themselves."""
+    if exc.key == "frames" and exc.item == o.palm_frame:
+        return "--palm-frame"
+    if exc.key == "arm.joints" and not o.arm_joints:
+        return "--hand-joints"         # the arm joints were the URDF's other joints
+    return _FLAGS.get(exc.key or "", "--arm-urdf")
+
+
 def create_robot(options: InitOptions, out: str | Path) -> tuple[Path, dict[str, Any]]:
     """``robot init`` without the command line: claim ``out`` (new or empty, else ConfigError
     naming ``--out``), write the description into a staging folder and publish it whole
@@ -364,6 +384,9 @@ def create_robot(options: InitOptions, out: str | Path) -> tuple[Path, dict[str,
         try:
             summary = init_robot(options, tmp)
         except ModelError as exc:
-            raise ConfigError("--arm-urdf", str(exc)) from None
+            problem = exc.problem if exc.key else str(exc)
+            if exc.key and problem.startswith(f"{exc.key}: "):
+                problem = problem[len(exc.key) + 2:]
+            raise ConfigError(_flag(options, exc), problem) from None
         publish(tmp, target)
     return Path(out) / f"{options.name}.yaml", summary

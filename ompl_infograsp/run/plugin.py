@@ -39,7 +39,7 @@ from ..planning.objective import InformationGainObjective, ObjectiveWeights
 from ..belief.observation import ObservationModel
 from ..planning.planner import PlannerSpec, PlanResult, solve
 from ..planning.problem import PlanningProblem
-from ..model.robot import TactileSensor
+from ..model.robot import TactileSensor, frame_index
 from ..model.scene import Box, Cylinder, Sphere
 
 __all__ = ["KinematicRobot", "ObjectModel", "information_objective", "solve_roadmap", "path_information"]
@@ -100,9 +100,10 @@ class KinematicRobot:
         self.q_start = self.full_q(start)
 
     def frame_id(self, frame: str) -> int:
-        if not self.model.existFrame(frame):
+        fid = frame_index(self.model, frame)
+        if fid is None:
             raise ConfigError("frame", f"unknown frame {frame!r} in the model")
-        return int(self.model.getFrameId(frame))
+        return fid
 
     @property
     def sensor_names(self) -> tuple[str, ...]:

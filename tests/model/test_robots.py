@@ -153,3 +153,60 @@ def test_robot_init_on_an_unseen_robot_plans(tmp_path: Path) -> None:
     proc = subprocess.run([sys.executable, "-m", "ompl_infograsp", "plan", str(cfg_path), "--out", str(tmp_path / "run")],
                           capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert proc.returncode == 0 and proc.stdout.startswith("exact:"), proc.stdout + proc.stderr
+
+
+Z1 = ["--arm-urdf", "z1_description/urdf/z1.urdf", "--hand-joints", "jointGripper"]
+
+
+def robot_init(out: Path, *args: str) -> subprocess.CompletedProcess:
+    share = example_robot_data_share() / "example-robot-data" / "robots"
+    args = tuple(str(share / a) if a.endswith(".urdf") else a for a in args)
+    return subprocess.run([sys.executable, "-m", "ompl_infograsp", "robot", "init", *args, "--samples", "100",
+                           "--out", str(out)], capture_output=True, text=True, cwd=ROOT)
+
+
+def test_robot_init_frames_on_a_link_named_as_its_fixed_joint(tmp_path: Path) -> None:
+    """The Z1's gripper link ``gripperStator`` hangs from a fixed joint of the same name (two
+    pinocchio frames of one name): frames, palm frame and overlay attach to the link, no traceback."""
+    out = tmp_path / "z1"
+    proc = robot_init(out, *Z1, "--frame", "stator_pad=gripperStator:0.125,0,-0.018",
+                      "--frame", "mover_pad=gripperMover:0.075,0,0",
+                      "--palm-frame", "palm_center=gripperStator:0.085,0,0.023:3.141592653589793,-1.5707963267948966,0",
+                      "--sensors", ".*_pad:0.009", "--hand-open", "jointGripper=-1", "--hand-closed", "jointGripper=0",
+                      "--grasp-criterion", "gripper")
+    assert proc.returncode == 0, proc.stderr
+    robot = load_robot(out / "z1.yaml")
+    assert robot.sensor_names == ("stator_pad", "mover_pad") and "gripperStator" in robot.geometry_link
+    q = robot.q_start
+    link = robot.model.getFrameId("gripperStator", pin.FrameType.BODY)
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    expect = robot.data.oMf[link] * pin.SE3(np.eye(3), np.array([0.125, 0.0, -0.018]))
+    assert np.allclose(robot.frame_placement(q, "stator_pad").translation, expect.translation)
+
+
+BAD_INIT = [
+    ("--frame", ["--frame", "link02=gripperStator:0,0,0", "--palm-frame", "gripperStator", "--sensors", "link02:0.01"]),
+    ("--frame", ["--frame", "pad=nosuch:0,0,0", "--palm-frame", "gripperStator", "--sensors", "pad:0.01"]),
+    ("--palm-frame", ["--palm-frame", "p=nosuch:0,0,0", "--sensors", "link02:0.01"]),
+    ("--palm-frame", ["--palm-frame", "nosuch", "--sensors", "link02:0.01"]),
+    ("--hand-open", ["--palm-frame", "link06", "--sensors", "link06:0.01", "--hand-open", "nosuch=1"]),
+    ("--hand-open", ["--palm-frame", "link06", "--sensors", "link06:0.01", "--hand-open", "jointGripper=0.5"]),
+    ("--hand-closed", ["--palm-frame", "link06", "--sensors", "link06:0.01", "--hand-closed", "jointGripper=5"]),
+    ("--arm-joints", ["--palm-frame", "link06", "--sensors", "link06:0.01", "--arm-joints", "joint1,nosuch"]),
+    ("--start", ["--palm-frame", "link06", "--sensors", "link06:0.01", "--start", "9,0,0,0,0,0"]),
+]
+
+
+@pytest.mark.parametrize("flag,args", BAD_INIT, ids=[f"{f}-{i}" for i, (f, _) in enumerate(BAD_INIT)])
+def test_robot_init_bad_input_names_its_flag(tmp_path: Path, flag: str, args: list[str]) -> None:
+    out = tmp_path / "z1"
+    proc = robot_init(out, *Z1, *args)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and f"error: {flag}: " in lines[0], proc.stderr
+    assert "/tmp" not in lines[0] and not out.exists()
+
+
+def test_robot_init_unknown_hand_joint_of_one_urdf(tmp_path: Path) -> None:
+    proc = robot_init(tmp_path / "z1", "--arm-urdf", "z1_description/urdf/z1.urdf", "--hand-joints", "nosuch",
+                      "--palm-frame", "link06", "--sensors", "link06:0.01")
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "--hand-joints: unknown joint 'nosuch'" in proc.stderr
