@@ -59,6 +59,22 @@ def frame_index(model: pin.Model, name: str, kind: "pin.FrameType | None" = None
     return None
 
 
+def _rename_shadowing_joint_frames(model: pin.Model) -> None:
+    """Rename each FIXED_JOINT frame that has the name of another frame (a URDF fixed joint named
+    as its child link) to ``<name>_joint``: pinocchio's name lookups (``getFrameId``,
+    ``buildReducedModel``) refuse a name that several frames share."""
+    names = [f.name for f in model.frames]
+    for i, f in enumerate(model.frames):
+        if f.type == pin.FrameType.FIXED_JOINT and names.count(f.name) > 1:
+            new, k = f"{f.name}_joint", 1
+            while new in names:
+                new, k = f"{f.name}_joint{k}", k + 1
+            frame = model.frames[i]
+            frame.name = new
+            model.frames[i] = frame
+            names[i] = new
+
+
 def _shape_from_spec(spec: dict[str, Any], where: str) -> coal.CollisionGeometry:
     """A coal primitive from one overlay entry."""
     kind = spec.get("shape")
@@ -182,6 +198,7 @@ class RobotModel:
             raise fail("hand.joints", f"{', '.join(both)}: both an arm and a hand joint")
         self.mount_frame: str = mount_frame
         self.model.name = self.name
+        _rename_shadowing_joint_frames(self.model)
         # Extra frames (a palm frame, sensor frames) on existing ones: {name, parent, xyz, rpy}.
         for fr in spec.get("frames") or []:
             parent = str(need(fr, "parent", "frames[]."))

@@ -182,6 +182,11 @@ def test_robot_init_frames_on_a_link_named_as_its_fixed_joint(tmp_path: Path) ->
     pin.framesForwardKinematics(robot.model, robot.data, q)
     expect = robot.data.oMf[link] * pin.SE3(np.eye(3), np.array([0.125, 0.0, -0.018]))
     assert np.allclose(robot.frame_placement(q, "stator_pad").translation, expect.translation)
+    # the arm-only model the objective's FK runs on (pinocchio.buildReducedModel looks frames up by name)
+    from ompl_infograsp.model.hand_kinematics import RigidHand
+    hand = RigidHand(robot)
+    pos, _ = hand.palm_batch(q[robot.arm_idx_q][None, :])
+    assert np.allclose(pos[0], robot.frame_placement(q, "palm_center").translation)
 
 
 BAD_INIT = [
