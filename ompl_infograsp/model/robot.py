@@ -59,6 +59,30 @@ def frame_index(model: pin.Model, name: str, kind: "pin.FrameType | None" = None
     return None
 
 
+def urdf_text(path: Path) -> str:
+    """The URDF at ``path`` with every ``continuous`` joint made ``revolute`` within +-2 pi (as a
+    UR arm's): pinocchio models a continuous joint by (cos, sin), two configuration values for
+    one joint, where this package needs one angle per joint (the Kinova Jaco's joints 1, 4, 6)."""
+    import xml.etree.ElementTree as ET
+
+    text = Path(path).read_text()
+    if "continuous" not in text:
+        return text
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise ModelError(f"{path}: not valid XML: {exc}") from None
+    for joint in root.iter("joint"):
+        if joint.get("type") == "continuous":
+            joint.set("type", "revolute")
+            limit = joint.find("limit")
+            if limit is None:
+                limit = ET.SubElement(joint, "limit", effort="0", velocity="0")
+            limit.set("lower", repr(-2 * np.pi))
+            limit.set("upper", repr(2 * np.pi))
+    return ET.tostring(root, encoding="unicode")
+
+
 def _rename_shadowing_joint_frames(model: pin.Model) -> None:
     """Rename each FIXED_JOINT frame that has the name of another frame (a URDF fixed joint named
     as its child link) to ``<name>_joint``: pinocchio's name lookups (``getFrameId``,
@@ -151,13 +175,13 @@ class RobotModel:
         hand = spec.get("hand") or {}
         arm_urdf = resolve(need(arm, "urdf", "arm."), here)
         share = str(_share())
-        arm_model = pin.buildModelFromUrdf(str(arm_urdf))
+        arm_model = pin.buildModelFromXML(urdf_text(arm_urdf))
         self.arm_urdf = arm_urdf
         if hand.get("urdf"):
             # An arm URDF plus a hand URDF mounted on an arm frame (pinocchio.appendModel).
             mount = need(spec, "mount", "")
             hand_urdf = resolve(hand["urdf"], here)
-            hand_model = pin.buildModelFromUrdf(str(hand_urdf))
+            hand_model = pin.buildModelFromXML(urdf_text(hand_urdf))
             mount_frame = str(need(mount, "frame", "mount."))
             mount_id = frame_index(arm_model, mount_frame)
             if mount_id is None:
@@ -233,8 +257,8 @@ class RobotModel:
             if overlay:
                 add_overlay_geometry(self.model, self.collision_model, resolve(overlay, here))
             else:
-                part = pin.buildGeomFromUrdf(self.model, str(urdf), pin.GeometryType.COLLISION,
-                                             package_dirs=[share])
+                part = pin.buildGeomFromUrdfString(self.model, urdf_text(urdf), pin.GeometryType.COLLISION,
+                                                   package_dirs=[share])
                 for g in part.geometryObjects:
                     self.collision_model.addGeometryObject(g)
         self.geometry_link: tuple[str, ...] = tuple(

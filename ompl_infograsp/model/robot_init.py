@@ -287,6 +287,12 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
         first = dict(spec, start_arm=[0.0], sensors=[])
         robot = _load(probe, first, lenient_start=True)
         model = robot.model
+        if len(robot.hand_joint_names) == 0:
+            fixed = [f.name for f in model.frames if f.type == pin.FrameType.FIXED_JOINT
+                     and re.search("finger|grip|jaw", f.name, re.I)]
+            why = f" (its finger joints are fixed in the URDF: {', '.join(fixed)})" if fixed else ""
+            raise ConfigError("--hand-joints", f"the robot has no hand joints{why}: a grasp needs a movable "
+                                               "finger joint (name it with --hand-joints, or mount a hand with --hand-urdf)")
         n_arm = len(robot.arm_idx_q)
         start = np.clip(np.zeros(n_arm), robot.arm_lower, robot.arm_upper) if o.start is None else np.asarray(o.start, float)
         if start.shape != (n_arm,):

@@ -215,3 +215,22 @@ def test_robot_init_unknown_hand_joint_of_one_urdf(tmp_path: Path) -> None:
     proc = robot_init(tmp_path / "z1", "--arm-urdf", "z1_description/urdf/z1.urdf", "--hand-joints", "nosuch",
                       "--palm-frame", "link06", "--sensors", "link06:0.01")
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "--hand-joints: unknown joint 'nosuch'" in proc.stderr
+
+
+def test_continuous_joints_are_one_angle_each_and_a_robot_without_fingers_is_refused(tmp_path: Path) -> None:
+    """The Kinova Jaco (j2s6s200): joints 1, 4, 6 are URDF 'continuous' (pinocchio: cos, sin), its
+    fingers fixed joints. The model has one angle per joint (within +-2 pi); robot init refuses
+    the robot in one line naming --hand-joints (nothing could close on the object)."""
+    from ompl_infograsp.model.robot import RobotModel
+    share = example_robot_data_share() / "example-robot-data" / "robots"
+    spec = tmp_path / "jaco.yaml"
+    spec.write_text(f"arm: {{urdf: {share / 'kinova_description/robots/kinova.urdf'}}}\n"
+                    "palm_frame: j2s6s200_end_effector\nstart_arm: [0, 3.14, 3.14, 0, 0, 0]\nsensors: []\n")
+    robot = RobotModel(spec)
+    assert robot.nq == 6 and len(robot.arm_idx_q) == 6
+    assert np.allclose(robot.arm_upper[[0, 3, 5]], 2 * np.pi)
+    proc = robot_init(tmp_path / "jaco", "--arm-urdf", "kinova_description/robots/kinova.urdf",
+                      "--palm-frame", "j2s6s200_end_effector", "--sensors", "j2s6s200_link_finger_tip_.*:0.01")
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "--hand-joints: " in lines[0] and "finger" in lines[0], proc.stderr
+    assert not (tmp_path / "jaco").exists()
