@@ -31,6 +31,32 @@ _JOINT_CODES: dict[str, int] = {
 }
 
 
+def _unshadowed(model: pin.Model, joints: list[int]) -> pin.Model:
+    """A copy of ``model`` in which each of ``joints`` named as another frame (the SO-100's joint
+    ``gripper`` moves its link ``gripper``) is renamed ``<name>_joint``, joint and joint frame:
+    pinocchio.buildReducedModel turns a locked joint into a fixed-joint frame of its name, then
+    looks frames up by name and refuses one that two frames share."""
+    names = [f.name for f in model.frames]
+    if not any(names.count(model.names[j]) > 1 for j in joints):
+        return model
+    out = pin.Model(model)
+    for j in joints:
+        name = str(out.names[j])
+        if names.count(name) < 2:
+            continue
+        new, k = f"{name}_joint", 1
+        while new in names:
+            new, k = f"{name}_joint{k}", k + 1
+        out.names[j] = new
+        for i, f in enumerate(out.frames):
+            if f.type == pin.FrameType.JOINT and f.name == name and int(f.parentJoint) == j:
+                frame = out.frames[i]
+                frame.name = new
+                out.frames[i] = frame
+        names.append(new)
+    return out
+
+
 class RigidHand:
     """Palm placements and sensor centres for arm configurations, hand posture fixed."""
 
@@ -52,7 +78,7 @@ class RigidHand:
         # FK along edges runs on the arm alone: the hand joints locked at q_hand (6 instead of
         # 21 joints per pass).
         locked = [robot.model.getJointId(n) for n in robot.hand_joint_names]
-        self.arm_model = pin.buildReducedModel(robot.model, locked, self.q_template)
+        self.arm_model = pin.buildReducedModel(_unshadowed(robot.model, locked), locked, self.q_template)
         self.arm_data = self.arm_model.createData()
         self.arm_palm_id = frame_index(self.arm_model, robot.palm_frame, robot.model.frames[self.palm_id].type)
         arm_ids = [self.arm_model.getJointId(n) for n in robot.arm_joint_names]

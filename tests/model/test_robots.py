@@ -234,3 +234,18 @@ def test_continuous_joints_are_one_angle_each_and_a_robot_without_fingers_is_ref
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and len(lines) == 1 and "--hand-joints: " in lines[0] and "finger" in lines[0], proc.stderr
     assert not (tmp_path / "jaco").exists()
+
+
+def test_hand_joint_named_as_its_link(tmp_path: Path) -> None:
+    """The SO-100's joint ``gripper`` moves its link ``gripper``: the arm-only FK model (hand joints
+    locked by pinocchio.buildReducedModel, which refused the name twice) gives the palm pose."""
+    from ompl_infograsp.model.hand_kinematics import RigidHand
+    out = tmp_path / "so100"
+    proc = robot_init(out, "--arm-urdf", "so_arm_description/urdf/so100.urdf", "--hand-joints", "gripper",
+                      "--frame", "jaw_pad=jaw:0,0,0", "--frame", "fixed_pad=gripper:0,0,0",
+                      "--palm-frame", "palm_center=gripper:0,0,0.05", "--sensors", ".*_pad:0.008")
+    assert proc.returncode == 0, proc.stderr
+    robot = load_robot(out / "so100.yaml")
+    q = robot.q_start
+    pos, _ = RigidHand(robot).palm_batch(q[robot.arm_idx_q][None, :])
+    assert np.allclose(pos[0], robot.frame_placement(q, "palm_center").translation)
