@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import kernels
-from .robot import RobotModel
+from .robot import RobotModel, frame_index
 
 #: pinocchio joint model short names -> :mod:`ompl_infograsp.kernels` joint codes.
 _JOINT_CODES: dict[str, int] = {
@@ -29,6 +29,32 @@ _JOINT_CODES: dict[str, int] = {
     "JointModelPY": kernels.JOINT_PRISMATIC_Y,
     "JointModelPZ": kernels.JOINT_PRISMATIC_Z,
 }
+
+
+def _unshadowed(model: pin.Model, joints: list[int]) -> pin.Model:
+    """A copy of ``model`` in which each of ``joints`` named as another frame (the SO-100's joint
+    ``gripper`` moves its link ``gripper``) is renamed ``<name>_joint``, joint and joint frame:
+    pinocchio.buildReducedModel turns a locked joint into a fixed-joint frame of its name, then
+    looks frames up by name and refuses one that two frames share."""
+    names = [f.name for f in model.frames]
+    if not any(names.count(model.names[j]) > 1 for j in joints):
+        return model
+    out = pin.Model(model)
+    for j in joints:
+        name = str(out.names[j])
+        if names.count(name) < 2:
+            continue
+        new, k = f"{name}_joint", 1
+        while new in names:
+            new, k = f"{name}_joint{k}", k + 1
+        out.names[j] = new
+        for i, f in enumerate(out.frames):
+            if f.type == pin.FrameType.JOINT and f.name == name and int(f.parentJoint) == j:
+                frame = out.frames[i]
+                frame.name = new
+                out.frames[i] = frame
+        names.append(new)
+    return out
 
 
 class RigidHand:
@@ -52,9 +78,9 @@ class RigidHand:
         # FK along edges runs on the arm alone: the hand joints locked at q_hand (6 instead of
         # 21 joints per pass).
         locked = [robot.model.getJointId(n) for n in robot.hand_joint_names]
-        self.arm_model = pin.buildReducedModel(robot.model, locked, self.q_template)
+        self.arm_model = pin.buildReducedModel(_unshadowed(robot.model, locked), locked, self.q_template)
         self.arm_data = self.arm_model.createData()
-        self.arm_palm_id = self.arm_model.getFrameId(robot.palm_frame)
+        self.arm_palm_id = frame_index(self.arm_model, robot.palm_frame, robot.model.frames[self.palm_id].type)
         arm_ids = [self.arm_model.getJointId(n) for n in robot.arm_joint_names]
         self.arm_order = np.array([self.arm_model.joints[j].idx_q for j in arm_ids])
         #: The arm chain packed for the compiled FK (:meth:`chain`).
