@@ -8,13 +8,29 @@ import pinocchio as pin
 from ..model.robot import RobotModel
 from .options import GraspOptions
 
-__all__ = ["solve_ik", "ik_solutions"]
+__all__ = ["solve_ik", "ik_solutions", "nearest_equivalent"]
+
 
 def _wrap(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Equivalent angles (mod 2 pi) in [-pi, pi] where the limits allow it."""
     w = (q + np.pi) % (2 * np.pi) - np.pi
     ok = (w >= lo) & (w <= hi)
     return np.where(ok, w, q)
+
+
+def nearest_equivalent(q: np.ndarray, q_ref: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``q`` with each angle moved by a multiple of 2 pi to the equivalent nearest ``q_ref`` that
+    the limits ``[lo, hi]`` allow (the same pose: a joint of range > 2 pi, e.g. a UR arm's
+    +-2 pi, has several). A goal one full turn away from the start would make the planner
+    unwind that turn."""
+    q = np.asarray(q, float)
+    turns = np.round((np.asarray(q_ref, float) - q) / (2 * np.pi))
+    best = q.copy()
+    for extra in (0.0, -1.0, 1.0):            # nearest first, then the neighbours within limits
+        c = q + (turns + extra) * 2 * np.pi
+        ok = (c >= lo) & (c <= hi) & (np.abs(c - q_ref) < np.abs(best - q_ref))
+        best = np.where(ok, c, best)
+    return best
 
 
 def _clik(robot: RobotModel, data: pin.Data, q: np.ndarray, target: pin.SE3, qa: np.ndarray,

@@ -44,7 +44,7 @@ from ..errors import ConfigError
 from ..model.robot import RobotModel
 from ..model.scene import Cylinder, Scene
 from ..model.shapes import grasp_centre, narrowest_horizontal, support, top_height
-from .ik import ik_solutions, solve_ik
+from .ik import ik_solutions, nearest_equivalent, solve_ik
 from .options import GraspOptions
 from .closing import close_fingers
 from .quality import GraspCriterion, judge_robot_grasp
@@ -257,8 +257,9 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
     Variants: ``options.candidates`` (approach yaw, flip) pairs around the nominal yaw (the
     option; else base -> object for a side grasp, :func:`top_closing_yaw` for a top grasp); for
     each, :func:`pregrasp_pose` then :func:`solve_ik` (start + random seeds). Kept: converged and ``checker.is_valid`` on the full q with the open hand
-    (the object is in the checker, so the open hand must not touch it). Ranked by
-    ``||q - q_start|| + limit_weight * limit_penalty``.
+    (the object is in the checker, so the open hand must not touch it). Each solution's angles
+    are the equivalents (mod 2 pi, within limits) nearest the start (:func:`ik.nearest_equivalent`).
+    Ranked by ``||q - q_start|| + limit_weight * limit_penalty``.
 
     ``criterion`` (the run's ``grasp_quality``): the candidates are also closed, in ranking order,
     until one's grasp holds (:func:`reach_in` to ``grasp_standoff``, :func:`close_fingers` on the
@@ -290,6 +291,7 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
         best_err = 0.0
         best: GraspCandidate | None = None
         for qa, pe, re in sols:          # the best collision-free IK branch of this variant
+            qa = nearest_equivalent(qa, q_start_arm, robot.arm_lower, robot.arm_upper)
             if not checker.is_valid(robot.full_q(qa)):
                 continue
             jd = float(np.linalg.norm(qa - q_start_arm))

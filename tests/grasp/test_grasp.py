@@ -14,7 +14,7 @@ from ompl_infograsp.model.collision import CollisionChecker
 from ompl_infograsp.geometry.distances import sensor_object_distances
 from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.grasp.closing import close_fingers
-from ompl_infograsp.grasp.ik import solve_ik
+from ompl_infograsp.grasp.ik import nearest_equivalent, solve_ik
 from ompl_infograsp.grasp.options import GraspOptions
 from ompl_infograsp.grasp.pregrasp import find_pregrasp, nominal_approach_yaw, pregrasp_pose
 from ompl_infograsp.model.robot import load_robot
@@ -130,6 +130,33 @@ def test_goal_ik_collision_free_default_scene(robot, scene, checker, candidates)
         assert c.collision_free and checker.is_valid(q)
         assert checker.colliding_pairs(q) == []
         assert c.joint_distance == pytest.approx(np.linalg.norm(c.q_arm - robot.q_start[robot.arm_idx_q]))
+
+
+def test_nearest_equivalent_by_hand():
+    lo, hi = np.array([-2 * np.pi, -np.pi, -2 * np.pi]), np.array([2 * np.pi, np.pi, 2 * np.pi])
+    q = np.array([-3.0, 3.0, 0.5])
+    ref = np.array([3.0, -3.0, 0.5 + 2 * np.pi])
+    # joint 0: -3 + 2 pi = 3.28 is 0.28 from 3; joint 1: its limits allow only [-pi, pi];
+    # joint 2: one full turn up (6.78 > 2 pi is out of the limits: stays 0.5)
+    assert nearest_equivalent(q, ref, lo, hi) == pytest.approx([-3.0 + 2 * np.pi, 3.0, 0.5])
+    assert nearest_equivalent(q, q, lo, hi) == pytest.approx(q)
+
+
+def test_goal_is_the_equivalent_nearest_a_start_one_turn_off(robot, scene, checker, candidates):
+    """A start with the wrist a full turn (2 pi) away: the goal's angles follow it (the same
+    palm pose; the planner need not unwind the turn)."""
+    start = robot.q_start[robot.arm_idx_q].copy()
+    j = int(np.argmax(robot.arm_upper - robot.arm_lower))        # a +-2 pi joint
+    assert robot.arm_upper[j] - robot.arm_lower[j] > 2 * np.pi + 1.0
+    shift = 2 * np.pi if start[j] + 2 * np.pi <= robot.arm_upper[j] else -2 * np.pi
+    start[j] += shift
+    turned = find_pregrasp(robot, scene, checker, GraspOptions(), np.random.default_rng(1), start)
+    a, b = candidates[0], turned[0]
+    assert abs(b.q_arm[j] - start[j]) < np.pi
+    assert np.allclose(np.delete(b.q_arm, j), np.delete(a.q_arm, j), atol=1e-3)
+    assert b.q_arm[j] == pytest.approx(a.q_arm[j] + shift, abs=1e-3)
+    same = lambda q: robot.frame_placement(robot.full_q(q), robot.palm_frame)  # noqa: E731
+    assert np.allclose(same(b.q_arm).homogeneous, same(a.q_arm).homogeneous, atol=1e-6)
 
 
 def test_pregrasp_standoff_and_no_contact(robot, scene, candidates):
