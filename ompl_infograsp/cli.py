@@ -172,7 +172,7 @@ def _robot_init(args: argparse.Namespace) -> int:
     opts = _init_options(args)
     path, summary = create_robot(opts, args.out)
     print(f"wrote {path}: {summary['dof']} joints ({summary['arm_dof']} arm), "
-          f"{summary['geometries']} collision primitives, {summary['self_pairs']} self pairs checked, "
+          f"{summary['geometries']} collision {'primitives' if opts.fit else 'meshes'}, {summary['self_pairs']} self pairs checked, "
           f"disabled {summary['disabled']}, {summary['sensors']} sensors")
     return 0
 

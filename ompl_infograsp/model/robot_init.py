@@ -11,7 +11,9 @@ reads), ``<name>_collision.yaml`` (fitted primitives) and ``<name>.srdf`` (disab
   configurations). Primitives the URDF gives (boxes, spheres, cylinders) are kept as they are.
 * **Disabled self-collision pairs** (:func:`disabled_pairs`), as MoveIt's setup assistant finds
   them: *Adjacent* (two links rigid to each other or joined by one joint), *Default* (colliding at
-  the start configuration with the hand open), *Always* (colliding in every sampled
+  the start configuration with the hand open; for two arm links only if they also collide in at
+  least half of the samples, a designed-in overlap: an arm whose zero pose is folded, as the
+  Unitree Z1's, would otherwise never check its elbow against its wrist), *Always* (colliding in every sampled
   configuration) and *Never* (colliding in none of ``samples`` random configurations within the
   joint limits). Sampled with the geometry the description plans with (the fitted primitives, or
   the meshes with ``--no-fit``): a pair never seen in collision with the enclosing primitives is
@@ -159,11 +161,22 @@ def _adjacent(model: pin.Model, link_a: str, link_b: str) -> bool:
     return ja == jb or int(model.parents[jb]) == ja or int(model.parents[ja]) == jb
 
 
+#: two arm links colliding at the start are a designed-in overlap (disabled, *Default*) only if
+#: they collide in at least this share of the random configurations too
+DEFAULT_ARM_FRACTION = 0.5
+
+
 def disabled_pairs(model: pin.Model, geom_model: pin.GeometryModel, q_default: np.ndarray,
                    lower: np.ndarray, upper: np.ndarray, samples: int,
-                   rng: np.random.Generator) -> list[tuple[str, str, str]]:
+                   rng: np.random.Generator, arm_links: frozenset[str] | None = None,
+                   start_collisions: list[tuple[str, str]] | None = None) -> list[tuple[str, str, str]]:
     """(link1, link2, reason) for every link pair to disable (module docstring); ``geom_model``
-    holds every self pair to consider. Random configurations are uniform in [lower, upper]."""
+    holds every self pair to consider. Random configurations are uniform in [lower, upper].
+
+    ``arm_links``: the links the hand joints do not move. A pair of two of them colliding at
+    ``q_default`` is disabled only if it collides in at least ``DEFAULT_ARM_FRACTION`` of the
+    samples; otherwise it stays checked and is appended to ``start_collisions`` (the start is
+    then in self-collision). None: every pair colliding at ``q_default`` is *Default* (MoveIt)."""
     groups = _link_pairs(model, geom_model)
     data, gd = model.createData(), pin.GeometryData(geom_model)
     out: list[tuple[str, str, str]] = []
@@ -175,7 +188,11 @@ def disabled_pairs(model: pin.Model, geom_model: pin.GeometryModel, q_default: n
             remaining[pair] = ks
     pin.computeCollisions(model, data, geom_model, gd, q_default, False)
     hit = lambda ks: any(gd.collisionResults[k].isCollision() for k in ks)  # noqa: E731
+    at_start: list[tuple[str, str]] = []
     for pair in [p for p, ks in remaining.items() if hit(ks)]:
+        if arm_links is not None and pair[0] in arm_links and pair[1] in arm_links:
+            at_start.append(pair)               # decided by the samples below
+            continue
         out.append((*pair, "Default"))
         del remaining[pair]
     counts = {p: 0 for p in remaining}
@@ -185,6 +202,11 @@ def disabled_pairs(model: pin.Model, geom_model: pin.GeometryModel, q_default: n
         for p, ks in remaining.items():
             if hit(ks):
                 counts[p] += 1
+    for p in at_start:
+        if counts.pop(p) >= DEFAULT_ARM_FRACTION * samples:
+            out.append((*p, "Default"))
+        elif start_collisions is not None:
+            start_collisions.append(p)
     for p, c in counts.items():
         if c == 0:
             out.append((*p, "Never"))
@@ -322,8 +344,18 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
         q_default = robot.q_start.copy()
         lower = np.maximum(robot.lower, -np.pi)
         upper = np.minimum(robot.upper, np.pi)
+        at_start: list[tuple[str, str]] = []
         pairs = disabled_pairs(robot.model, robot.collision_model, q_default, lower, upper,
-                               o.samples, np.random.default_rng(o.seed))
+                               o.samples, np.random.default_rng(o.seed),
+                               frozenset(robot.arm_links), at_start)
+        if at_start:
+            listed = ", ".join(f"{a}-{b}" for a, b in at_start)
+            if o.start is not None:
+                raise ConfigError("--start", f"the arm is in self-collision there ({listed}; these pairs "
+                                  "collide in fewer than half of random configurations, so they stay checked)")
+            raise ConfigError("--start", f"needed: the arm's zero pose is in self-collision ({listed}; "
+                              "these pairs collide in fewer than half of random configurations, so they stay "
+                              "checked); give a collision-free start")
     srdf_file = out_dir / f"{o.name}.srdf"
     srdf_file.write_text(srdf_text(o.name, pairs, o.samples))
     spec["srdf"] = srdf_file.name

@@ -156,6 +156,7 @@ def test_robot_init_on_an_unseen_robot_plans(tmp_path: Path) -> None:
 
 
 Z1 = ["--arm-urdf", "z1_description/urdf/z1.urdf", "--hand-joints", "jointGripper"]
+Z1_START = "0.5,1.5,-1.6,1.2,0,0"          # the Z1's zero pose is folded: link02 inside link06
 
 
 def robot_init(out: Path, *args: str) -> subprocess.CompletedProcess:
@@ -173,7 +174,7 @@ def test_robot_init_frames_on_a_link_named_as_its_fixed_joint(tmp_path: Path) ->
                       "--frame", "mover_pad=gripperMover:0.075,0,0",
                       "--palm-frame", "palm_center=gripperStator:0.085,0,0.023:3.141592653589793,-1.5707963267948966,0",
                       "--sensors", ".*_pad:0.009", "--hand-open", "jointGripper=-1", "--hand-closed", "jointGripper=0",
-                      "--grasp-criterion", "gripper")
+                      "--grasp-criterion", "gripper", f"--start={Z1_START}")
     assert proc.returncode == 0, proc.stderr
     robot = load_robot(out / "z1.yaml")
     assert robot.sensor_names == ("stator_pad", "mover_pad") and "gripperStator" in robot.geometry_link
@@ -187,6 +188,25 @@ def test_robot_init_frames_on_a_link_named_as_its_fixed_joint(tmp_path: Path) ->
     hand = RigidHand(robot)
     pos, _ = hand.palm_batch(q[robot.arm_idx_q][None, :])
     assert np.allclose(pos[0], robot.frame_placement(q, "palm_center").translation)
+
+
+def test_robot_init_keeps_checking_arm_links_that_collide_only_at_a_folded_start(tmp_path: Path) -> None:
+    """MoveIt's *Default* rule would disable the Z1's link02-link06 (colliding at its zero pose,
+    rarely elsewhere) for good. robot init refuses that start, naming --start, writes nothing;
+    with a free start the pair stays checked, and the zero pose is rejected by the description."""
+    args = ["--palm-frame", "link06", "--sensors", "link06:0.01", "--hand-open", "jointGripper=-1"]
+    proc = robot_init(tmp_path / "z1", *Z1, *args)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert "--start" in proc.stderr and "link02-link06" in proc.stderr and not (tmp_path / "z1").exists()
+    proc = robot_init(tmp_path / "z1", *Z1, *args, f"--start={Z1_START}")
+    assert proc.returncode == 0, proc.stderr
+    srdf = (tmp_path / "z1" / "z1.srdf").read_text()
+    assert 'link1="link02" link2="link06"' not in srdf
+    robot = load_robot(tmp_path / "z1" / "z1.yaml")
+    gd = pin.GeometryData(robot.collision_model)          # self pairs only (no scene)
+    collides = lambda q: pin.computeCollisions(robot.model, robot.model.createData(), robot.collision_model, gd, q, True)  # noqa: E731
+    assert not collides(robot.q_start)
+    assert collides(robot.full_q(np.zeros(6)))
 
 
 BAD_INIT = [
@@ -243,7 +263,8 @@ def test_hand_joint_named_as_its_link(tmp_path: Path) -> None:
     out = tmp_path / "so100"
     proc = robot_init(out, "--arm-urdf", "so_arm_description/urdf/so100.urdf", "--hand-joints", "gripper",
                       "--frame", "jaw_pad=jaw:0,0,0", "--frame", "fixed_pad=gripper:0,0,0",
-                      "--palm-frame", "palm_center=gripper:0,0,0.05", "--sensors", ".*_pad:0.008")
+                      "--palm-frame", "palm_center=gripper:0,0,0.05", "--sensors", ".*_pad:0.008",
+                      "--start=0,1.5,-1.5,0,0")              # its zero pose rests the upper arm on the base
     assert proc.returncode == 0, proc.stderr
     robot = load_robot(out / "so100.yaml")
     q = robot.q_start
