@@ -46,10 +46,12 @@ def _plan(args: argparse.Namespace) -> int:
     outcome = pipeline.run(cfg, setup)
     res = write_outputs(outcome, target, pipeline.model_files(setup.robot))
     m = res["metrics"]
+    crit = res["grasp"]["criterion"]
+    grasp = "" if crit is None else ("; grasp criterion holds" if crit["success"] else f"; grasp criterion fails ({crit['reason']})")
     print(
         f"{res['status']}: {cfg.objective} with {outcome.plan.planner}, cost {res['objective']['cost']}, "
         f"{outcome.plan.milestones} milestones, {outcome.plan.planning_time:.2f} s; "
-        f"particle coverage {m['particle_coverage']}; wrote {cfg.output.dir}/result.json"
+        f"particle coverage {m['particle_coverage']}{grasp}; wrote {cfg.output.dir}/result.json"
     )
     return EXIT_OK if res["status"] != "failed" else EXIT_NO_PATH
 

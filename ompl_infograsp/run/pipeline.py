@@ -30,6 +30,7 @@ from ..geometry.distances import sensor_object_distances
 from ..errors import ConfigError, ModelError
 from ..grasp.closing import close_fingers
 from ..grasp.pregrasp import GraspCandidate, find_pregrasp, reach_in
+from ..grasp.quality import GraspVerdict, judge_robot_grasp
 from ..model.hand_kinematics import RigidHand
 from ..planning.objective import InformationGainObjective, make_objective
 from ..planning.planner import PlanResult, solve
@@ -363,6 +364,7 @@ class RunOutcome:
     objective_terms: dict[str, float]
     timing: dict[str, float]
     execution: Execution | None = None
+    verdict: GraspVerdict | None = None       # the robot's grasp criterion on the closed grasp (p^1)
 
 
 def run(cfg: RunConfig, setup: Setup | None = None, execute: bool = True) -> RunOutcome:
@@ -378,7 +380,7 @@ def run(cfg: RunConfig, setup: Setup | None = None, execute: bool = True) -> Run
     objective = make_objective(cfg.objective, query.si, problem, cfg.weights)
     plan = solve(query.si, query.definition(objective), cfg.planner, cfg.objective)
     timing["planning"] = plan.planning_time
-    evaluation, closure, terms, execution = None, None, {}, None
+    evaluation, closure, terms, execution, verdict = None, None, {}, None, None
     if plan.status != "failed":
         evaluator = objective if isinstance(objective, InformationGainObjective) and objective.information else InformationGainObjective(query.si, problem, cfg.weights)
         evaluation = evaluate_path(evaluator, plan.path)
@@ -396,7 +398,10 @@ def run(cfg: RunConfig, setup: Setup | None = None, execute: bool = True) -> Run
             approach = reach_in(setup.robot, plan.path[-1], cfg.grasp.reach_in_distance, cfg.grasp)
             q_close = approach[-1] if len(approach) else plan.path[-1]
             closure = close_fingers(setup.robot, setup.scene.object_pose, setup.scene.object_shape, q_close, cfg.grasp)
+            pose = setup.scene.object_pose
+            verdict = judge_robot_grasp(setup.robot, setup.robot.sensor_positions(closure.q), pose.rotation,
+                                        pose.translation, setup.scene.object_shape, cfg.grasp_quality)
         timing["finger_closing"] = time.perf_counter() - t2
     timing["total"] = time.perf_counter() - t0
     return RunOutcome(cfg, setup, query, problem.belief, problem.q_root, problem.q_goal, goal.candidates, plan,
-                      evaluation, closure, objective, terms, timing, execution)
+                      evaluation, closure, objective, terms, timing, execution, verdict)

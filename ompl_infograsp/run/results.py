@@ -112,6 +112,14 @@ def execution_dict(o: RunOutcome) -> dict[str, Any] | None:
     }
 
 
+def verdict_record(v: Any) -> dict[str, Any] | None:
+    """The grasp criterion's verdict (``quality.GraspVerdict``) as JSON: NaN angles become null."""
+    if v is None:
+        return None
+    rec = dataclass_dict(v)
+    return {k: (None if isinstance(x, float) and not math.isfinite(x) else x) for k, x in rec.items()}
+
+
 def result_dict(o: RunOutcome, model_files: dict[str, str]) -> dict[str, Any]:
     """``result.json``'s content (see the README's "Outputs" for every key)."""
     cfg, robot, plan = o.config, o.setup.robot, o.plan
@@ -137,7 +145,8 @@ def result_dict(o: RunOutcome, model_files: dict[str, str]) -> dict[str, Any]:
             "root_arm": o.q_root.tolist(),
             "goal_arm": o.q_goal.tolist(),
         },
-        "grasp": {"q": grasp_q.tolist() if grasp_q is not None else None, "closure": closure},
+        "grasp": {"q": grasp_q.tolist() if grasp_q is not None else None, "closure": closure,
+                  "criterion": verdict_record(o.verdict)},
         "planner": {
             "type": cfg.planner.type,
             "name": plan.planner,

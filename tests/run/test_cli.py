@@ -8,8 +8,13 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import yaml
+
+from ompl_infograsp.grasp.quality import judge_robot_grasp
+from ompl_infograsp.model.robot import load_robot
+from ompl_infograsp.model.scene import Cylinder
 
 ROOT = Path(__file__).resolve().parents[2]
 X = ROOT / "configs" / "x_uncertainty.yaml"
@@ -55,6 +60,14 @@ def test_result_json_is_self_describing(planned):
     assert r["objective"]["name"] == "information" and r["objective"]["cost"] > 0
     for f in ("result.json", "trajectory.csv", "figure.png", "view.html"):
         assert (out / f).stat().st_size > 0, f
+    # the grasp criterion, recomputed here from the recorded closed grasp and p^1
+    crit = r["grasp"]["criterion"]
+    x, y, z, qx, qy, qz, qw = r["particles"][0]
+    rot = pin.Quaternion(qw, qx, qy, qz).toRotationMatrix()
+    v = judge_robot_grasp(load_robot(), np.array(r["sensor_positions"][-1]), rot, np.array([x, y, z]), Cylinder(0.04, 0.2))
+    assert crit["success"] is v.success and crit["reason"] == v.reason and crit["touching"] == list(v.touching)
+    assert crit["max_penetration"] == pytest.approx(v.max_penetration, abs=1e-9)
+    assert crit["success"] is r["grasp_candidates"][0]["grasp_ok"]        # the goal's closing, again
     rows = (out / "trajectory.csv").read_text().splitlines()
     assert len(rows) == r["execution"]["trajectory"]["samples"] + 1 and rows[0].startswith("t,")
 
