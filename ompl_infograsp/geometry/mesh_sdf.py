@@ -52,7 +52,8 @@ from numpy.typing import NDArray
 
 from ..storage.folders import atomic_file
 
-__all__ = ["MeshSDF", "cache_dir", "ray_inside", "coal_unsigned_distances"]
+__all__ = ["MeshSDF", "MAX_NODES", "cache_dir", "finest_fitting", "grid_layout", "ray_inside",
+           "coal_unsigned_distances"]
 
 #: irrational offsets of the parity rays (in units of the grid spacing)
 _JITTER = (0.000137 * np.sqrt(2.0), 0.000173 * np.sqrt(3.0), 0.000119 * np.sqrt(5.0))
@@ -165,6 +166,29 @@ def ray_inside(tris: NDArray[np.float64], xs: NDArray[np.float64],
     return votes >= 2
 
 
+#: The most nodes a grid may have (checked when the mesh is read, :func:`check_grid_size`): about
+#: 80 bytes a node while it is built (1.6 GB) and 3.4 us of coal distance each (over a minute);
+#: the shipped objects have 0.9 to 1.5 million.
+MAX_NODES = 20_000_000
+
+
+def grid_layout(vmin: NDArray[np.float64], vmax: NDArray[np.float64], h: float,
+                margin: float) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """The grid's first node and its node counts (3,) for a mesh of bounding box (vmin, vmax)."""
+    lo = np.asarray(vmin, dtype=float) - margin
+    hi = np.asarray(vmax, dtype=float) + margin
+    return lo, np.ceil((hi - lo) / h).astype(np.int64) + 1
+
+
+def finest_fitting(vmin: NDArray[np.float64], vmax: NDArray[np.float64], margin: float,
+                     limit: int = MAX_NODES) -> float:
+    """The finest spacing [m] (rounded up to 0.1 mm) whose grid has at most ``limit`` nodes."""
+    h = 1e-4
+    while int(np.prod(grid_layout(vmin, vmax, h, margin)[1])) > limit:
+        h += 1e-4
+    return round(h, 4)
+
+
 class MeshSDF:
     """Signed distance [m] to a closed mesh (negative inside) from a coal-built grid (module doc).
 
@@ -189,9 +213,7 @@ class MeshSDF:
     @classmethod
     def build(cls, tris: NDArray[np.float64], bvh: Any, h: float, margin: float) -> "MeshSDF":
         """Build from triangles (F, 3, 3) and their coal BVH (module doc)."""
-        lo = tris.reshape(-1, 3).min(axis=0) - margin
-        hi = tris.reshape(-1, 3).max(axis=0) + margin
-        n = np.ceil((hi - lo) / h).astype(int) + 1
+        lo, n = grid_layout(tris.reshape(-1, 3).min(axis=0), tris.reshape(-1, 3).max(axis=0), h, margin)
         xs, ys, zs = (lo[i] + h * np.arange(n[i]) for i in range(3))
         X, Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
         pts = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=1)

@@ -14,7 +14,9 @@ Shapes (all in the object frame; the config's ``position``/``rpy`` place that fr
 
 ``file`` is a path relative to the config file's folder, an absolute path, or ``package://...``
 (example-robot-data's share folder, as for robots). Every problem is a ``ConfigError`` naming
-``scene.object.file`` (missing, unreadable, not a mesh, empty, not watertight).
+``scene.object.file`` (missing, unreadable, not a mesh, empty, not watertight), but a size
+outside [``MIN_OBJECT_SIZE``, ``MAX_OBJECT_SIZE``] after scale names ``scene.object.scale``
+and a signed-distance grid beyond ``mesh_sdf.MAX_NODES`` names ``scene.object.sdf_resolution``.
 """
 
 from __future__ import annotations
@@ -31,12 +33,23 @@ import pinocchio as pin
 
 from .. import validate
 from ..errors import ConfigError, ModelError
+from ..geometry.mesh_sdf import MAX_NODES, finest_fitting, grid_layout
 
 __all__ = ["Capsule", "Mesh", "load_mesh", "mesh_edges_ok", "object_shape", "OBJECT_SHAPES",
            "object_record"]
 
 OBJECT_SHAPES = ("cylinder", "box", "sphere", "capsule", "mesh")
 FILE_KEY = "scene.object.file"
+#: An object's size [m] (a mesh's largest extent after ``scale``, a primitive's dimensions): a
+#: hand grasps nothing outside it, and a mesh beyond it is almost always in other units (a
+#: millimetre file read as metres fills the workspace and puts the robot "in collision").
+MIN_OBJECT_SIZE = 0.005
+MAX_OBJECT_SIZE = 2.0
+
+
+def _dims(size: np.ndarray) -> str:
+    unit, f = ("m", 1.0) if size.max() >= 0.1 else ("mm", 1e3)
+    return " x ".join(f"{v * f:.4g}" for v in size) + f" {unit}"
 
 
 @dataclass(frozen=True)
@@ -190,6 +203,10 @@ def _resolve(uri: str, base_dir: Path | None) -> Path:
     return validate.path(FILE_KEY, uri, base_dir=base_dir)
 
 
+def _scale_text(sc: np.ndarray) -> str:
+    return f"{sc[0]:g}" if np.all(sc == sc[0]) else "[" + ", ".join(f"{v:g}" for v in sc) + "]"
+
+
 def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
               origin_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0),
               origin_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0),
@@ -221,6 +238,15 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
     ext = float(np.max(np.ptp(verts, axis=0)))
     if not np.all(np.isfinite(tris)) or ext <= 0.0:
         raise ConfigError(FILE_KEY, f"mesh has non-finite or zero-extent vertices: {path}")
+    size = np.ptp(verts, axis=0)
+    if ext > MAX_OBJECT_SIZE:
+        raise ConfigError("scene.object.scale", f"the mesh is {_dims(size)} (its file's units x scale "
+                          f"{_scale_text(sc)}), larger than any graspable object ({MAX_OBJECT_SIZE:g} m); "
+                          f"a file in millimetres needs scale: 0.001: {path}")
+    if ext < MIN_OBJECT_SIZE:
+        raise ConfigError("scene.object.scale", f"the mesh is {_dims(size)} (its file's units x scale "
+                          f"{_scale_text(sc)}), smaller than any graspable object ({MIN_OBJECT_SIZE * 1e3:g} "
+                          f"mm); scale is the factor from the file's units to metres: {path}")
     vertices, faces = _merge_vertices(tris, tol=max(1e-9, 1e-7 * ext))
     ok, problem = mesh_edges_ok(faces)
     if not ok:
@@ -233,6 +259,13 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
         raise ConfigError(FILE_KEY, f"mesh encloses no volume: {path}")
     if vol < 0:                                 # inward-facing: flip every triangle
         faces = faces[:, [0, 2, 1]]
+    _, nodes = grid_layout(vertices.min(axis=0), vertices.max(axis=0), sdf_resolution, sdf_margin)
+    if int(np.prod(nodes)) > MAX_NODES:
+        fit = finest_fitting(vertices.min(axis=0), vertices.max(axis=0), sdf_margin)
+        raise ConfigError("scene.object.sdf_resolution",
+                          f"the signed-distance grid of this {_dims(np.ptp(vertices, axis=0))} mesh at "
+                          f"{sdf_resolution:g} m (with sdf_margin {sdf_margin:g} m) would have "
+                          f"{int(np.prod(nodes)):,} nodes, more than {MAX_NODES:,}; use {fit:g} m or coarser")
     return Mesh(str(path), uri, tuple(float(v) for v in sc), tuple(float(v) for v in origin_xyz),
                 tuple(float(v) for v in origin_rpy), hashlib.sha256(data).hexdigest(),
                 vertices, faces, float(sdf_resolution), float(sdf_margin))
@@ -262,12 +295,14 @@ def object_shape(raw: dict[str, Any], base_dir: Path | None = None) -> Any:
                           f"not a key of shape {kind}; valid: {', '.join(COMMON_KEYS + _SHAPE_KEYS[kind])}")
 
     def num(name: str, default: float, lo_open: bool = True) -> float:
-        return validate.number(f"scene.object.{name}", raw.get(name, default), lo=0.0, lo_open=lo_open)
+        hi = MAX_OBJECT_SIZE / 2 if name == "radius" else MAX_OBJECT_SIZE     # [m]: a value in mm is refused
+        return validate.number(f"scene.object.{name}", raw.get(name, default), lo=0.0, lo_open=lo_open, hi=hi)
 
     if kind == "cylinder":
         return Cylinder(num("radius", 0.04), num("height", 0.2))
     if kind == "box":
-        return Box(validate.vector("scene.object.size", raw.get("size", [0.08, 0.08, 0.2]), 3, lo=1e-6))
+        return Box(validate.vector("scene.object.size", raw.get("size", [0.08, 0.08, 0.2]), 3, lo=1e-6,
+                                   hi=MAX_OBJECT_SIZE))
     if kind == "sphere":
         return Sphere(num("radius", 0.04))
     if kind == "capsule":

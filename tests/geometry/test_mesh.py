@@ -190,7 +190,8 @@ def _plan(tmp_path: Path, obj: dict) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, cwd=tmp_path)
 
 
-@pytest.mark.parametrize("case", ["missing", "empty", "text", "open", "folder", "no_file", "bad_scale"])
+@pytest.mark.parametrize("case", ["missing", "empty", "text", "open", "folder", "no_file", "bad_scale",
+                                  "millimetres"])
 def test_bad_mesh_exits_2_naming_the_key(tmp_path: Path, case: str) -> None:
     bv, bf = gen.box((0.05, 0.05, 0.05))
     obj: dict = {"shape": "mesh", "file": "m.obj"}
@@ -211,12 +212,40 @@ def test_bad_mesh_exits_2_naming_the_key(tmp_path: Path, case: str) -> None:
         _write_obj(tmp_path / "m.obj", bv, bf)
         obj["scale"] = -1.0
         key = "scene.object.scale"
+    elif case == "millimetres":   # a CAD file in mm without scale: 50 m, was "robot.start: in collision"
+        _write_obj(tmp_path / "m.obj", bv * 1000.0, bf)
+        key = "scene.object.scale"
     proc = _plan(tmp_path, obj)
     assert proc.returncode == 2, proc.stderr
     lines = [l for l in proc.stderr.strip().splitlines() if "leaked" not in l]
     assert len(lines) == 1 and lines[0].startswith(f"ompl-infograsp: error: {key}:"), proc.stderr
     assert "Traceback" not in proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_mesh_size_and_grid_size_are_checked_when_read(tmp_path: Path) -> None:
+    """A mesh must be 5 mm to 2 m after ``scale`` (else: scale named, with the size), and its
+    signed-distance grid at most ``MAX_NODES`` nodes (else: sdf_resolution named, with a spacing
+    that fits): refused when the file is read, before a grid of 90 million nodes is built."""
+    from ompl_infograsp.geometry.mesh_sdf import MAX_NODES, grid_layout
+    bv, bf = gen.box((0.3, 0.2, 0.25))
+    path = str(_write_obj(tmp_path / "b.obj", bv, bf))
+    for scale, word in ((1000.0, "larger"), (0.01, "smaller")):
+        with pytest.raises(ConfigError) as e:
+            load_mesh(path, scale=scale)
+        assert e.value.key == "scene.object.scale" and word in e.value.problem
+    assert load_mesh(path, scale=[0.02, 0.02, 0.02]).aabb[1][0] == pytest.approx(0.003)
+    with pytest.raises(ConfigError) as e:
+        load_mesh(path, sdf_resolution=0.001)
+    assert e.value.key == "scene.object.sdf_resolution"
+    fit = float(e.value.problem.split("use ")[1].split(" m")[0])
+    m = load_mesh(path, sdf_resolution=fit)
+    assert np.prod(grid_layout(*m.aabb, fit, m.sdf_margin)[1]) <= MAX_NODES
+    for spec, key in (({"shape": "cylinder", "radius": 40}, "scene.object.radius"),
+                      ({"shape": "box", "size": [60, 50, 160]}, "scene.object.size[0]")):
+        with pytest.raises(ConfigError) as e:
+            object_shape(spec)
+        assert e.value.key == key
 
 
 def test_unknown_key_for_shape() -> None:
