@@ -67,14 +67,42 @@ def _snake(name: str) -> str:
     return re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower()
 
 
+def _setter_type(method: Any) -> str | None:
+    """``bool``, ``int`` or ``float``: the one argument's type in a binding's signature
+    (``setRange(self, distance: float) -> None``); None for anything else (a ProblemDefinition)."""
+    m = re.match(r"\s*\w+\(self, \w+: (bool|int|float)\)", getattr(method, "__doc__", None) or "")
+    return m.group(1) if m else None
+
+
 def planner_parameters(type_name: str) -> dict[str, str]:
-    """Flat parameter names of a planner -> the OMPL setter they map to (``range`` -> setRange)."""
+    """Flat parameter names of a planner -> the OMPL setter they map to (``range`` -> setRange):
+    the setters of one bool, int or float."""
     cls = getattr(og, type_name)
     return {
         _snake(m[3:]): m
         for m in dir(cls)
         if m.startswith("set") and m not in _NOT_PARAMETERS and callable(getattr(cls, m))
+        and _setter_type(getattr(cls, m)) is not None
     }
+
+
+#: float parameters that are fractions
+_FRACTIONS = ("goal_bias", "prune_threshold_fraction")
+
+
+def check_parameter(type_name: str, key: str, value: Any) -> Any:
+    """A flat planner parameter's value checked against its setter's type: a bool, an integer
+    >= 0 (counts; at most ``planner.max_milestones``' limit), a finite number >= 0 (a fraction:
+    <= 1). ``ConfigError(planner.<key>)`` otherwise; the value is returned as given."""
+    kind = _setter_type(getattr(getattr(og, type_name), planner_parameters(type_name)[key]))
+    name = f"planner.{key}"
+    if kind == "bool":
+        validate.boolean(name, value)
+    elif kind == "int":
+        validate.integer(name, value, lo=0, hi=validate.LIMITS["planner.max_milestones"])
+    else:
+        validate.number(name, value, lo=0.0, hi=1.0 if key in _FRACTIONS else None)
+    return value
 
 
 @dataclass(frozen=True)
@@ -123,9 +151,8 @@ class PlannerSpec:
                     f"planner.{key}",
                     f"unknown parameter for {name}; valid: {', '.join(sorted(valid_params))}",
                 )
-            if not isinstance(value, bool):     # an OMPL setter takes a bool or a number
-                validate.number(f"planner.{key}", value)
-        object.__setattr__(self, "params", dict(self.params))
+        params = {key: check_parameter(name, key, value) for key, value in dict(self.params).items()}
+        object.__setattr__(self, "params", params)
 
     @property
     def name(self) -> str:
@@ -159,7 +186,8 @@ def make_planner(si: ob.SpaceInformation, spec: PlannerSpec):
         try:
             getattr(planner, setters[key])(value)
         except TypeError as exc:
-            raise ConfigError(f"planner.{key}", f"rejected by {spec.name}: {exc}") from None
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise ConfigError(f"planner.{key}", f"rejected by {spec.name}: {first}") from None
     return planner
 
 
