@@ -93,10 +93,11 @@ class GraspCriterion:
         object.__setattr__(self, "cap_margin", num("grasp_quality.cap_margin", self.cap_margin, lo=0.0))
         validate.string("grasp_quality.thumb_sensor", self.thumb_sensor)
         if self.finger_sensors is not None:
-            if isinstance(self.finger_sensors, str) or \
-                    not all(isinstance(n, str) for n in self.finger_sensors):
+            if not isinstance(self.finger_sensors, (list, tuple)) or not self.finger_sensors or \
+                    not all(isinstance(n, str) and n for n in self.finger_sensors):
                 raise ConfigError("grasp_quality.finger_sensors",
-                                  f"must be a list of sensor names, got {self.finger_sensors!r}")
+                                  f"must be a non-empty list of sensor names (null: every *_tip sensor "
+                                  f"but the thumb's), got {self.finger_sensors!r}")
             names = tuple(self.finger_sensors)
             if self.thumb_sensor in names:
                 raise ConfigError("grasp_quality.finger_sensors",

@@ -54,6 +54,12 @@ CORPUS: list[tuple[str, str]] = [
     ("planner.goal_bias", "planner: {type: geometric::RRT, goal_bias: 1.5}"),
     ("planner.k_nearest", "planner: {type: geometric::RRTstar, k_nearest: 1}"),
     ("planner.num_samples", "planner: {type: geometric::FMT, num_samples: 1000000000}"),
+    ("grasp_quality.finger_sensors", "grasp_quality: {finger_sensors: 3}"),
+    ("grasp_quality.finger_sensors", "grasp_quality: {finger_sensors: {index_tip: 1}}"),
+    ("grasp_quality.finger_sensors", "grasp_quality: {finger_sensors: []}"),
+    # sizes in millimetres where metres are meant (was: "robot.start: ... in collision")
+    ("scene.object.radius", "scene: {object: {radius: 40}}"),
+    ("scene.object.size[2]", "scene: {object: {shape: box, size: [0.07, 0.05, 180]}}"),
     ("sampler.attempts", "sampler: {attempts: 10000000000}"),
     ("sampler.scale", "sampler: {scale: .nan}"),
     ("grasp.standoff", "grasp: {standoff: true}"),
