@@ -6,9 +6,10 @@ Shapes (all in the object frame; the config's ``position``/``rpy`` place that fr
 * ``cylinder`` {radius, height}, ``box`` {size}, ``sphere`` {radius}: :mod:`ompl_infograsp.model.scene`;
 * ``capsule`` {radius, height}: :class:`Capsule`, axis local z, centred; ``height`` is the length
   of the cylindrical part (coal's convention), the total height is ``height + 2 radius``;
-* ``mesh`` {file, scale, origin}: :class:`Mesh`, read by coal's ``MeshLoader`` (assimp: OBJ, STL,
-  ...), scaled (a number or 3 numbers), then placed by ``origin`` {xyz, rpy} (the mesh file's
-  frame in the object frame). The mesh must be a closed surface: every edge is shared by exactly
+* ``mesh`` {file, scale, origin, sdf_resolution, sdf_margin, sha256}: :class:`Mesh`, read by
+  coal's ``MeshLoader`` (assimp: OBJ, STL, ...), scaled (a number or 3 numbers), then placed by
+  ``origin`` {xyz, rpy} (the mesh file's frame in the object frame); ``sha256``, if given, must
+  be the file's (result.json's ``config`` records it). The mesh must be a closed surface: every edge is shared by exactly
   two triangles (checked here with numpy after merging coincident vertices), so inside/outside is
   defined (the signed distance of :mod:`ompl_infograsp.geometry.mesh_sdf`).
 
@@ -211,9 +212,10 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
               origin_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0),
               origin_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0),
               base_dir: Path | None = None, sdf_resolution: float = 0.0025,
-              sdf_margin: float = 0.06) -> Mesh:
+              sdf_margin: float = 0.06, sha256: str | None = None) -> Mesh:
     """Read, scale, place and check a mesh file (module doc). ``ConfigError(scene.object.file)``
-    on any problem; a mesh whose triangles all face inwards is turned outwards."""
+    on any problem; a mesh whose triangles all face inwards is turned outwards. ``sha256``: the
+    file's bytes must have this hash (a config recorded in result.json names the mesh it read)."""
     uri = validate.string(FILE_KEY, uri)
     path = _resolve(uri, base_dir)
     try:
@@ -222,6 +224,10 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
         raise ConfigError(FILE_KEY, f"cannot read {path}: {exc.strerror}") from None
     if not data.strip():
         raise ConfigError(FILE_KEY, f"mesh file is empty: {path}")
+    digest = hashlib.sha256(data).hexdigest()
+    if sha256 is not None and sha256.lower() != digest:
+        raise ConfigError("scene.object.sha256", f"{path} has changed since this config was recorded: "
+                          f"its sha256 is {digest}, not {sha256}")
     sc = np.broadcast_to(np.asarray(scale, dtype=float), (3,)).copy()
     try:
         bvh = coal.MeshLoader().load(str(path), sc)
@@ -267,7 +273,7 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
                           f"{sdf_resolution:g} m (with sdf_margin {sdf_margin:g} m) would have "
                           f"{int(np.prod(nodes)):,} nodes, more than {MAX_NODES:,}; use {fit:g} m or coarser")
     return Mesh(str(path), uri, tuple(float(v) for v in sc), tuple(float(v) for v in origin_xyz),
-                tuple(float(v) for v in origin_rpy), hashlib.sha256(data).hexdigest(),
+                tuple(float(v) for v in origin_rpy), digest,
                 vertices, faces, float(sdf_resolution), float(sdf_margin))
 
 
@@ -276,10 +282,10 @@ _SHAPE_KEYS = {
     "box": ("size",),
     "sphere": ("radius",),
     "capsule": ("radius", "height"),
-    "mesh": ("file", "scale", "origin"),
+    "mesh": ("file", "scale", "origin", "sdf_resolution", "sdf_margin", "sha256"),
 }
 #: keys every shape accepts
-COMMON_KEYS = ("shape", "position", "rpy", "sdf_resolution", "sdf_margin")
+COMMON_KEYS = ("shape", "position", "rpy")
 
 
 def object_shape(raw: dict[str, Any], base_dir: Path | None = None) -> Any:
@@ -327,12 +333,17 @@ def object_shape(raw: dict[str, Any], base_dir: Path | None = None) -> Any:
     res = validate.number("scene.object.sdf_resolution", raw.get("sdf_resolution", 0.0025),
                           lo=0.0005, hi=0.05)
     margin = validate.number("scene.object.sdf_margin", raw.get("sdf_margin", 0.06), lo=0.0, hi=1.0)
-    return load_mesh(validate.string(FILE_KEY, raw["file"]), scale, xyz, rpy, base_dir, res, margin)
+    sha = raw.get("sha256")
+    if sha is not None and not (isinstance(sha, str) and len(sha) == 64
+                                and all(c in "0123456789abcdefABCDEF" for c in sha)):
+        raise ConfigError("scene.object.sha256", f"must be the file's SHA-256 (64 hex digits), got {sha!r}")
+    return load_mesh(validate.string(FILE_KEY, raw["file"]), scale, xyz, rpy, base_dir, res, margin, sha)
 
 
 def object_record(shape: Any) -> dict[str, Any]:
     """The shape as JSON-ready data for result.json's ``object`` (``shape`` + dimensions; a mesh
-    adds its file, sha256, scale, origin and the triangles for the figure and the HTML view)."""
+    adds its file, sha256, scale, origin, grid options and the triangles for the figure and the
+    HTML view). Without ``uri``, ``vertices`` and ``faces`` it is a valid ``scene.object``."""
     name = getattr(shape, "kind", None)
     if name == "cylinder":
         return {"shape": "cylinder", "radius": float(shape.radius), "height": float(shape.height)}
@@ -346,6 +357,7 @@ def object_record(shape: Any) -> dict[str, Any]:
         return {"shape": "mesh", "file": shape.file, "uri": shape.uri, "sha256": shape.sha256,
                 "scale": list(shape.scale),
                 "origin": {"xyz": list(shape.origin_xyz), "rpy": list(shape.origin_rpy)},
+                "sdf_resolution": shape.sdf_resolution, "sdf_margin": shape.sdf_margin,
                 "vertices": np.round(shape.vertices, 6).tolist(),
                 "faces": shape.faces.tolist()}
     raise TypeError(f"unknown object shape {type(shape).__name__}")

@@ -151,7 +151,7 @@ class RunConfig:
             "scene": {
                 "table": {"size": list(s.table_size), "position": list(s.table_position)},
                 "object": {
-                    **{k: v for k, v in object_record(s.shape()).items() if k not in ("vertices", "faces")},
+                    **{k: v for k, v in object_record(s.shape()).items() if k not in ("uri", "vertices", "faces")},
                     "position": list(s.object_position),
                     "rpy": list(s.object_rpy),
                 },
@@ -233,7 +233,8 @@ def parse_config(raw: Any, base_dir: str | Path | None = None) -> RunConfig:
     sc = _mapping(raw.get("scene"), "scene", ("table", "object"))
     t = _mapping(sc.get("table"), "scene.table", ("size", "position"))
     o = _mapping(sc.get("object"), "scene.object",
-                 tuple(dict.fromkeys(("radius", "height", "size", "file", "scale", "origin") + COMMON_KEYS)))
+                 tuple(dict.fromkeys(("radius", "height", "size", "file", "scale", "origin", "sdf_resolution",
+                                      "sdf_margin", "sha256") + COMMON_KEYS)))
     d = SceneSection()
     spec = {k: v for k, v in o.items() if k not in ("position", "rpy")}
     scene = SceneSection(

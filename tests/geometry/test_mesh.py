@@ -265,6 +265,25 @@ def test_config_records_the_mesh(tmp_path: Path) -> None:
     json.dumps(d)
 
 
+def test_recorded_mesh_config_reads_back_with_its_grid(tmp_path: Path) -> None:
+    """result.json's ``config`` of a mesh run is a config again: the same grid spacing and margin
+    (they were left out, so a re-run or a resumed trials folder used the default 2.5 mm grid on
+    the mug's 2 mm), the file checked against the recorded sha256; the grid keys are a mesh's only."""
+    from ompl_infograsp.run.config import load_config, parse_config
+    cfg = load_config(ROOT / "configs" / "mug.yaml")
+    d = json.loads(json.dumps(cfg.to_dict()))
+    assert d["scene"]["object"]["sdf_resolution"] == 0.002
+    again = parse_config(d)
+    assert again == cfg and again.scene.shape().sdf_resolution == 0.002 and again.to_dict() == d
+    d["scene"]["object"]["sha256"] = "0" * 64
+    with pytest.raises(ConfigError) as e:
+        parse_config(d)
+    assert e.value.key == "scene.object.sha256" and "changed" in e.value.problem
+    with pytest.raises(ConfigError) as e:
+        parse_config({"scene": {"object": {"shape": "cylinder", "sdf_resolution": 0.001}}})
+    assert e.value.key == "scene.object.sdf_resolution"
+
+
 def test_judge_grasp_on_a_mesh_uses_coal_normals(tmp_path: Path) -> None:
     """Thumb on one side face of a box mesh, two fingertips on the opposite face: success; all on
     one face: no opposition; a fingertip on the top face is not lateral."""

@@ -361,7 +361,7 @@ def test_every_section_is_accepted_reported_and_read_back(section):
 def test_every_documented_key_is_in_the_reported_config():
     d = parse_config({}).to_dict()
     shape_specific = {"scene.object.size", "scene.object.file", "scene.object.scale", "scene.object.origin",
-                      "scene.object.sdf_resolution", "scene.object.sdf_margin"}   # not a cylinder's
+                      "scene.object.sdf_resolution", "scene.object.sdf_margin", "scene.object.sha256"}   # not a cylinder's
     missing = []
     for key in _readme_keys():
         if key in shape_specific or any(c in key for c in "<*") or key.endswith("..."):
