@@ -305,11 +305,28 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
                "object may need grasp.approach: top)" if best_err == 0.0 else
                f"best IK position error {best_err:.3f} m: object out of reach")
         raise ConfigError("scene.object", f"no collision-free pre-grasp found for the object at "
-                          f"{p} ({options.candidates} {options.approach} approach variants; {why})")
+                          f"{p} ({options.candidates} {options.approach} approach variants; {why})"
+                          f"{_offset_hint(scene)}")
     out.sort(key=lambda c: c.score)
     if criterion is not None:
         out = _grasping_first(robot, scene, options, criterion, out)
     return out
+
+
+def _offset_hint(scene: Scene) -> str:
+    """For a mesh far from its own frame's origin (further than its size: a CAD file's origin
+    off at the assembly's), where the grasp really aims and how ``scene.object.origin`` fixes it."""
+    shape = scene.object_shape
+    if getattr(shape, "kind", None) != "mesh":
+        return ""
+    c = np.asarray(grasp_centre(shape), float)
+    lo, hi = shape.aabb
+    if float(np.linalg.norm(c)) <= max(0.05, float(np.max(hi - lo))):
+        return ""
+    world = np.round(scene.object_pose.act(c), 3).tolist()
+    fix = np.round(np.asarray(shape.origin_xyz) - c, 3).tolist()
+    return (f"; the mesh's centroid is {np.linalg.norm(c):.2f} m from its frame's origin, at {world} in "
+            f"the world: scene.object.origin places the file's frame (origin: {{xyz: {fix}}} centres it)")
 
 
 def _grasping_first(robot: RobotModel, scene: Scene, options: GraspOptions,

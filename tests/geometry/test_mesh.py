@@ -248,6 +248,22 @@ def test_mesh_size_and_grid_size_are_checked_when_read(tmp_path: Path) -> None:
         assert e.value.key == key
 
 
+def test_mesh_far_from_its_frame_says_where_it_is(tmp_path: Path) -> None:
+    """A file whose vertices sit 2.3 m from its origin (a part exported in assembly coordinates):
+    the pre-grasp error said only 'object out of reach' at the configured position; it now says
+    where the mesh is and the ``origin`` that centres it."""
+    bv, bf = gen.box((0.06, 0.05, 0.16))
+    v = bv + [1.0, 2.0, 0.5]
+    (tmp_path / "far.obj").write_text("\n".join([f"v {x} {y} {z}" for x, y, z in v]
+                                                + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in bf]) + "\n")
+    proc = _plan(tmp_path, {"shape": "mesh", "file": "far.obj", "position": [0.5, 0.1, 0.08]})
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    line = proc.stderr.strip()
+    assert line.startswith("ompl-infograsp: error: scene.object:") and "\n" not in line, line
+    assert "[1.5, 2.1, 0.58]" in line and "origin: {xyz: [-1.0, -2.0, -0.5]}" in line, line
+    assert not (tmp_path / "out").exists()
+
+
 def test_unknown_key_for_shape() -> None:
     with pytest.raises(ConfigError) as e:
         object_shape({"shape": "box", "radius": 0.1})
