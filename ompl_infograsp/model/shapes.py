@@ -317,12 +317,12 @@ def object_shape(raw: dict[str, Any], base_dir: Path | None = None) -> Any:
         raise ConfigError(FILE_KEY, "shape mesh needs a file (OBJ or STL path)")
     s = raw.get("scale", 1.0)
     if isinstance(s, (list, tuple)):
-        scale = validate.vector("scene.object.scale", s, 3, lo=0.0)
+        scale = validate.vector("scene.object.scale", s, 3, lo=0.0, lo_open=True)
     else:
         scale = (validate.number("scene.object.scale", s, lo=0.0, lo_open=True),) * 3
     if min(scale) <= 0.0:
         raise ConfigError("scene.object.scale", f"must be > 0, got {s!r}")
-    origin = raw.get("origin") or {}
+    origin = {} if raw.get("origin") is None else raw["origin"]      # 0, false, [] are no mapping
     if not isinstance(origin, dict):
         raise ConfigError("scene.object.origin", f"must be a mapping {{xyz, rpy}}, got {origin!r}")
     bad = [k for k in origin if k not in ("xyz", "rpy")]

@@ -76,6 +76,10 @@ CORPUS: list[tuple[str, str]] = [
     ("scene.object.position[2]", "scene: {object: {position: [0.5, 0.1, .nan]}}"),
     ("scene.object.rpy", "scene: {object: {rpy: 'flat'}}"),
     ("scene.colour", "scene: {colour: red}"),
+    # a mesh's origin must be a mapping (0 / false / [] were taken as "no origin"); scale > 0
+    ("scene.object.origin", "scene: {object: {shape: mesh, file: MESH, origin: 0}}"),
+    ("scene.object.origin", "scene: {object: {shape: mesh, file: MESH, origin: []}}"),
+    ("scene.object.scale[2]", "scene: {object: {shape: mesh, file: MESH, scale: [1, 1, 0]}}"),
     ("robot.start", "robot: {start: [0, 0, 0]}"),
     ("robot.description", "robot: {description: ''}"),
     ("smoothing.iterations", "smoothing: {iterations: -1}"),
@@ -122,7 +126,7 @@ def test_the_corpus_is_large_enough():
 @pytest.mark.parametrize("key,text", CORPUS, ids=[f"{i}-{k}" for i, (k, _) in enumerate(CORPUS)])
 def test_bad_config_exits_2_with_one_line_naming_the_key(tmp_path, key, text):
     cfg = tmp_path / "bad.yaml"
-    cfg.write_text(text)
+    cfg.write_text(text.replace("MESH", str(ROOT / "objects" / "box.obj")))   # a valid mesh file
     _check(_run(tmp_path, cfg), key, tmp_path, {"bad.yaml"})
 
 
