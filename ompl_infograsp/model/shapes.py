@@ -9,9 +9,10 @@ Shapes (all in the object frame; the config's ``position``/``rpy`` place that fr
 * ``mesh`` {file, scale, origin, sdf_resolution, sdf_margin, sha256}: :class:`Mesh`, read by
   coal's ``MeshLoader`` (assimp: OBJ, STL, ...), scaled (a number or 3 numbers), then placed by
   ``origin`` {xyz, rpy} (the mesh file's frame in the object frame); ``sha256``, if given, must
-  be the file's (result.json's ``config`` records it). The mesh must be a closed surface: every edge is shared by exactly
-  two triangles (checked here with numpy after merging coincident vertices), so inside/outside is
-  defined (the signed distance of :mod:`ompl_infograsp.geometry.mesh_sdf`).
+  be the file's (result.json's ``config`` records it). The mesh must be a closed surface: every
+  edge is shared by exactly two triangles (checked here with numpy after merging coincident
+  vertices and dropping repeats of a triangle), so inside/outside is defined (the signed
+  distance of :mod:`ompl_infograsp.geometry.mesh_sdf`).
 
 ``file`` is a path relative to the config file's folder, an absolute path, or ``package://...``
 (example-robot-data's share folder, as for robots). Every problem is a ``ConfigError`` naming
@@ -78,6 +79,18 @@ def _merge_vertices(tris: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarra
     keys = np.round(corners / tol).astype(np.int64)
     _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     return corners[first], inverse.reshape(-1, 3)
+
+
+def _drop_repeated_triangles(faces: np.ndarray) -> np.ndarray:
+    """``faces`` without the repeats of a triangle (the same vertices in the same cyclic order:
+    some exporters, e.g. MeshLab's, write a surface twice), first occurrences in file order. A
+    closed surface never holds such a repeat, so nothing else changes."""
+    f = np.asarray(faces, dtype=np.int64)
+    if len(f) == 0:
+        return f
+    canon = np.take_along_axis(f, (np.argmin(f, axis=1)[:, None] + np.arange(3)) % 3, axis=1)
+    _, first = np.unique(canon, axis=0, return_index=True)
+    return f[np.sort(first)]
 
 
 def mesh_edges_ok(faces: np.ndarray) -> tuple[bool, str]:
@@ -254,6 +267,7 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
                           f"{_scale_text(sc)}), smaller than any graspable object ({MIN_OBJECT_SIZE * 1e3:g} "
                           f"mm); scale is the factor from the file's units to metres: {path}")
     vertices, faces = _merge_vertices(tris, tol=max(1e-9, 1e-7 * ext))
+    faces = _drop_repeated_triangles(faces)
     ok, problem = mesh_edges_ok(faces)
     if not ok:
         raise ConfigError(FILE_KEY, f"mesh {problem}: {path}")

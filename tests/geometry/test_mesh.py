@@ -343,6 +343,18 @@ def test_stl_file_loads_and_merges_vertices(tmp_path: Path) -> None:
     assert math.isclose(m.volume, 0.04 * 0.06 * 0.08, rel_tol=1e-6)
 
 
+def test_a_surface_written_twice_reads_once(tmp_path: Path) -> None:
+    """Every triangle twice in the same order (MeshLab's export of example-robot-data's
+    laikago calf.obj does this) was 'not watertight: N edges in more than two'; the repeats are
+    dropped. The same triangle the other way round (a double-sided sheet) is still refused."""
+    bv, bf = gen.box((0.04, 0.06, 0.08))
+    m = load_mesh(str(_write_obj(tmp_path / "twice.obj", bv, np.concatenate([bf, bf[:, [1, 2, 0]]]))))
+    assert len(m.faces) == 12 and math.isclose(m.volume, 0.04 * 0.06 * 0.08, rel_tol=1e-6)
+    with pytest.raises(ConfigError) as e:
+        load_mesh(str(_write_obj(tmp_path / "both.obj", bv, np.concatenate([bf, bf[:, [0, 2, 1]]]))))
+    assert e.value.key == "scene.object.file" and "watertight" in e.value.problem
+
+
 @pytest.mark.parametrize("name", ["mug", "bracket"])
 def test_compiled_grid_step_equals_the_numpy_grid(name: str) -> None:
     """The objective's compiled distance step for a mesh (``kernels.grid_distances`` through
