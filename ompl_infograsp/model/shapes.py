@@ -6,15 +6,19 @@ Shapes (all in the object frame; the config's ``position``/``rpy`` place that fr
 * ``cylinder`` {radius, height}, ``box`` {size}, ``sphere`` {radius}: :mod:`ompl_infograsp.model.scene`;
 * ``capsule`` {radius, height}: :class:`Capsule`, axis local z, centred; ``height`` is the length
   of the cylindrical part (coal's convention), the total height is ``height + 2 radius``;
-* ``mesh`` {file, scale, origin}: :class:`Mesh`, read by coal's ``MeshLoader`` (assimp: OBJ, STL,
-  ...), scaled (a number or 3 numbers), then placed by ``origin`` {xyz, rpy} (the mesh file's
-  frame in the object frame). The mesh must be a closed surface: every edge is shared by exactly
-  two triangles (checked here with numpy after merging coincident vertices), so inside/outside is
-  defined (the signed distance of :mod:`ompl_infograsp.geometry.mesh_sdf`).
+* ``mesh`` {file, scale, origin, sdf_resolution, sdf_margin, sha256}: :class:`Mesh`, read by
+  coal's ``MeshLoader`` (assimp: OBJ, STL, ...), scaled (a number or 3 numbers), then placed by
+  ``origin`` {xyz, rpy} (the mesh file's frame in the object frame); ``sha256``, if given, must
+  be the file's (result.json's ``config`` records it). The mesh must be a closed surface: every
+  edge is shared by exactly two triangles (checked here with numpy after merging coincident
+  vertices and dropping repeats of a triangle), so inside/outside is defined (the signed
+  distance of :mod:`ompl_infograsp.geometry.mesh_sdf`).
 
 ``file`` is a path relative to the config file's folder, an absolute path, or ``package://...``
 (example-robot-data's share folder, as for robots). Every problem is a ``ConfigError`` naming
-``scene.object.file`` (missing, unreadable, not a mesh, empty, not watertight).
+``scene.object.file`` (missing, unreadable, not a mesh, empty, not watertight), but a size
+outside [``MIN_OBJECT_SIZE``, ``MAX_OBJECT_SIZE``] after scale names ``scene.object.scale``
+and a signed-distance grid beyond ``mesh_sdf.MAX_NODES`` names ``scene.object.sdf_resolution``.
 """
 
 from __future__ import annotations
@@ -31,12 +35,23 @@ import pinocchio as pin
 
 from .. import validate
 from ..errors import ConfigError, ModelError
+from ..geometry.mesh_sdf import MAX_NODES, finest_fitting, grid_layout
 
 __all__ = ["Capsule", "Mesh", "load_mesh", "mesh_edges_ok", "object_shape", "OBJECT_SHAPES",
            "object_record"]
 
 OBJECT_SHAPES = ("cylinder", "box", "sphere", "capsule", "mesh")
 FILE_KEY = "scene.object.file"
+#: An object's size [m] (a mesh's largest extent after ``scale``, a primitive's dimensions): a
+#: hand grasps nothing outside it, and a mesh beyond it is almost always in other units (a
+#: millimetre file read as metres fills the workspace and puts the robot "in collision").
+MIN_OBJECT_SIZE = 0.005
+MAX_OBJECT_SIZE = 2.0
+
+
+def _dims(size: np.ndarray) -> str:
+    unit, f = ("m", 1.0) if size.max() >= 0.1 else ("mm", 1e3)
+    return " x ".join(f"{v * f:.4g}" for v in size) + f" {unit}"
 
 
 @dataclass(frozen=True)
@@ -64,6 +79,18 @@ def _merge_vertices(tris: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarra
     keys = np.round(corners / tol).astype(np.int64)
     _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     return corners[first], inverse.reshape(-1, 3)
+
+
+def _drop_repeated_triangles(faces: np.ndarray) -> np.ndarray:
+    """``faces`` without the repeats of a triangle (the same vertices in the same cyclic order:
+    some exporters, e.g. MeshLab's, write a surface twice), first occurrences in file order. A
+    closed surface never holds such a repeat, so nothing else changes."""
+    f = np.asarray(faces, dtype=np.int64)
+    if len(f) == 0:
+        return f
+    canon = np.take_along_axis(f, (np.argmin(f, axis=1)[:, None] + np.arange(3)) % 3, axis=1)
+    _, first = np.unique(canon, axis=0, return_index=True)
+    return f[np.sort(first)]
 
 
 def mesh_edges_ok(faces: np.ndarray) -> tuple[bool, str]:
@@ -190,13 +217,18 @@ def _resolve(uri: str, base_dir: Path | None) -> Path:
     return validate.path(FILE_KEY, uri, base_dir=base_dir)
 
 
+def _scale_text(sc: np.ndarray) -> str:
+    return f"{sc[0]:g}" if np.all(sc == sc[0]) else "[" + ", ".join(f"{v:g}" for v in sc) + "]"
+
+
 def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
               origin_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0),
               origin_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0),
               base_dir: Path | None = None, sdf_resolution: float = 0.0025,
-              sdf_margin: float = 0.06) -> Mesh:
+              sdf_margin: float = 0.06, sha256: str | None = None) -> Mesh:
     """Read, scale, place and check a mesh file (module doc). ``ConfigError(scene.object.file)``
-    on any problem; a mesh whose triangles all face inwards is turned outwards."""
+    on any problem; a mesh whose triangles all face inwards is turned outwards. ``sha256``: the
+    file's bytes must have this hash (a config recorded in result.json names the mesh it read)."""
     uri = validate.string(FILE_KEY, uri)
     path = _resolve(uri, base_dir)
     try:
@@ -205,6 +237,10 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
         raise ConfigError(FILE_KEY, f"cannot read {path}: {exc.strerror}") from None
     if not data.strip():
         raise ConfigError(FILE_KEY, f"mesh file is empty: {path}")
+    digest = hashlib.sha256(data).hexdigest()
+    if sha256 is not None and sha256.lower() != digest:
+        raise ConfigError("scene.object.sha256", f"{path} has changed since this config was recorded: "
+                          f"its sha256 is {digest}, not {sha256}")
     sc = np.broadcast_to(np.asarray(scale, dtype=float), (3,)).copy()
     try:
         bvh = coal.MeshLoader().load(str(path), sc)
@@ -221,7 +257,17 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
     ext = float(np.max(np.ptp(verts, axis=0)))
     if not np.all(np.isfinite(tris)) or ext <= 0.0:
         raise ConfigError(FILE_KEY, f"mesh has non-finite or zero-extent vertices: {path}")
+    size = np.ptp(verts, axis=0)
+    if ext > MAX_OBJECT_SIZE:
+        raise ConfigError("scene.object.scale", f"the mesh is {_dims(size)} (its file's units x scale "
+                          f"{_scale_text(sc)}), larger than any graspable object ({MAX_OBJECT_SIZE:g} m); "
+                          f"a file in millimetres needs scale: 0.001: {path}")
+    if ext < MIN_OBJECT_SIZE:
+        raise ConfigError("scene.object.scale", f"the mesh is {_dims(size)} (its file's units x scale "
+                          f"{_scale_text(sc)}), smaller than any graspable object ({MIN_OBJECT_SIZE * 1e3:g} "
+                          f"mm); scale is the factor from the file's units to metres: {path}")
     vertices, faces = _merge_vertices(tris, tol=max(1e-9, 1e-7 * ext))
+    faces = _drop_repeated_triangles(faces)
     ok, problem = mesh_edges_ok(faces)
     if not ok:
         raise ConfigError(FILE_KEY, f"mesh {problem}: {path}")
@@ -233,8 +279,15 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
         raise ConfigError(FILE_KEY, f"mesh encloses no volume: {path}")
     if vol < 0:                                 # inward-facing: flip every triangle
         faces = faces[:, [0, 2, 1]]
+    _, nodes = grid_layout(vertices.min(axis=0), vertices.max(axis=0), sdf_resolution, sdf_margin)
+    if int(np.prod(nodes)) > MAX_NODES:
+        fit = finest_fitting(vertices.min(axis=0), vertices.max(axis=0), sdf_margin)
+        raise ConfigError("scene.object.sdf_resolution",
+                          f"the signed-distance grid of this {_dims(np.ptp(vertices, axis=0))} mesh at "
+                          f"{sdf_resolution:g} m (with sdf_margin {sdf_margin:g} m) would have "
+                          f"{int(np.prod(nodes)):,} nodes, more than {MAX_NODES:,}; use {fit:g} m or coarser")
     return Mesh(str(path), uri, tuple(float(v) for v in sc), tuple(float(v) for v in origin_xyz),
-                tuple(float(v) for v in origin_rpy), hashlib.sha256(data).hexdigest(),
+                tuple(float(v) for v in origin_rpy), digest,
                 vertices, faces, float(sdf_resolution), float(sdf_margin))
 
 
@@ -243,10 +296,10 @@ _SHAPE_KEYS = {
     "box": ("size",),
     "sphere": ("radius",),
     "capsule": ("radius", "height"),
-    "mesh": ("file", "scale", "origin"),
+    "mesh": ("file", "scale", "origin", "sdf_resolution", "sdf_margin", "sha256"),
 }
 #: keys every shape accepts
-COMMON_KEYS = ("shape", "position", "rpy", "sdf_resolution", "sdf_margin")
+COMMON_KEYS = ("shape", "position", "rpy")
 
 
 def object_shape(raw: dict[str, Any], base_dir: Path | None = None) -> Any:
@@ -262,12 +315,14 @@ def object_shape(raw: dict[str, Any], base_dir: Path | None = None) -> Any:
                           f"not a key of shape {kind}; valid: {', '.join(COMMON_KEYS + _SHAPE_KEYS[kind])}")
 
     def num(name: str, default: float, lo_open: bool = True) -> float:
-        return validate.number(f"scene.object.{name}", raw.get(name, default), lo=0.0, lo_open=lo_open)
+        hi = MAX_OBJECT_SIZE / 2 if name == "radius" else MAX_OBJECT_SIZE     # [m]: a value in mm is refused
+        return validate.number(f"scene.object.{name}", raw.get(name, default), lo=0.0, lo_open=lo_open, hi=hi)
 
     if kind == "cylinder":
         return Cylinder(num("radius", 0.04), num("height", 0.2))
     if kind == "box":
-        return Box(validate.vector("scene.object.size", raw.get("size", [0.08, 0.08, 0.2]), 3, lo=1e-6))
+        return Box(validate.vector("scene.object.size", raw.get("size", [0.08, 0.08, 0.2]), 3, lo=1e-6,
+                                   hi=MAX_OBJECT_SIZE))
     if kind == "sphere":
         return Sphere(num("radius", 0.04))
     if kind == "capsule":
@@ -276,12 +331,12 @@ def object_shape(raw: dict[str, Any], base_dir: Path | None = None) -> Any:
         raise ConfigError(FILE_KEY, "shape mesh needs a file (OBJ or STL path)")
     s = raw.get("scale", 1.0)
     if isinstance(s, (list, tuple)):
-        scale = validate.vector("scene.object.scale", s, 3, lo=0.0)
+        scale = validate.vector("scene.object.scale", s, 3, lo=0.0, lo_open=True)
     else:
         scale = (validate.number("scene.object.scale", s, lo=0.0, lo_open=True),) * 3
     if min(scale) <= 0.0:
         raise ConfigError("scene.object.scale", f"must be > 0, got {s!r}")
-    origin = raw.get("origin") or {}
+    origin = {} if raw.get("origin") is None else raw["origin"]      # 0, false, [] are no mapping
     if not isinstance(origin, dict):
         raise ConfigError("scene.object.origin", f"must be a mapping {{xyz, rpy}}, got {origin!r}")
     bad = [k for k in origin if k not in ("xyz", "rpy")]
@@ -292,12 +347,17 @@ def object_shape(raw: dict[str, Any], base_dir: Path | None = None) -> Any:
     res = validate.number("scene.object.sdf_resolution", raw.get("sdf_resolution", 0.0025),
                           lo=0.0005, hi=0.05)
     margin = validate.number("scene.object.sdf_margin", raw.get("sdf_margin", 0.06), lo=0.0, hi=1.0)
-    return load_mesh(validate.string(FILE_KEY, raw["file"]), scale, xyz, rpy, base_dir, res, margin)
+    sha = raw.get("sha256")
+    if sha is not None and not (isinstance(sha, str) and len(sha) == 64
+                                and all(c in "0123456789abcdefABCDEF" for c in sha)):
+        raise ConfigError("scene.object.sha256", f"must be the file's SHA-256 (64 hex digits), got {sha!r}")
+    return load_mesh(validate.string(FILE_KEY, raw["file"]), scale, xyz, rpy, base_dir, res, margin, sha)
 
 
 def object_record(shape: Any) -> dict[str, Any]:
     """The shape as JSON-ready data for result.json's ``object`` (``shape`` + dimensions; a mesh
-    adds its file, sha256, scale, origin and the triangles for the figure and the HTML view)."""
+    adds its file, sha256, scale, origin, grid options and the triangles for the figure and the
+    HTML view). Without ``uri``, ``vertices`` and ``faces`` it is a valid ``scene.object``."""
     name = getattr(shape, "kind", None)
     if name == "cylinder":
         return {"shape": "cylinder", "radius": float(shape.radius), "height": float(shape.height)}
@@ -311,6 +371,7 @@ def object_record(shape: Any) -> dict[str, Any]:
         return {"shape": "mesh", "file": shape.file, "uri": shape.uri, "sha256": shape.sha256,
                 "scale": list(shape.scale),
                 "origin": {"xyz": list(shape.origin_xyz), "rpy": list(shape.origin_rpy)},
+                "sdf_resolution": shape.sdf_resolution, "sdf_margin": shape.sdf_margin,
                 "vertices": np.round(shape.vertices, 6).tolist(),
                 "faces": shape.faces.tolist()}
     raise TypeError(f"unknown object shape {type(shape).__name__}")

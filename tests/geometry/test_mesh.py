@@ -190,7 +190,8 @@ def _plan(tmp_path: Path, obj: dict) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, cwd=tmp_path)
 
 
-@pytest.mark.parametrize("case", ["missing", "empty", "text", "open", "folder", "no_file", "bad_scale"])
+@pytest.mark.parametrize("case", ["missing", "empty", "text", "open", "folder", "no_file", "bad_scale",
+                                  "millimetres"])
 def test_bad_mesh_exits_2_naming_the_key(tmp_path: Path, case: str) -> None:
     bv, bf = gen.box((0.05, 0.05, 0.05))
     obj: dict = {"shape": "mesh", "file": "m.obj"}
@@ -211,11 +212,55 @@ def test_bad_mesh_exits_2_naming_the_key(tmp_path: Path, case: str) -> None:
         _write_obj(tmp_path / "m.obj", bv, bf)
         obj["scale"] = -1.0
         key = "scene.object.scale"
+    elif case == "millimetres":   # a CAD file in mm without scale: 50 m, was "robot.start: in collision"
+        _write_obj(tmp_path / "m.obj", bv * 1000.0, bf)
+        key = "scene.object.scale"
     proc = _plan(tmp_path, obj)
     assert proc.returncode == 2, proc.stderr
     lines = [l for l in proc.stderr.strip().splitlines() if "leaked" not in l]
     assert len(lines) == 1 and lines[0].startswith(f"ompl-infograsp: error: {key}:"), proc.stderr
     assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_mesh_size_and_grid_size_are_checked_when_read(tmp_path: Path) -> None:
+    """A mesh must be 5 mm to 2 m after ``scale`` (else: scale named, with the size), and its
+    signed-distance grid at most ``MAX_NODES`` nodes (else: sdf_resolution named, with a spacing
+    that fits): refused when the file is read, before a grid of 90 million nodes is built."""
+    from ompl_infograsp.geometry.mesh_sdf import MAX_NODES, grid_layout
+    bv, bf = gen.box((0.3, 0.2, 0.25))
+    path = str(_write_obj(tmp_path / "b.obj", bv, bf))
+    for scale, word in ((1000.0, "larger"), (0.01, "smaller")):
+        with pytest.raises(ConfigError) as e:
+            load_mesh(path, scale=scale)
+        assert e.value.key == "scene.object.scale" and word in e.value.problem
+    assert load_mesh(path, scale=[0.02, 0.02, 0.02]).aabb[1][0] == pytest.approx(0.003)
+    with pytest.raises(ConfigError) as e:
+        load_mesh(path, sdf_resolution=0.001)
+    assert e.value.key == "scene.object.sdf_resolution"
+    fit = float(e.value.problem.split("use ")[1].split(" m")[0])
+    m = load_mesh(path, sdf_resolution=fit)
+    assert np.prod(grid_layout(*m.aabb, fit, m.sdf_margin)[1]) <= MAX_NODES
+    for spec, key in (({"shape": "cylinder", "radius": 40}, "scene.object.radius"),
+                      ({"shape": "box", "size": [60, 50, 160]}, "scene.object.size[0]")):
+        with pytest.raises(ConfigError) as e:
+            object_shape(spec)
+        assert e.value.key == key
+
+
+def test_mesh_far_from_its_frame_says_where_it_is(tmp_path: Path) -> None:
+    """A file whose vertices sit 2.3 m from its origin (a part exported in assembly coordinates):
+    the pre-grasp error said only 'object out of reach' at the configured position; it now says
+    where the mesh is and the ``origin`` that centres it."""
+    bv, bf = gen.box((0.06, 0.05, 0.16))
+    v = bv + [1.0, 2.0, 0.5]
+    (tmp_path / "far.obj").write_text("\n".join([f"v {x} {y} {z}" for x, y, z in v]
+                                                + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in bf]) + "\n")
+    proc = _plan(tmp_path, {"shape": "mesh", "file": "far.obj", "position": [0.5, 0.1, 0.08]})
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    line = proc.stderr.strip()
+    assert line.startswith("ompl-infograsp: error: scene.object:") and "\n" not in line, line
+    assert "[1.5, 2.1, 0.58]" in line and "origin: {xyz: [-1.0, -2.0, -0.5]}" in line, line
     assert not (tmp_path / "out").exists()
 
 
@@ -234,6 +279,25 @@ def test_config_records_the_mesh(tmp_path: Path) -> None:
     d = cfg.to_dict()["scene"]["object"]
     assert d["shape"] == "mesh" and d["file"].endswith("objects/box.obj") and len(d["sha256"]) == 64
     json.dumps(d)
+
+
+def test_recorded_mesh_config_reads_back_with_its_grid(tmp_path: Path) -> None:
+    """result.json's ``config`` of a mesh run is a config again: the same grid spacing and margin
+    (they were left out, so a re-run or a resumed trials folder used the default 2.5 mm grid on
+    the mug's 2 mm), the file checked against the recorded sha256; the grid keys are a mesh's only."""
+    from ompl_infograsp.run.config import load_config, parse_config
+    cfg = load_config(ROOT / "configs" / "mug.yaml")
+    d = json.loads(json.dumps(cfg.to_dict()))
+    assert d["scene"]["object"]["sdf_resolution"] == 0.002
+    again = parse_config(d)
+    assert again == cfg and again.scene.shape().sdf_resolution == 0.002 and again.to_dict() == d
+    d["scene"]["object"]["sha256"] = "0" * 64
+    with pytest.raises(ConfigError) as e:
+        parse_config(d)
+    assert e.value.key == "scene.object.sha256" and "changed" in e.value.problem
+    with pytest.raises(ConfigError) as e:
+        parse_config({"scene": {"object": {"shape": "cylinder", "sdf_resolution": 0.001}}})
+    assert e.value.key == "scene.object.sdf_resolution"
 
 
 def test_judge_grasp_on_a_mesh_uses_coal_normals(tmp_path: Path) -> None:
@@ -277,6 +341,18 @@ def test_stl_file_loads_and_merges_vertices(tmp_path: Path) -> None:
     m = load_mesh(str(tmp_path / "b.stl"))
     assert len(m.vertices) == 8 and len(m.faces) == 12
     assert math.isclose(m.volume, 0.04 * 0.06 * 0.08, rel_tol=1e-6)
+
+
+def test_a_surface_written_twice_reads_once(tmp_path: Path) -> None:
+    """Every triangle twice in the same order (MeshLab's export of example-robot-data's
+    laikago calf.obj does this) was 'not watertight: N edges in more than two'; the repeats are
+    dropped. The same triangle the other way round (a double-sided sheet) is still refused."""
+    bv, bf = gen.box((0.04, 0.06, 0.08))
+    m = load_mesh(str(_write_obj(tmp_path / "twice.obj", bv, np.concatenate([bf, bf[:, [1, 2, 0]]]))))
+    assert len(m.faces) == 12 and math.isclose(m.volume, 0.04 * 0.06 * 0.08, rel_tol=1e-6)
+    with pytest.raises(ConfigError) as e:
+        load_mesh(str(_write_obj(tmp_path / "both.obj", bv, np.concatenate([bf, bf[:, [0, 2, 1]]]))))
+    assert e.value.key == "scene.object.file" and "watertight" in e.value.problem
 
 
 @pytest.mark.parametrize("name", ["mug", "bracket"])

@@ -45,6 +45,21 @@ CORPUS: list[tuple[str, str]] = [
     ("planner.max_edge", "planner: {max_edge: '0.4'}"),
     ("planner.type", "planner: {type: [PRM]}"),
     ("planner.nope", "planner: {nope: 1}"),
+    # a planner parameter is checked against its OMPL setter's type (was: a 3-line pybind message,
+    # or a bool taken as a count)
+    ("planner.max_nearest_neighbors", "planner: {type: geometric::PRM, max_nearest_neighbors: -1}"),
+    ("planner.max_nearest_neighbors", "planner: {type: geometric::PRM, max_nearest_neighbors: true}"),
+    ("planner.problem_definition", "planner: {type: geometric::PRM, problem_definition: 1}"),
+    ("planner.range", "planner: {type: geometric::RRTstar, range: -0.5}"),
+    ("planner.goal_bias", "planner: {type: geometric::RRT, goal_bias: 1.5}"),
+    ("planner.k_nearest", "planner: {type: geometric::RRTstar, k_nearest: 1}"),
+    ("planner.num_samples", "planner: {type: geometric::FMT, num_samples: 1000000000}"),
+    ("grasp_quality.finger_sensors", "grasp_quality: {finger_sensors: 3}"),
+    ("grasp_quality.finger_sensors", "grasp_quality: {finger_sensors: {index_tip: 1}}"),
+    ("grasp_quality.finger_sensors", "grasp_quality: {finger_sensors: []}"),
+    # sizes in millimetres where metres are meant (was: "robot.start: ... in collision")
+    ("scene.object.radius", "scene: {object: {radius: 40}}"),
+    ("scene.object.size[2]", "scene: {object: {shape: box, size: [0.07, 0.05, 180]}}"),
     ("sampler.attempts", "sampler: {attempts: 10000000000}"),
     ("sampler.scale", "sampler: {scale: .nan}"),
     ("grasp.standoff", "grasp: {standoff: true}"),
@@ -61,6 +76,10 @@ CORPUS: list[tuple[str, str]] = [
     ("scene.object.position[2]", "scene: {object: {position: [0.5, 0.1, .nan]}}"),
     ("scene.object.rpy", "scene: {object: {rpy: 'flat'}}"),
     ("scene.colour", "scene: {colour: red}"),
+    # a mesh's origin must be a mapping (0 / false / [] were taken as "no origin"); scale > 0
+    ("scene.object.origin", "scene: {object: {shape: mesh, file: MESH, origin: 0}}"),
+    ("scene.object.origin", "scene: {object: {shape: mesh, file: MESH, origin: []}}"),
+    ("scene.object.scale[2]", "scene: {object: {shape: mesh, file: MESH, scale: [1, 1, 0]}}"),
     ("robot.start", "robot: {start: [0, 0, 0]}"),
     ("robot.description", "robot: {description: ''}"),
     ("smoothing.iterations", "smoothing: {iterations: -1}"),
@@ -107,7 +126,7 @@ def test_the_corpus_is_large_enough():
 @pytest.mark.parametrize("key,text", CORPUS, ids=[f"{i}-{k}" for i, (k, _) in enumerate(CORPUS)])
 def test_bad_config_exits_2_with_one_line_naming_the_key(tmp_path, key, text):
     cfg = tmp_path / "bad.yaml"
-    cfg.write_text(text)
+    cfg.write_text(text.replace("MESH", str(ROOT / "objects" / "box.obj")))   # a valid mesh file
     _check(_run(tmp_path, cfg), key, tmp_path, {"bad.yaml"})
 
 
