@@ -193,8 +193,20 @@ def start_configuration(cfg: RunConfig, setup: Setup) -> np.ndarray:
     if q.shape != (len(robot.arm_idx_q),):
         raise ConfigError("robot.start", f"must be a list of {len(robot.arm_idx_q)} numbers (the arm joints of {robot.name}), got {len(q)}")
     if not setup.checker.is_valid_arm(q):
-        raise ConfigError("robot.start", "the start configuration is in collision or outside the joint limits")
+        raise ConfigError("robot.start", start_problem(robot, setup.checker, q))
     return q
+
+
+def start_problem(robot: RobotModel, checker: CollisionChecker, q_arm: np.ndarray) -> str:
+    """Why ``q_arm`` (hand open) is no valid start: the joints beyond their limits, else the
+    colliding pairs (geometry names; the object and the table by name)."""
+    out = [f"{n} = {v:g} outside [{lo:g}, {hi:g}]" for n, v, lo, hi in
+           zip(robot.arm_joint_names, q_arm, robot.arm_lower, robot.arm_upper) if not lo <= v <= hi]
+    if out:
+        return "outside the joint limits: " + "; ".join(out)
+    pairs = checker.colliding_pairs(robot.full_q(q_arm))
+    shown = ", ".join(f"{a}-{b}" for a, b in pairs[:4]) + (f" and {len(pairs) - 4} more" if len(pairs) > 4 else "")
+    return f"the start configuration is in collision ({shown})" if pairs else "the start configuration is in collision"
 
 
 def sample_belief(cfg: RunConfig, scene: Scene) -> PoseBelief:

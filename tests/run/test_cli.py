@@ -189,3 +189,13 @@ def test_readme_python_example_is_the_example_script():
         code = " ".join(stmt.split("#", 1)[0].split())
         if code:
             assert code in script, code
+
+
+@pytest.mark.parametrize("start, says", [([0.0, 0.6, 0.0, 0.0, 0.0, 0.0], "in collision (upper_arm_link_0-table)"),
+                                         ([0.0, -1.0, 7.0, 0.0, 0.0, 0.0], "elbow_joint = 7 outside")])
+def test_a_bad_start_says_what_collides_or_which_joint(tmp_path, start, says):
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text(yaml.safe_dump({"robot": {"start": start}}))
+    p = cli("plan", str(cfg), "--out", str(tmp_path / "o"))
+    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "robot.start: " in p.stderr and says in p.stderr, p.stderr
+    assert not (tmp_path / "o").exists()
