@@ -455,9 +455,16 @@ def render_figure(result: Mapping[str, Any], path: Path, *, dpi: int = 110,
                               edgecolor=PARTICLE_COLOR, alpha=0.22, lw=0.6, zorder=1))
     ax2.add_patch(Polygon(_footprint(data, p1), closed=True, facecolor=OBJECT_FACE,
                           edgecolor=OBJECT_EDGE, lw=1.4, zorder=3))
+    half = float(np.max(hi[:2] - lo[:2])) / 2.0
+    cxy = (lo[:2] + hi[:2]) / 2.0
     for k, colour in enumerate(AXIS_COLORS[:2]):
+        # the axis arrow stays inside the view (a tall object's 3D arrow length would leave it,
+        # and matplotlib drops an annotation whose tip is outside the axes)
+        room = float(cxy[k] + half - origin[k])
+        if room <= 0.0:
+            continue
         d = np.zeros(2)
-        d[k] = axis_len
+        d[k] = min(axis_len, 0.9 * room)
         ax2.annotate("", xy=(origin[0] + d[0], origin[1] + d[1]), xytext=(origin[0], origin[1]),
                      arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 1.8}, zorder=8)
     ax2.plot(*origin[:2], "o", color=AXIS_COLORS[2], ms=4, zorder=9)  # z points at the viewer
@@ -474,8 +481,6 @@ def render_figure(result: Mapping[str, Any], path: Path, *, dpi: int = 110,
         c = particles[:, :3]
         ax2.plot([], [], "s", color=PARTICLE_COLOR, alpha=0.5, label=f"particles (k={len(c)})")
     ax2.plot([], [], "s", color=OBJECT_FACE, mec=OBJECT_EDGE, label="most likely pose")
-    half = float(np.max(hi[:2] - lo[:2])) / 2.0
-    cxy = (lo[:2] + hi[:2]) / 2.0
     ax2.set_xlim(cxy[0] - half, cxy[0] + half)
     ax2.set_ylim(cxy[1] - half, cxy[1] + half)
     ax2.set_aspect("equal", adjustable="box")

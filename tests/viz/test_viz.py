@@ -203,6 +203,16 @@ def test_figure_draws_the_fingertip_traces(tmp_path: Path, sweep: dict[str, Any]
     assert with_traces.sum() > 3 * without.sum(), (with_traces.sum(), without.sum())
 
 
+def test_top_view_keeps_both_axis_arrows_for_a_tall_object(tmp_path: Path, sweep: dict[str, Any]) -> None:
+    """The top view's x/y arrows are cut to the view: with the 3D arrow's length (0.9 x height)
+    a tall object's tips left the axes and matplotlib dropped the arrows."""
+    tall = dict(sweep, object={"shape": "cylinder", "radius": 0.04, "height": 0.9})
+    img = _load_rgb(render_figure(tall, tmp_path / "tall.png"))
+    top = img[:, img.shape[1] // 2:]                        # the right-hand panel
+    for colour in ("#e53935", "#43a047"):                   # x red, y green (figure.AXIS_COLORS)
+        assert _near(top, colour, 10).sum() > 40, colour
+
+
 def test_figure_overwrites_atomically_and_keeps_old_file_on_error(tmp_path: Path,
                                                                  sweep: dict[str, Any]) -> None:
     path = tmp_path / "sub" / "figure.png"
