@@ -165,7 +165,7 @@ def _init_options(args: argparse.Namespace) -> "InitOptions":
         hand_closed=_assignments("--hand-closed", args.hand_closed),
         start=_floats("--start", args.start) if args.start else None,
         samples=args.samples, fit=not args.no_fit, seed=args.seed,
-        grasp_criterion=args.grasp_criterion)
+        grasp_criterion=args.grasp_criterion, mesh_links=args.mesh_links)
 
 
 def _robot_init(args: argparse.Namespace) -> int:
@@ -229,6 +229,8 @@ def build_parser() -> argparse.ArgumentParser:
     ri.add_argument("--start", help="start arm configuration, comma-separated [rad]")
     ri.add_argument("--samples", type=int, default=10000, help="random configurations for the disabled pairs")
     ri.add_argument("--no-fit", action="store_true", help="plan with the URDF's meshes (no fitted primitives)")
+    ri.add_argument("--mesh-links", help="links (regex, full match) whose collision meshes are kept instead of "
+                                         "fitted: a concave part the object must fit into, e.g. a gripper's L-shaped jaw")
     ri.add_argument("--seed", type=int, default=0)
     ri.add_argument("--grasp-criterion", choices=("hand", "gripper"), default="hand",
                     help="grasp test: thumb + fingers (hand) or two jaw pads '*_pad' (gripper)")

@@ -99,9 +99,20 @@ def _rename_shadowing_joint_frames(model: pin.Model) -> None:
             names[i] = new
 
 
-def _shape_from_spec(spec: dict[str, Any], where: str) -> coal.CollisionGeometry:
-    """A coal primitive from one overlay entry."""
+def _shape_from_spec(spec: dict[str, Any], where: str, base_dir: Path | None = None) -> coal.CollisionGeometry:
+    """A coal primitive from one overlay entry, or a mesh (``shape: mesh``, ``file`` relative to
+    the overlay's folder, absolute or ``package://``, ``scale`` 3 numbers): coal's BVH of it."""
     kind = spec.get("shape")
+    if kind == "mesh":
+        path = resolve(str(spec.get("file")), base_dir)
+        scale = np.broadcast_to(np.asarray(spec.get("scale", 1.0), dtype=float), (3,)).copy()
+        try:
+            bvh = coal.MeshLoader().load(str(path), scale)
+        except (ValueError, RuntimeError) as exc:
+            raise ModelError(f"{where}: mesh entry {path}: not readable: {str(exc).splitlines()[0]}") from None
+        if int(bvh.num_tris) == 0:
+            raise ModelError(f"{where}: mesh entry {path}: no triangles")
+        return bvh
     try:
         if kind == "capsule":
             return coal.Capsule(float(spec["radius"]), float(spec["length"]))
@@ -114,7 +125,7 @@ def _shape_from_spec(spec: dict[str, Any], where: str) -> coal.CollisionGeometry
             return coal.Sphere(float(spec["radius"]))
     except (KeyError, TypeError, ValueError) as exc:
         raise ModelError(f"{where}: bad {kind} entry {spec}: {exc}") from None
-    raise ModelError(f"{where}: unknown shape {kind!r} (capsule, cylinder, box, sphere)")
+    raise ModelError(f"{where}: unknown shape {kind!r} (capsule, cylinder, box, sphere, mesh)")
 
 
 def _placement(xyz: Any, rpy: Any) -> pin.SE3:
@@ -135,7 +146,7 @@ def add_overlay_geometry(model: pin.Model, geom_model: pin.GeometryModel, overla
         if fid is None:
             raise ModelError(f"{overlay_path}: unknown link frame {link!r}")
         frame = model.frames[fid]
-        shape = _shape_from_spec(entry, str(overlay_path))
+        shape = _shape_from_spec(entry, str(overlay_path), overlay_path.parent)
         i = count.get(link, 0)
         count[link] = i + 1
         placement = frame.placement * _placement(entry.get("xyz"), entry.get("rpy"))

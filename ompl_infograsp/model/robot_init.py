@@ -118,14 +118,32 @@ def _entry(link: str, fit: dict[str, Any], placement: pin.SE3) -> dict[str, Any]
     return out
 
 
-def fit_link_geometry(model: pin.Model, geom_model: pin.GeometryModel, margin: float = 5e-4) -> list[dict[str, Any]]:
-    """Overlay entries for every collision geometry: meshes fitted, primitives copied."""
+def _mesh_entry(link: str, g: Any, in_link: pin.SE3) -> dict[str, Any]:
+    """An overlay entry that keeps a URDF collision mesh as it is (``shape: mesh``)."""
+    p = Path(g.meshPath).resolve()
+    try:
+        uri = "package://" + str(p.relative_to(example_robot_data_share().resolve()))
+    except ValueError:
+        uri = str(p)
+    return {"link": link, "shape": "mesh", "file": uri, "scale": [float(x) for x in g.meshScale],
+            "xyz": [round(float(x), 7) for x in in_link.translation],
+            "rpy": [round(float(x), 7) for x in pin.rpy.matrixToRpy(in_link.rotation)]}
+
+
+def fit_link_geometry(model: pin.Model, geom_model: pin.GeometryModel, margin: float = 5e-4,
+                      keep_mesh: "re.Pattern[str] | None" = None) -> list[dict[str, Any]]:
+    """Overlay entries for every collision geometry: meshes fitted, primitives copied; the meshes
+    of links whose name ``keep_mesh`` matches in full are kept as meshes (a concave part the
+    object must fit into, e.g. a gripper's L-shaped jaw, whose enclosing box would fill the gap)."""
     out = []
     eye = {"centre": np.zeros(3), "rotation": np.eye(3)}
     for g in geom_model.geometryObjects:
         frame = model.frames[g.parentFrame]
         in_link = frame.placement.inverse() * g.placement     # the geometry in its link frame
         shape = g.geometry
+        if keep_mesh is not None and hasattr(shape, "vertices") and keep_mesh.fullmatch(frame.name):
+            out.append(_mesh_entry(frame.name, g, in_link))
+            continue
         if isinstance(shape, coal.Box):
             fit = {**eye, "shape": "box", "size": 2 * np.asarray(shape.halfSide)}
         elif isinstance(shape, coal.Sphere):
@@ -251,6 +269,7 @@ class InitOptions:
     margin: float = 5e-4
     seed: int = 0
     grasp_criterion: str = "hand"                     # "gripper": the two-jaw criterion (grasp/quality.py)
+    mesh_links: str | None = None                     # regex: links whose collision meshes are kept (not fitted)
 
     def __post_init__(self) -> None:
         if not re.fullmatch(r"[A-Za-z0-9_.-]+", self.name):
@@ -331,8 +350,21 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
             sensors += [{"name": h, "frame": h, "radius": float(radius)} for h in hits if h not in {s["name"] for s in sensors}]
         spec["start_arm"] = [round(float(x), 6) for x in start]
         spec["sensors"] = sensors
+        if o.mesh_links is not None and not o.fit:
+            raise ConfigError("--mesh-links", "goes with fitted primitives; --no-fit keeps every mesh already")
         if o.fit:
-            entries = fit_link_geometry(model, robot.collision_model, o.margin)
+            keep = None
+            if o.mesh_links is not None:
+                try:
+                    keep = re.compile(o.mesh_links)
+                except re.error as exc:
+                    raise ConfigError("--mesh-links", f"bad regex {o.mesh_links!r}: {exc}") from None
+                meshed = {model.frames[g.parentFrame].name for g in robot.collision_model.geometryObjects
+                          if hasattr(g.geometry, "vertices")}
+                if not any(keep.fullmatch(n) for n in meshed):
+                    raise ConfigError("--mesh-links", f"no link with a collision mesh matches {o.mesh_links!r} "
+                                      f"(links with meshes: {', '.join(sorted(meshed))})")
+            entries = fit_link_geometry(model, robot.collision_model, o.margin, keep)
             (out_dir / f"{o.name}_collision.yaml").write_text(
                 f"# Fitted by `ompl-infograsp robot init`: one primitive per URDF collision geometry, "
                 f"enclosing every mesh vertex (+{o.margin * 1e3:.1f} mm); URDF primitives kept as given.\n"

@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.run import pipeline
 from ompl_infograsp.model.collision import CollisionChecker
 from ompl_infograsp.run.config import load_config
@@ -207,6 +208,54 @@ def test_robot_init_keeps_checking_arm_links_that_collide_only_at_a_folded_start
     collides = lambda q: pin.computeCollisions(robot.model, robot.model.createData(), robot.collision_model, gd, q, True)  # noqa: E731
     assert not collides(robot.q_start)
     assert collides(robot.full_q(np.zeros(6)))
+
+
+Z1_TOP = """
+name: z1_top
+robot: {{description: {desc}, start: [0.5, 1.5, -1.6, 1.2, 0.0, 0.0]}}
+scene:
+  table: {{size: [1.0, 1.2, 0.05], position: [0.7, 0.0, -0.025]}}
+  object: {{shape: cylinder, radius: 0.03, height: 0.1, position: [0.35, 0.0, 0.05]}}
+grasp: {{approach: top, standoff: 0.05, grasp_standoff: 0.007, candidates: 2}}
+"""
+
+
+def test_mesh_links_keep_a_grippers_concave_jaw(tmp_path: Path) -> None:
+    """The Z1's jaw links are L-shaped: their enclosing boxes fill the gap between the jaws, so no
+    top grasp of a 6 cm cylinder is free. ``--mesh-links`` keeps those two meshes (coal BVH; the
+    rest fitted) and the pre-grasp is found, the closed grasp holding by the gripper criterion."""
+    common = ["--frame", "stator_pad=gripperStator:0.125,0,-0.018", "--frame", "mover_pad=gripperMover:0.075,0,0",
+              "--palm-frame", "palm_center=gripperStator:0.085,0,0.023:3.141592653589793,-1.5707963267948966,0",
+              "--sensors", ".*_pad:0.009", "--hand-open", "jointGripper=-1", "--hand-closed", "jointGripper=0",
+              "--grasp-criterion", "gripper", f"--start={Z1_START}"]
+    verdicts = {}
+    for name, extra in (("boxes", []), ("meshes", ["--mesh-links", "gripper(Stator|Mover)"])):
+        proc = robot_init(tmp_path / name, *Z1, *common, *extra)
+        assert proc.returncode == 0, proc.stderr
+        cfg_path = tmp_path / f"{name}.yaml"
+        cfg_path.write_text(Z1_TOP.format(desc=tmp_path / name / f"{name}.yaml"))
+        cfg = load_config(cfg_path)
+        setup = pipeline.build_setup(cfg)
+        robot = setup.robot
+        kinds = {robot.geometry_link[i]: type(g.geometry).__name__ for i, g in enumerate(robot.collision_model.geometryObjects)}
+        try:
+            cands = find_pregrasp(robot, setup.scene, setup.checker, cfg.grasp, generator(1, pipeline.STREAM_GRASP),
+                                  np.array(cfg.robot.start), cfg.grasp_quality)
+            verdicts[name] = (kinds, cands[0].grasp_ok)
+        except ConfigError as exc:
+            verdicts[name] = (kinds, str(exc))
+    boxes, meshes = verdicts["boxes"], verdicts["meshes"]
+    assert "BVH" in meshes[0]["gripperStator"] and "BVH" in meshes[0]["gripperMover"]
+    assert "BVH" not in boxes[0]["gripperStator"] and "BVH" not in meshes[0]["link02"]
+    assert isinstance(boxes[1], str) and "collid" in boxes[1]                # no free pre-grasp with boxes
+    assert meshes[1] is True
+
+
+def test_mesh_links_must_match_a_meshed_link(tmp_path: Path) -> None:
+    proc = robot_init(tmp_path / "z1", *Z1, "--palm-frame", "link06", "--sensors", "link06:0.01",
+                      f"--start={Z1_START}", "--mesh-links", "nosuch")
+    assert proc.returncode == 2 and "--mesh-links: " in proc.stderr and proc.stderr.count("\n") == 1, proc.stderr
+    assert not (tmp_path / "z1").exists()
 
 
 BAD_INIT = [
