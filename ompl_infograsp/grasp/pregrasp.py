@@ -257,8 +257,10 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
     Variants: ``options.candidates`` (approach yaw, flip) pairs around the nominal yaw (the
     option; else base -> object for a side grasp, :func:`top_closing_yaw` for a top grasp); for
     each, :func:`pregrasp_pose` then :func:`solve_ik` (start + random seeds). Kept: converged and ``checker.is_valid`` on the full q with the open hand
-    (the object is in the checker, so the open hand must not touch it). Each solution's angles
-    are the equivalents (mod 2 pi, within limits) nearest the start (:func:`ik.nearest_equivalent`).
+    (the object is in the checker, so the open hand must not touch it). The IK's angles are in
+    [-pi, pi] where the limits allow (the range the roadmap samples); on a joint whose start lies
+    outside it (a +-2 pi joint a turn off), the goal's angle is the equivalent nearest the start
+    (:func:`ik.nearest_equivalent`), so that the path need not unwind the turn.
     Ranked by ``||q - q_start|| + limit_weight * limit_penalty``.
 
     ``criterion`` (the run's ``grasp_quality``): the candidates are also closed, in ranking order,
@@ -284,6 +286,7 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
     for yaw, flip in _candidate_variants(nominal, options.yaw_step, options.candidates):
         target = pregrasp_pose(scene.object_pose, obj, yaw, options.standoff, flip, options.approach)
         sols = ik_solutions(robot, target, q_start_arm, options, rng)
+        beyond_pi = np.abs(q_start_arm) > math.pi     # a start a turn off: follow it (docstring)
         if not sols:
             _, pe, _, _ = solve_ik(robot, target, q_start_arm, options, rng, n_seeds=1)
             best_err = min(best_err, pe)
@@ -291,7 +294,7 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
         best_err = 0.0
         best: GraspCandidate | None = None
         for qa, pe, re in sols:          # the best collision-free IK branch of this variant
-            qa = nearest_equivalent(qa, q_start_arm, robot.arm_lower, robot.arm_upper)
+            qa = np.where(beyond_pi, nearest_equivalent(qa, q_start_arm, robot.arm_lower, robot.arm_upper), qa)
             if not checker.is_valid(robot.full_q(qa)):
                 continue
             jd = float(np.linalg.norm(qa - q_start_arm))
