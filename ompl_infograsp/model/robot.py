@@ -83,6 +83,28 @@ def urdf_text(path: Path) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+def urdf_mimics(paths: "list[Path]") -> dict[str, tuple[str, float, float]]:
+    """``{joint: (leader, multiplier, offset)}`` of the URDFs' ``<mimic>`` joints (joint =
+    multiplier * leader + offset), e.g. the Panda's second jaw, which follows the first."""
+    import xml.etree.ElementTree as ET
+
+    out: dict[str, tuple[str, float, float]] = {}
+    for path in paths:
+        text = Path(path).read_text()
+        if "mimic" not in text:
+            continue
+        try:
+            root = ET.fromstring(text)
+        except ET.ParseError as exc:
+            raise ModelError(f"{path}: not valid XML: {exc}") from None
+        for joint in root.iter("joint"):
+            m = joint.find("mimic")
+            if m is not None and joint.get("name") and m.get("joint"):
+                out[joint.get("name")] = (m.get("joint"), float(m.get("multiplier", 1.0)),
+                                          float(m.get("offset", 0.0)))
+    return out
+
+
 def _rename_shadowing_joint_frames(model: pin.Model) -> None:
     """Rename each FIXED_JOINT frame that has the name of another frame (a URDF fixed joint named
     as its child link) to ``<name>_joint``: pinocchio's name lookups (``getFrameId``,
@@ -232,6 +254,12 @@ class RobotModel:
         if both:
             raise fail("hand.joints", f"{', '.join(both)}: both an arm and a hand joint")
         self.mount_frame: str = mount_frame
+        #: URDF mimic joints among the model's joints: {joint: (leader, multiplier, offset)}. The
+        #: planner and the kinematic closing move every joint on its own; the MuJoCo model couples
+        #: them (sim/mjcf.py), as the real mechanism does.
+        self.mimic: dict[str, tuple[str, float, float]] = {
+            j: v for j, v in urdf_mimics([arm_urdf] + ([hand_urdf] if hand.get("urdf") else [])).items()
+            if self.model.existJointName(j) and self.model.existJointName(v[0])}
         self.model.name = self.name
         _rename_shadowing_joint_frames(self.model)
         # Extra frames (a palm frame, sensor frames) on existing ones: {name, parent, xyz, rpy}.

@@ -34,10 +34,20 @@ The translation (:func:`build_mjcf`):
 * **Actuation**: a ``position`` actuator per arm and hand joint (``kp``, ``kv``), force-limited:
   arm joints at the URDF's effort limits, hand joints at ``hand_torque_limit`` /
   ``hand_slide_force_limit`` (closing is force-limited). Joint ``armature`` (0.05 arm, 0.002
-  hand) keeps the stiff servos stable on light links at the 2 ms step. With
+  revolute hand joints [kg m^2]; 0.1 kg for a prismatic hand joint, which makes the default jaw
+  servo, ``kp_hand_slide`` 2000 N/m and ``kv_hand_slide`` 20 N s/m, damped at 0.7 of critical)
+  keeps the stiff servos stable on light links at the 2 ms step. A jaw's armature is in kg, not
+  kg m^2: with 0.002 kg a 15 g jaw (the Panda's) squeezing at its 30 N limit made MuJoCo's
+  contact, whose stiffness scales with the effective mass, so soft that the pads sank 1 cm into
+  the object and the lifted cylinder crept out of the jaws during the hold. With
   ``gravity_compensation`` every robot body has ``gravcomp=1``: the servos then only track the
   motion, the tracking error does not depend on the pose and the arm does not sag, which is
   what a real arm's gravity-compensated controller does.
+* **Mimic joints**: a URDF ``<mimic>`` joint (``robot.mimic``: the Panda's second jaw follows the
+  first) is coupled to its leader by a joint ``equality`` (``joint = offset + multiplier *
+  leader``), as the real mechanism is. Without it two force-limited jaws squeezing at their
+  limits leave the pair free to drift sideways together: a held cylinder was carried 1 cm
+  towards one jaw, which ended at its open limit, during the hold.
 * **Scene**: the table (and ``extra`` obstacles) static boxes of the worldbody; the object a free
   body (``freejoint``) at the given pose with ``object_mass`` (inertia from its shape), friction
   ``friction torsional_friction``, ``condim=4`` (torsional friction: a pinched object does not
@@ -75,6 +85,7 @@ MIN_MASS = 1e-3
 MIN_INERTIA = 1e-7
 ARM_ARMATURE = 0.05
 HAND_ARMATURE = 0.002
+HAND_SLIDE_ARMATURE = 0.1
 ROBOT_BITS = 'contype="1" conaffinity="2"'
 SCENE_BITS = 'contype="3" conaffinity="3"'
 
@@ -246,7 +257,7 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
         kind, axis = _joint_kind(jm)
         iq = jm.idx_q
         lo, hi = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
-        armature = HAND_ARMATURE if j in hand_jids else ARM_ARMATURE
+        armature = ARM_ARMATURE if j not in hand_jids else HAND_SLIDE_ARMATURE if kind == "slide" else HAND_ARMATURE
         inner = indent + "  "
         out = [indent + f'<body name={quoteattr(body_names[j])} {_pose_attrs(model.jointPlacements[j])}{gravcomp}>',
                inner + _inertial_xml(model.inertias[j]),
@@ -276,6 +287,9 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
                        f'forcelimited="true" forcerange="{-flim:.10g} {flim:.10g}" ctrllimited="false"/>')
         del iq
 
+    # a URDF mimic joint (the Panda's second jaw) follows its leader: joint1 = offset + multiplier * joint2
+    equality = [f'    <joint joint1={quoteattr(j)} joint2={quoteattr(lead)} polycoef="{off:.10g} {mult:.10g} 0 0 0"/>'
+                for j, (lead, mult, off) in sorted(getattr(robot, "mimic", {}).items())]
     pairs = []
     if self_collision:
         for cp in gm.collisionPairs:
@@ -312,6 +326,7 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
         *world, *scene_xml,
         "  </worldbody>",
         "  <contact>", *pairs, "  </contact>",
+        *(["  <equality>", *equality, "  </equality>"] if equality else []),
         "  <actuator>", *act_xml, "  </actuator>",
         "  <sensor>",
         *(f'    <touch name={quoteattr(t)} site={quoteattr(s)}/>' for t, s in zip(touch_sensors, sensor_sites)),

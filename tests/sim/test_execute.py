@@ -29,8 +29,8 @@ class Scenario:
     """The default config's start, its pre-grasp (run/pipeline.pregrasp_goal), a straight joint
     path to it (collision-free: checked) and the reach-in (grasp/pregrasp.reach_in)."""
 
-    def __init__(self) -> None:
-        self.cfg = load_config("configs/default.yaml")
+    def __init__(self, config: str = "configs/default.yaml") -> None:
+        self.cfg = load_config(config)
         self.setup = pipeline.build_setup(self.cfg)
         self.robot = self.setup.robot
         self.q_root = pipeline.start_configuration(self.cfg, self.setup)
@@ -92,6 +92,26 @@ def test_grasp_and_lift_the_cylinder_at_its_true_pose(scenario):
     assert grasp.palm_rise == pytest.approx(0.07, abs=0.005)
     assert grasp.contacts_end >= 3
     assert grasp.object_touch_end.sum() >= 2           # at least thumb + one finger pad on it
+
+
+def test_the_panda_lifts_the_cylinder_at_its_true_pose():
+    """configs/panda_x_uncertainty.yaml at p^1: the jaws close on the 6 cm cylinder, lift it 7 cm
+    and hold it. The second jaw mimics the first (URDF <mimic>): the pair stays symmetric instead
+    of drifting sideways, and with a jaw's armature in kg (0.1) the contact is stiff enough that
+    the cylinder does not creep out of the jaws (before: the pads sank 1 cm in, one jaw ended at
+    its open limit and the cylinder fell out during the hold)."""
+    s = Scenario("configs/panda_x_uncertainty.yaml")
+    robot = s.robot
+    ex = MujocoExecutor(robot, s.setup.scene, options=s.cfg.simulation)
+    transit, approach = s.reach(ex)
+    assert not transit.stopped and approach is not None
+    closure = close_fingers(robot, ex.object_pose(), s.setup.scene.object_shape, approach.q[robot.arm_idx_q], s.cfg.grasp)
+    grasp = ex.close_and_lift(closure.q[robot.hand_idx_q], s.cfg.grasp)
+    assert grasp.success, grasp.reason
+    assert grasp.object_rise > 0.06
+    jaws = grasp.q_end[robot.hand_idx_q]
+    assert abs(jaws[0] - jaws[1]) < 1e-4 and jaws.max() < 0.039    # symmetric, neither at its open limit
+    assert grasp.object_touch_end[:2].all()                        # both pads still on the cylinder
 
 
 def _in_front_of_middle_tip(s: Scenario) -> pin.SE3:

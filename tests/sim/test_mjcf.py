@@ -159,6 +159,20 @@ def test_actuators_are_force_limited_and_the_hand_weakly():
         assert lim == pytest.approx(0.25 if jn in hand else robot.model.effortLimit[robot.joint_q_index(jn)])
 
 
+def test_the_pandas_jaws_are_coupled_and_have_a_jaws_armature():
+    """The URDF's <mimic> joint follows its leader in MuJoCo (a joint equality), and a prismatic
+    hand joint's armature is in kg (0.1), not the revolute joints' 0.002 kg m^2."""
+    robot = load_robot("panda")
+    assert robot.mimic == {"panda_finger_joint2": ("panda_finger_joint1", 1.0, 0.0)}
+    m = compile_model(build_mjcf(robot, default_scene()))
+    j1, j2 = (mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"panda_finger_joint{i}") for i in (1, 2))
+    assert m.neq == 1 and m.eq_type[0] == mujoco.mjtEq.mjEQ_JOINT
+    assert (m.eq_obj1id[0], m.eq_obj2id[0]) == (j2, j1)
+    np.testing.assert_allclose(m.eq_data[0][:5], [0.0, 1.0, 0.0, 0.0, 0.0])
+    assert m.dof_armature[m.jnt_dofadr[j1]] == pytest.approx(0.1)
+    assert compile_model(build_mjcf(load_robot("ur5_fivefinger"), default_scene())).neq == 0
+
+
 @pytest.mark.parametrize("shape", [Box((0.05, 0.06, 0.2)), Sphere(0.04), Capsule(0.03, 0.1)], ids=repr)
 def test_object_shapes_and_mass(shape):
     robot = load_robot("ur5_fivefinger")
