@@ -52,7 +52,7 @@ The translation (:func:`build_mjcf`):
   body (``freejoint``) at the given pose with ``object_mass`` (inertia from its shape), friction
   ``friction torsional_friction``, ``condim=4`` (torsional friction: a pinched object does not
   spin about the contact normal). Elliptic friction cones with ``impratio=10`` (less creep of
-  held objects), ``implicitfast`` integration, gravity on.
+  held objects) and ``simulation.noslip_iterations`` (no creep of a held object), ``implicitfast`` integration, gravity on.
 
 :func:`build_mjcf` returns an :class:`MjcfModel`: the XML and the names of the MuJoCo elements
 for each pinocchio joint, geometry and sensor, so :mod:`.execute` maps q and readings both ways.
@@ -318,7 +318,7 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
         f'  <compiler angle="radian" autolimits="true" boundmass="{MIN_MASS:g}" boundinertia="{MIN_INERTIA:g}" '
         f'balanceinertia="true"/>',
         f'  <option timestep="{opt.timestep:.10g}" integrator="implicitfast" cone="elliptic" impratio="10" '
-        f'gravity="0 0 -9.81"/>',
+        f'noslip_iterations="{opt.noslip_iterations:d}" gravity="0 0 -9.81"/>',
         '  <size memory="64M"/>',
         "  <asset>", *("    " + a for a in assets), "  </asset>",
         "  <worldbody>",

@@ -51,6 +51,11 @@ class SimOptions:
         beyond) comes only once every finger has stopped; without it every finger is driven
         straight to ``close_overshoot`` beyond the kinematic closing (a finger that arrives first
         pushes the object, and without the thumb there it tips the cylinder over).
+    noslip_iterations: integer >= 0, MuJoCo's noslip solver iterations (``option
+        noslip_iterations``): they remove the creep of MuJoCo's soft friction, which let a
+        held object slide out of a grasp with 15 times the friction it needed (the Panda's jaws:
+        2 cm in the 3 s of lift and hold, and off-centre grasps dropped). 0: the soft contacts
+        alone (benchmarks/trials_x_mujoco* were run so).
     """
 
     timestep: float = 0.002
@@ -78,6 +83,7 @@ class SimOptions:
     reach_velocity_scale: float = 0.1
     tactile_check: bool = True
     guarded_closing: bool = True
+    noslip_iterations: int = 5
 
     def __post_init__(self) -> None:
         def num(name: str, lo_open: bool) -> None:
@@ -93,6 +99,8 @@ class SimOptions:
         object.__setattr__(self, "reach_velocity_scale",
                            validate.number("simulation.reach_velocity_scale", self.reach_velocity_scale,
                                            lo=0.0, lo_open=True, hi=1.0))
+        object.__setattr__(self, "noslip_iterations",
+                           validate.integer("simulation.noslip_iterations", self.noslip_iterations, lo=0, hi=1000))
         object.__setattr__(self, "tactile_check", validate.boolean("simulation.tactile_check", self.tactile_check))
         object.__setattr__(self, "guarded_closing", validate.boolean("simulation.guarded_closing", self.guarded_closing))
         object.__setattr__(self, "gravity_compensation",

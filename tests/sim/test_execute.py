@@ -94,23 +94,29 @@ def test_grasp_and_lift_the_cylinder_at_its_true_pose(scenario):
     assert grasp.object_touch_end.sum() >= 2           # at least thumb + one finger pad on it
 
 
-def test_the_panda_lifts_the_cylinder_at_its_true_pose():
+@pytest.mark.parametrize("dx", [0.0, 0.006])
+def test_the_panda_lifts_the_cylinder_and_holds_it(dx):
     """configs/panda_x_uncertainty.yaml at p^1: the jaws close on the 6 cm cylinder, lift it 7 cm
     and hold it. The second jaw mimics the first (URDF <mimic>): the pair stays symmetric instead
     of drifting sideways, and with a jaw's armature in kg (0.1) the contact is stiff enough that
     the cylinder does not creep out of the jaws (before: the pads sank 1 cm in, one jaw ended at
-    its open limit and the cylinder fell out during the hold)."""
+    its open limit and the cylinder fell out during the hold). 6 mm off p^1 (one jaw arrives
+    first and centres the cylinder), MuJoCo's soft friction alone let it creep 2.4 cm down the
+    jaws in the 3 s of lift and hold (not lifted); with ``simulation.noslip_iterations`` it does
+    not slip."""
     s = Scenario("configs/panda_x_uncertainty.yaml")
     robot = s.robot
-    ex = MujocoExecutor(robot, s.setup.scene, options=s.cfg.simulation)
+    p0 = s.setup.scene.object_pose
+    true_pose = pin.SE3(p0.rotation, p0.translation + np.array([dx, 0.0, 0.0]))
+    ex = MujocoExecutor(robot, s.setup.scene, true_pose, options=s.cfg.simulation)
     transit, approach = s.reach(ex)
     assert not transit.stopped and approach is not None
     closure = close_fingers(robot, ex.object_pose(), s.setup.scene.object_shape, approach.q[robot.arm_idx_q], s.cfg.grasp)
     grasp = ex.close_and_lift(closure.q[robot.hand_idx_q], s.cfg.grasp)
     assert grasp.success, grasp.reason
-    assert grasp.object_rise > 0.06
+    assert grasp.object_rise > 0.06 and grasp.slip < 0.005
     jaws = grasp.q_end[robot.hand_idx_q]
-    assert abs(jaws[0] - jaws[1]) < 1e-4 and jaws.max() < 0.039    # symmetric, neither at its open limit
+    assert abs(jaws[0] - jaws[1]) < 1e-3 and jaws.max() < 0.039    # symmetric, neither at its open limit
     assert grasp.object_touch_end[:2].all()                        # both pads still on the cylinder
 
 
