@@ -34,7 +34,8 @@ robot and scene):
   failed lift is an observation (the sensors touching when closed), the hand opens and the arm
   returns to the retreat configuration before re-planning.
 * An object knocked over (tilted more than ``TIPPED`` rad) or off the table ends the trial:
-  the belief is over upright poses on the table.
+  the belief is over upright poses on the table, so the touch or closing that knocked it over
+  is not observed (no update, no pose error against the lying object).
 """
 
 from __future__ import annotations
@@ -133,7 +134,10 @@ class PhysicsTrial(ObjectiveTrial):
         return Execution(executed, centres, d_true, c, None)
 
     def observe_contact(self, ex: Execution) -> None:
-        """The readings MuJoCo gave at the stop, and the free motion before it."""
+        """The readings MuJoCo gave at the stop, and the free motion before it (none if the touch
+        knocked the object over: the belief is over upright poses and the trial ends)."""
+        if self.knocked_over:
+            return
         fr = self._last_follow
         touched = np.asarray(fr.touched, bool)
         d_part = self._particle_distances(ex.centres, self.setup.hand.sensor_radii)
@@ -175,8 +179,12 @@ class PhysicsTrial(ObjectiveTrial):
 
     def observe_failed_closing(self, ex: Execution, s_pos: np.ndarray) -> None:
         """The path, and which sensors touched the object when the hand had closed (MuJoCo's
-        readings before the lift); then the hand opens."""
-        self._observe_closing(ex, s_pos, self._closed_touch)
+        readings before the lift); then the hand opens. Not if the closing knocked the object
+        over: the trial ends, and an update (and its pose error) against a lying object would
+        say nothing about the filter (its error was measured against the fallen object's centre,
+        15-30 cm on the Panda's scenario, and entered the summary's mean)."""
+        if not self.knocked_over:
+            self._observe_closing(ex, s_pos, self._closed_touch)
         self.world.open_hand()
 
     def retarget(self, dense: np.ndarray, index: int, d_true: np.ndarray) -> bool:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -97,3 +98,18 @@ def test_a_top_grasp_lifts_the_wide_box_in_physics():
     r = rec["results"]["information"]
     assert r["success"], r["outcome"]
     assert r["closing_checks"][-1]["physics"] and r["closing_checks"][-1]["object_rise"] >= 0.05
+
+
+def test_a_closing_that_knocks_the_object_over_is_not_observed():
+    """configs/panda_x_uncertainty.yaml, trial 0 (the true pose 1.5 cm off p^1 along the 45-degree
+    approach): both jaws touch, the lift drops the cylinder and it falls over. The trial ends
+    knocked over without a belief update: before, the failed closing was observed and its pose
+    error was measured against the lying cylinder's centre (15 cm), which entered the summary's
+    mean error after the first update."""
+    cfg = load_config(ROOT / "configs" / "panda_x_uncertainty.yaml")
+    cfg = replace(cfg, planner=replace(cfg.planner, max_milestones=1000))
+    rec = run_trial_job(cfg=cfg, index=0, seed=trial_seed(cfg.seed, 0), objectives=("path_length",),
+                        simulator="mujoco")
+    r = rec["results"]["path_length"]
+    assert r["outcome"] == "knocked_over" and r["closings"] == 1
+    assert r["observations"] == [] and r["pose_errors"] == []
