@@ -519,7 +519,12 @@ class MujocoExecutor:
         ``lift_if(touched)``: a check of what the closed hand felt (S,) bool: a reading above
         ``touch_threshold``, or, with ``guarded_closing``, a sensor on a finger that stopped on
         the object) before lifting; if it says no, the hand is not lifted and the
-        result's reason is ``"no_tactile_grasp"`` (the hand stays closed: :meth:`open_hand`)."""
+        result's reason is ``"no_tactile_grasp"`` (the hand stays closed: :meth:`open_hand`).
+        A sensor on no finger (a gripper's fixed jaw, which only the moving jaw can press the
+        object onto) is read after the squeeze: if only such sensors are missing, the hand
+        squeezes and ``lift_if`` judges the readings then (before, a one-jaw gripper such as the
+        SO-100's never lifted: its moving jaw stopped at the first touch, the fixed pad felt
+        nothing, and the squeeze waited for the check)."""
         import time as _time
         robot, opt, d = self.robot, self.options, self.data
         secs: dict[str, float] = {}
@@ -563,7 +568,12 @@ class MujocoExecutor:
         if guarded:   # a finger that stopped on the object felt it, though holding still it reads ~0 now
             for f in np.flatnonzero(stopped):
                 felt |= self._sensor_finger == f
-        if guarded and not (lift_if is not None and not lift_if(felt)):
+        lift_ok = lift_if is None or lift_if(felt)
+        # a sensor that no finger moves (a gripper's fixed jaw) feels the object only once the
+        # moving fingers press it there: if only such sensors are missing, squeeze and look again
+        fixed = self._sensor_finger < 0 if guarded else np.zeros(len(felt), dtype=bool)
+        press = guarded and not lift_ok and fixed.any() and bool(lift_if(felt | fixed))
+        if guarded and (lift_ok or press):
             # every finger has closed as far as it goes: now squeeze (close_overshoot beyond
             # where the stopped fingers are, within the joint limits and the torque limits)
             start = target[hand].copy()
@@ -576,13 +586,16 @@ class MujocoExecutor:
                 self.mujoco.mj_step(self.model, d)
             for _ in range(self._steps(opt.settle_time)):
                 self.mujoco.mj_step(self.model, d)
+            if press:
+                felt = felt | (self.touch_readings() > opt.touch_threshold)
+                lift_ok = bool(lift_if(felt))
         peak = max(peak, self.object_contacts()[2])
         secs["close"] = _time.perf_counter() - t0
         q_closed = self.q()
         touch_closed = self.object_contacts()[0] > 0.0
         pose_closed = self.object_pose()
         palm_closed = robot.frame_placement(q_closed, robot.palm_frame)
-        if lift_if is not None and not lift_if(felt):
+        if not lift_ok:
             per_sensor, _, _, n_contacts = self.object_contacts()
             return GraspResult(
                 success=False, reason="no_tactile_grasp", object_rise=0.0, palm_rise=0.0, slip=0.0, slip_angle=0.0,

@@ -120,6 +120,55 @@ def test_the_panda_lifts_the_cylinder_and_holds_it(dx):
     assert grasp.object_touch_end[:2].all()                        # both pads still on the cylinder
 
 
+SO100_CONFIG = """
+name: so100_small_cylinder
+seed: 1
+robot: {{description: {desc}, start: [0.0, 1.6044, -1.5247, 1.1496, 0.0]}}
+scene:
+  table: {{size: [0.6, 0.35, 0.05], position: [0.0, -0.28, -0.025]}}
+  object: {{shape: cylinder, radius: 0.0125, height: 0.06, position: [0.0, -0.22, 0.03], rpy: [0.0, 0.0, 0.0]}}
+belief: {{k: 8, std: [0.01, 0.002, 0.0]}}
+observation: {{d_max: 0.01}}
+grasp: {{approach: top, standoff: 0.04, grasp_standoff: 0.01, candidates: 2}}
+"""
+
+
+def test_a_gripper_with_a_fixed_jaw_squeezes_and_lifts(tmp_path):
+    """The SO-100 (robot init from example-robot-data's URDF): one moving jaw, the other pad on
+    the fixed jaw (an arm link). Its moving jaw stops at the first touch; the fixed pad feels the
+    object only once the squeeze presses it there, so the tactile check reads it after the
+    squeeze. Before, the squeeze waited for the check, the check for the fixed pad: every closing
+    was "no_tactile_grasp" though the kinematic criterion held."""
+    import subprocess
+    import sys
+
+    from ompl_infograsp.grasp.quality import tactile_grasp_check
+    from ompl_infograsp.model.resources import example_robot_data_share
+
+    urdf = example_robot_data_share() / "example-robot-data/robots/so_arm_description/urdf/so100.urdf"
+    proc = subprocess.run([sys.executable, "-m", "ompl_infograsp", "robot", "init", "--arm-urdf", str(urdf),
+                           "--hand-joints", "gripper", "--frame", "jaw_pad=jaw:-0.0043,-0.0606,0",
+                           "--frame", "fixed_pad=gripper:0.0156,-0.085,0",
+                           "--palm-frame", "palm_center=gripper:-0.006,-0.05,0:1.5707963,0,0",
+                           "--sensors", ".*_pad:0.008", "--hand-open", "gripper=0.6", "--hand-closed", "gripper=-0.2",
+                           "--grasp-criterion", "gripper", "--start=0,1.5,-1.5,0,0", "--samples", "300",
+                           "--out", str(tmp_path / "so100")], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    (tmp_path / "so100.yaml").write_text(SO100_CONFIG.format(desc=tmp_path / "so100" / "so100.yaml"))
+    s = Scenario(str(tmp_path / "so100.yaml"))
+    robot = s.robot
+    ex = MujocoExecutor(robot, s.setup.scene, options=s.cfg.simulation)
+    transit, approach = s.reach(ex)
+    assert not transit.stopped and approach is not None
+    closure = close_fingers(robot, ex.object_pose(), s.setup.scene.object_shape, approach.q[robot.arm_idx_q], s.cfg.grasp)
+    felt = []
+    grasp = ex.close_and_lift(closure.q[robot.hand_idx_q], s.cfg.grasp,
+                              lift_if=lambda t: felt.append(t.copy()) or tactile_grasp_check(robot, t, s.cfg.grasp_quality))
+    assert grasp.success, grasp.reason
+    assert felt[0].tolist() == [True, False] and felt[-1].tolist() == [True, True]   # the fixed pad, after the squeeze
+    assert grasp.object_rise > 0.05 and grasp.object_touch_end.all()
+
+
 def _in_front_of_middle_tip(s: Scenario) -> pin.SE3:
     """The true object where the middle fingertip's reach-in ends 1 cm inside it: 1 cm farther
     along the palm normal than the tip, at the nominal height (about 8 cm along x and -13 cm
