@@ -176,6 +176,10 @@ def _robot_init(args: argparse.Namespace) -> int:
     print(f"wrote {path}: {summary['dof']} joints ({summary['arm_dof']} arm), "
           f"{summary['geometries']} collision {'primitives' if opts.fit else 'meshes'}, {summary['self_pairs']} self pairs checked, "
           f"disabled {summary['disabled']}, {summary['sensors']} sensors")
+    if summary.get("no_collision"):
+        print(f"warning: links with a visual but no collision geometry in the URDF: {', '.join(summary['no_collision'])}; "
+              "the planner and MuJoCo see nothing there (only sensor spheres on them touch): the fingers pass "
+              "through the object", file=sys.stderr)
     return 0
 
 

@@ -400,7 +400,30 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
         reasons[why] = reasons.get(why, 0) + 1
     return {"dof": final.nq, "arm_dof": len(final.arm_idx_q), "geometries": final.collision_model.ngeoms,
             "self_pairs": len(final.collision_model.collisionPairs), "disabled": reasons,
-            "sensors": len(final.sensors)}
+            "sensors": len(final.sensors),
+            "no_collision": _hand_links_without_collision(final, [Path(o.arm_urdf)] + ([Path(o.hand_urdf)] if o.hand_urdf else []))}
+
+
+def _hand_links_without_collision(robot: RobotModel, urdfs: list[Path]) -> list[str]:
+    """Hand links (moved by a hand joint, or the link the hand joints hang from: a gripper's
+    fixed jaw) with a ``<visual>`` but no ``<collision>`` (the SO-100's jaws): nothing there for
+    the planner's checks nor for MuJoCo; only their sensor spheres touch."""
+    import xml.etree.ElementTree as ET
+
+    import pinocchio as pin
+
+    m = robot.model
+    hand = {int(m.getJointId(n)) for n in robot.hand_joint_names}
+    joints = hand | {int(m.parents[j]) for j in hand}
+    out = []
+    for urdf in urdfs:
+        for link in ET.fromstring(Path(urdf).read_text()).iter("link"):
+            name = str(link.get("name"))
+            if (link.find("visual") is not None and link.find("collision") is None
+                    and m.existFrame(name, pin.FrameType.BODY)
+                    and int(m.frames[m.getFrameId(name, pin.FrameType.BODY)].parentJoint) in joints):
+                out.append(name)
+    return out
 
 
 def _load(path: Path, spec: dict[str, Any], lenient_start: bool = False):

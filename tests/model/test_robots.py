@@ -319,3 +319,16 @@ def test_hand_joint_named_as_its_link(tmp_path: Path) -> None:
     q = robot.q_start
     pos, _ = RigidHand(robot).palm_batch(q[robot.arm_idx_q][None, :])
     assert np.allclose(pos[0], robot.frame_placement(q, "palm_center").translation)
+
+
+def test_robot_init_warns_of_links_without_collision_geometry(tmp_path: Path) -> None:
+    """The SO-100's URDF gives its two jaws (links ``gripper`` and ``jaw``) visual meshes only:
+    the description is written, with a warning naming them (nothing there collides, in planning
+    or in MuJoCo, but the sensor spheres); the Z1, whose links all collide, gets none."""
+    so = robot_init(tmp_path / "so100", "--arm-urdf", "so_arm_description/urdf/so100.urdf", "--hand-joints", "gripper",
+                    "--frame", "jaw_pad=jaw:-0.0043,-0.0606,0", "--palm-frame", "palm_center=gripper:0,-0.05,0",
+                    "--sensors", "jaw_pad:0.008", "--start=0,1.5,-1.5,0,0")
+    assert so.returncode == 0, so.stderr
+    assert "warning: links with a visual but no collision geometry in the URDF: gripper, jaw;" in so.stderr
+    z1 = robot_init(tmp_path / "z1", *Z1, "--palm-frame", "link06", "--sensors", "link06:0.01", f"--start={Z1_START}")
+    assert z1.returncode == 0 and "warning" not in z1.stderr, z1.stderr
