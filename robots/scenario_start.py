@@ -37,10 +37,12 @@ def back_direction(setup, M: pin.SE3) -> np.ndarray:
     return -np.array([np.cos(yaw), np.sin(yaw), 0.0])
 
 
-def continuation(setup, q_goal: np.ndarray, back: float, up: float, step: float = 0.005) -> np.ndarray | None:
+def continuation(setup, q_goal: np.ndarray, back: float, up: float, step: float = 0.005,
+                 failure: list | None = None) -> np.ndarray | None:
     """Arm configuration with the palm moved from its pre-grasp pose by ``back`` along
     :func:`back_direction` and ``+up`` along world z, in ``step`` m increments, each IK seeded by
-    the last."""
+    the last. None if a step does not converge; ``failure`` then receives (the distance reached
+    [m], the names of the joints at a limit there)."""
     robot, opt = setup.robot, None
     M = robot.frame_placement(robot.full_q(q_goal), robot.palm_frame)
     offset = back * back_direction(setup, M) + np.array([0.0, 0.0, up])
@@ -50,6 +52,10 @@ def continuation(setup, q_goal: np.ndarray, back: float, up: float, step: float 
         target = pin.SE3(M.rotation, M.translation + s * offset)
         qi, pe, re, conv = solve_ik(robot, target, q, opt, n_seeds=1)
         if not conv:
+            if failure is not None:
+                at = np.isclose(qi, robot.arm_lower, atol=1e-3) | np.isclose(qi, robot.arm_upper, atol=1e-3)
+                failure += [float((s - 1.0 / n) * np.linalg.norm(offset)),
+                            [robot.arm_joint_names[j] for j in np.flatnonzero(at)]]
             return None
         q = q + (qi - q + np.pi) % (2 * np.pi) - np.pi
         q = np.clip(q, robot.arm_lower, robot.arm_upper)
@@ -72,9 +78,14 @@ def main() -> None:
         cands = find_pregrasp(robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, Stream.GRASP), q_start,
                               cfg.grasp_quality)
         q_goal = np.asarray(cands[0].q_arm, dtype=float)
-        q_new = continuation(setup, q_goal, a.back, a.up)
+        why: list = []
+        q_new = continuation(setup, q_goal, a.back, a.up, failure=why)
         if q_new is None:
-            raise SystemExit(f"iteration {it}: IK continuation did not converge")
+            reached, limited = why
+            at = f"; at a joint limit there: {', '.join(limited)}" if limited else ""
+            raise SystemExit(f"iteration {it}: IK continuation did not converge {reached * 100:.1f} cm of the "
+                             f"{np.hypot(a.back, a.up) * 100:.1f} cm from the pre-grasp{at} "
+                             f"(a smaller --back / --up may be within reach)")
         moved = None if q_goal_prev is None else float(np.max(np.abs(q_goal - q_goal_prev)))
         print(f"iteration {it}: goal {np.round(q_goal, 4).tolist()} moved {moved}")
         q_start, q_goal_prev = q_new, q_goal

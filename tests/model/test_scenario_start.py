@@ -1,0 +1,52 @@
+"""robots/scenario_start.py: the scenario start by IK continuation from the pre-grasp."""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ompl_infograsp.grasp.pregrasp import find_pregrasp
+from ompl_infograsp.run.config import load_config
+from ompl_infograsp.run.pipeline import build_setup
+from ompl_infograsp.seeding import Stream, generator
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPT = ROOT / "robots" / "scenario_start.py"
+CONFIG = ROOT / "configs" / "x_uncertainty.yaml"
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("scenario_start", SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_start_is_the_pregrasp_moved_back_and_up() -> None:
+    mod = _script()
+    cfg = load_config(CONFIG)
+    setup = build_setup(cfg)
+    robot = setup.robot
+    cand = find_pregrasp(robot, setup.scene, setup.checker, cfg.grasp, generator(cfg.seed, Stream.GRASP),
+                         np.array(cfg.robot.start), cfg.grasp_quality)[0]
+    q = mod.continuation(setup, cand.q_arm, 0.25, 0.12)
+    M0 = robot.frame_placement(robot.full_q(cand.q_arm), robot.palm_frame)
+    M = robot.frame_placement(robot.full_q(q), robot.palm_frame)
+    expect = M0.translation - 0.25 * M0.rotation[:, 2] + np.array([0.0, 0.0, 0.12])   # side grasp: against the normal
+    assert np.linalg.norm(M.translation - expect) < 1e-3
+    assert np.allclose(M.rotation, M0.rotation, atol=1e-3)
+    assert setup.checker.is_valid_arm(q)
+
+
+def test_an_unreachable_start_says_how_far_it_got_and_which_joints_stopped_it() -> None:
+    proc = subprocess.run([sys.executable, str(SCRIPT), str(CONFIG), "--back", "2.0", "--up", "0"],
+                          capture_output=True, text=True, cwd=ROOT)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode != 0 and len(lines) == 1, proc.stderr
+    assert "did not converge" in lines[0] and "cm of the 200.0 cm" in lines[0] and "--back" in lines[0]
+    reached = float(lines[0].split("converge ")[1].split(" cm")[0])
+    assert 10.0 < reached < 200.0                      # the UR5 reaches some way back, not 2 m
