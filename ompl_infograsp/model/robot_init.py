@@ -120,12 +120,8 @@ def _entry(link: str, fit: dict[str, Any], placement: pin.SE3) -> dict[str, Any]
 
 def _mesh_entry(link: str, g: Any, in_link: pin.SE3) -> dict[str, Any]:
     """An overlay entry that keeps a URDF collision mesh as it is (``shape: mesh``)."""
-    p = Path(g.meshPath).resolve()
-    try:
-        uri = "package://" + str(p.relative_to(example_robot_data_share().resolve()))
-    except ValueError:
-        uri = str(p)
-    return {"link": link, "shape": "mesh", "file": uri, "scale": [float(x) for x in g.meshScale],
+    return {"link": link, "shape": "mesh", "file": _package_uri(Path(g.meshPath)),
+            "scale": [float(x) for x in g.meshScale],
             "xyz": [round(float(x), 7) for x in in_link.translation],
             "rpy": [round(float(x), 7) for x in pin.rpy.matrixToRpy(in_link.rotation)]}
 
@@ -282,26 +278,30 @@ class InitOptions:
             raise ConfigError("--samples", f"must be >= 100, got {self.samples}")
 
 
-def _uri(path: str) -> str:
+def _package_uri(path: Path) -> str:
     """``package://example-robot-data/...`` for a file inside example-robot-data, else absolute."""
-    p = Path(path).resolve()
-    if not p.is_file():
-        raise ConfigError("--arm-urdf" if "urdf" in path else "--urdf", f"no such file: {path}")
-    share = example_robot_data_share().resolve()
+    p = path.resolve()
     try:
-        return "package://" + str(p.relative_to(share))
+        return "package://" + str(p.relative_to(example_robot_data_share().resolve()))
     except ValueError:
         return str(p)
 
 
+def _uri(path: str, flag: str) -> str:
+    """:func:`_package_uri` of the file given to ``flag`` (which must exist)."""
+    if not Path(path).is_file():
+        raise ConfigError(flag, f"no such file: {path}")
+    return _package_uri(Path(path))
+
+
 def _spec(o: InitOptions) -> dict[str, Any]:
-    spec: dict[str, Any] = {"name": o.name, "arm": {"urdf": _uri(o.arm_urdf)}}
+    spec: dict[str, Any] = {"name": o.name, "arm": {"urdf": _uri(o.arm_urdf, "--arm-urdf")}}
     if o.arm_srdf:
-        spec["arm"]["srdf"] = _uri(o.arm_srdf)
+        spec["arm"]["srdf"] = _uri(o.arm_srdf, "--arm-srdf")
     if o.arm_joints:
         spec["arm"]["joints"] = list(o.arm_joints)
     if o.hand_urdf:
-        spec["hand"] = {"urdf": _uri(o.hand_urdf)}
+        spec["hand"] = {"urdf": _uri(o.hand_urdf, "--hand-urdf")}
         spec["mount"] = {"frame": o.mount_frame, "xyz": list(o.mount_xyz), "rpy": list(o.mount_rpy)}
     if o.hand_joints:
         spec.setdefault("hand", {})["joints"] = list(o.hand_joints)

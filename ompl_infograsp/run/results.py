@@ -117,7 +117,7 @@ def verdict_record(v: Any) -> dict[str, Any] | None:
     if v is None:
         return None
     rec = dataclass_dict(v)
-    return {k: (None if isinstance(x, float) and not math.isfinite(x) else x) for k, x in rec.items()}
+    return {k: (_finite(x) if isinstance(x, float) else x) for k, x in rec.items()}
 
 
 def result_dict(o: RunOutcome, model_files: dict[str, str]) -> dict[str, Any]:
