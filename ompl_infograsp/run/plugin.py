@@ -66,7 +66,14 @@ class KinematicRobot:
         self.name = model.name or "robot"
         self.data = model.createData()
         for jn in arm_joints:
-            if not model.existJointName(jn) or model.joints[model.getJointId(jn)].nq != 1:
+            if not model.existJointName(jn):
+                raise ConfigError("arm_joints", f"{jn!r} is not a joint of the model")
+            j = model.joints[model.getJointId(jn)]
+            if j.nq == 2 and j.nv == 1:    # a URDF continuous joint: (cos, sin)
+                raise ConfigError("arm_joints", f"{jn!r} is a continuous joint (two configuration "
+                                  "values, cos and sin); build the model from "
+                                  "ompl_infograsp.model.robot.urdf_text(path), which makes it revolute within +-2 pi")
+            if j.nq != 1:
                 raise ConfigError("arm_joints", f"{jn!r} is not a 1-DOF joint of the model")
         self.arm_joint_names = tuple(arm_joints)
         self.hand_joint_names = tuple(n for n in model.names[1:] if n not in self.arm_joint_names)

@@ -125,3 +125,21 @@ def test_bad_arguments_name_the_argument(panda, scenario, kwargs, key) -> None:
     with pytest.raises(ConfigError) as err:
         information_objective(si, panda, **args)
     assert err.value.key == key
+
+
+def test_continuous_joint_is_refused_with_the_way_out() -> None:
+    """A model built straight from a URDF with continuous joints (the Kinova Jaco's joints 1, 4,
+    6: two configuration values each) is refused naming the joint and ``urdf_text``; the model
+    built from ``urdf_text`` has one value per joint and is accepted."""
+    from ompl_infograsp.model.robot import urdf_text
+
+    path = example_robot_data_share() / "example-robot-data/robots/kinova_description/robots/kinova.urdf"
+    raw = pin.buildModelFromUrdf(str(path))
+    arm = [n for n in raw.names[1:] if n.startswith("j2s6s200_joint_")][:6]
+    assert len(arm) == 6
+    with pytest.raises(ConfigError) as err:
+        KinematicRobot(raw, arm, "j2s6s200_end_effector", {"j2s6s200_end_effector": 0.01})
+    assert err.value.key == "arm_joints" and "continuous" in str(err.value) and "urdf_text" in str(err.value)
+    fixed = pin.buildModelFromXML(urdf_text(path))
+    kin = KinematicRobot(fixed, arm, "j2s6s200_end_effector", {"j2s6s200_end_effector": 0.01})
+    assert len(kin.arm_idx_q) == 6 and fixed.nq == fixed.nv
