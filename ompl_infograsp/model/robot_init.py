@@ -13,7 +13,9 @@ reads), ``<name>_collision.yaml`` (fitted primitives) and ``<name>.srdf`` (disab
   them: *Adjacent* (two links rigid to each other or joined by one joint), *Default* (colliding at
   the start configuration with the hand open; for two arm links only if they also collide in at
   least half of the samples, a designed-in overlap: an arm whose zero pose is folded, as the
-  Unitree Z1's, would otherwise never check its elbow against its wrist), *Always* (colliding in every sampled
+  Unitree Z1's, would otherwise never check its elbow against its wrist; if only their fitted
+  primitives collide there and their meshes never do on the samples, they are *Never*: the
+  Panda's link3 and link5 in its ready pose), *Always* (colliding in every sampled
   configuration) and *Never* (colliding in none of ``samples`` random configurations within the
   joint limits). Sampled with the geometry the description plans with (the fitted primitives, or
   the meshes with ``--no-fit``): a pair never seen in collision with the enclosing primitives is
@@ -183,14 +185,22 @@ DEFAULT_ARM_FRACTION = 0.5
 def disabled_pairs(model: pin.Model, geom_model: pin.GeometryModel, q_default: np.ndarray,
                    lower: np.ndarray, upper: np.ndarray, samples: int,
                    rng: np.random.Generator, arm_links: frozenset[str] | None = None,
-                   start_collisions: list[tuple[str, str]] | None = None) -> list[tuple[str, str, str]]:
+                   start_collisions: list[tuple[str, str, str]] | None = None,
+                   meshes: pin.GeometryModel | None = None) -> list[tuple[str, str, str]]:
     """(link1, link2, reason) for every link pair to disable (module docstring); ``geom_model``
     holds every self pair to consider. Random configurations are uniform in [lower, upper].
 
     ``arm_links``: the links the hand joints do not move. A pair of two of them colliding at
     ``q_default`` is disabled only if it collides in at least ``DEFAULT_ARM_FRACTION`` of the
-    samples; otherwise it stays checked and is appended to ``start_collisions`` (the start is
-    then in self-collision). None: every pair colliding at ``q_default`` is *Default* (MoveIt)."""
+    samples; otherwise it stays checked and is appended to ``start_collisions`` as (link1, link2,
+    note) (the start is then in self-collision). None: every pair colliding at ``q_default`` is
+    *Default* (MoveIt).
+
+    ``meshes``: the URDF's own collision geometry (on ``model``), when ``geom_model`` holds
+    enclosing primitives. Such a start pair is checked with the meshes too, at ``q_default`` and
+    on the same samples: if the meshes never collide, the overlap is the fit's alone and the pair
+    is *Never*, as MoveIt's assistant (which samples the meshes) finds it (the Panda's link3 and
+    link5 in its ready pose); otherwise the note says where the meshes collide."""
     groups = _link_pairs(model, geom_model)
     data, gd = model.createData(), pin.GeometryData(geom_model)
     out: list[tuple[str, str, str]] = []
@@ -210,23 +220,76 @@ def disabled_pairs(model: pin.Model, geom_model: pin.GeometryModel, q_default: n
         out.append((*pair, "Default"))
         del remaining[pair]
     counts = {p: 0 for p in remaining}
+    mesh_check = _MeshPairs(model, meshes, at_start) if meshes is not None and at_start else None
     for _ in range(samples):
         q = rng.uniform(lower, upper)
         pin.computeCollisions(model, data, geom_model, gd, q, False)
         for p, ks in remaining.items():
             if hit(ks):
                 counts[p] += 1
+        if mesh_check is not None:
+            mesh_check.count(q)
+    if mesh_check is not None:
+        mesh_check.at_start(q_default)
     for p in at_start:
         if counts.pop(p) >= DEFAULT_ARM_FRACTION * samples:
             out.append((*p, "Default"))
+        elif (mesh_check is not None and mesh_check.pairs[p] and not mesh_check.start[p]
+              and mesh_check.hits[p] == 0):
+            out.append((*p, "Never"))          # the primitives' overlap, not the links'
         elif start_collisions is not None:
-            start_collisions.append(p)
+            note = ""
+            if mesh_check is not None and mesh_check.pairs[p]:
+                share = f"{100.0 * mesh_check.hits[p] / samples:.2g}% of random configurations"
+                note = ("their meshes collide there too" if mesh_check.start[p] else
+                        f"their fitted primitives overlap there, their meshes do not (but collide in {share})")
+            start_collisions.append((*p, note))
     for p, c in counts.items():
         if c == 0:
             out.append((*p, "Never"))
         elif c == samples:
             out.append((*p, "Always"))
     return out
+
+
+class _MeshPairs:
+    """Collision of link pairs with the URDF's mesh geometry ``meshes`` (coal), counted over
+    configurations: :func:`disabled_pairs`'s second look at the pairs whose fitted primitives
+    collide at the start."""
+
+    def __init__(self, model: pin.Model, meshes: pin.GeometryModel, pairs: list[tuple[str, str]]) -> None:
+        self.model, self.meshes = model, meshes
+        self.data, self.gd = model.createData(), pin.GeometryData(meshes)
+        by_link: dict[str, list[int]] = {}
+        for i, g in enumerate(meshes.geometryObjects):
+            by_link.setdefault(model.frames[g.parentFrame].name, []).append(i)
+        self.pairs = {p: [(a, b) for a in by_link.get(p[0], []) for b in by_link.get(p[1], [])] for p in pairs}
+        self.hits = {p: 0 for p in pairs}
+        self.start = {p: False for p in pairs}
+        self.request = coal.CollisionRequest()
+
+    def _colliding(self, q: np.ndarray) -> dict[tuple[str, str], bool]:
+        pin.updateGeometryPlacements(self.model, self.data, self.meshes, self.gd, q)
+        out = {}
+        for p, geoms in self.pairs.items():
+            out[p] = False
+            for a, b in geoms:
+                ga, gb = self.meshes.geometryObjects[a], self.meshes.geometryObjects[b]
+                ma, mb = self.gd.oMg[a], self.gd.oMg[b]
+                result = coal.CollisionResult()
+                if coal.collide(ga.geometry, coal.Transform3s(ma.rotation, ma.translation),
+                                gb.geometry, coal.Transform3s(mb.rotation, mb.translation),
+                                self.request, result):
+                    out[p] = True
+                    break
+        return out
+
+    def count(self, q: np.ndarray) -> None:
+        for p, hit in self._colliding(q).items():
+            self.hits[p] += hit
+
+    def at_start(self, q: np.ndarray) -> None:
+        self.start = self._colliding(q)
 
 
 def srdf_text(name: str, pairs: Sequence[tuple[str, str, str]], samples: int) -> str:
@@ -372,22 +435,27 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
                                  default_flow_style=None, sort_keys=False, width=200))
             spec["collision"] = f"{o.name}_collision.yaml"
         probe2 = out_dir / f"{o.name}.yaml"
+        urdf_geometry = robot.collision_model         # the provisional model's: the URDF's own
         robot = _load(probe2, spec)                     # with the fitted geometry, every self pair
         q_default = robot.q_start.copy()
         lower = np.maximum(robot.lower, -np.pi)
         upper = np.minimum(robot.upper, np.pi)
-        at_start: list[tuple[str, str]] = []
+        at_start: list[tuple[str, str, str]] = []
         pairs = disabled_pairs(robot.model, robot.collision_model, q_default, lower, upper,
                                o.samples, np.random.default_rng(o.seed),
-                               frozenset(robot.arm_links), at_start)
+                               frozenset(robot.arm_links), at_start,
+                               meshes=urdf_geometry if o.fit else None)
         if at_start:
-            listed = ", ".join(f"{a}-{b}" for a, b in at_start)
+            listed = ", ".join(f"{a}-{b}" + (f": {note}" if note else "") for a, b, note in at_start)
+            fit_only = sorted({x for a, b, note in at_start if "do not" in note for x in (a, b)})
+            hint = (f"; --mesh-links '{'|'.join(re.escape(x) for x in fit_only)}' checks those links' meshes"
+                    if fit_only else "")
             if o.start is not None:
                 raise ConfigError("--start", f"the arm is in self-collision there ({listed}; these pairs "
-                                  "collide in fewer than half of random configurations, so they stay checked)")
+                                  f"collide in fewer than half of random configurations, so they stay checked){hint}")
             raise ConfigError("--start", f"needed: the arm's zero pose is in self-collision ({listed}; "
                               "these pairs collide in fewer than half of random configurations, so they stay "
-                              "checked); give a collision-free start")
+                              f"checked); give a collision-free start{hint}")
     srdf_file = out_dir / f"{o.name}.srdf"
     srdf_file.write_text(srdf_text(o.name, pairs, o.samples))
     spec["srdf"] = srdf_file.name

@@ -210,6 +210,80 @@ def test_robot_init_keeps_checking_arm_links_that_collide_only_at_a_folded_start
     assert collides(robot.full_q(np.zeros(6)))
 
 
+PANDA = ["--arm-urdf", "panda_description/urdf/panda.urdf", "--hand-joints", "panda_finger_joint1,panda_finger_joint2",
+         "--palm-frame", "panda_hand", "--sensors", "panda_(left|right)finger:0.01"]
+PANDA_READY = "0,-0.785,0,-2.356,0,1.571,0.785"
+
+
+def test_robot_init_disables_a_start_pair_that_only_the_fitted_primitives_make_collide(tmp_path: Path) -> None:
+    """The Panda's ready pose without its SRDF: the boxes fitted around link3 and link5 overlap
+    there, their meshes do not and never collide on the samples (MoveIt's SRDF says *Never*), so
+    the pair is *Never* and the description accepts the ready pose. Its zero pose, where the hand
+    mesh is inside link5's, is refused saying that the meshes collide too."""
+    proc = robot_init(tmp_path / "p", *PANDA, f"--start={PANDA_READY}")
+    assert proc.returncode == 0, proc.stderr
+    srdf = (tmp_path / "p" / "p.srdf").read_text()
+    assert 'link1="panda_link3" link2="panda_link5" reason="Never"' in srdf
+    robot = load_robot(tmp_path / "p" / "p.yaml")
+    gd = pin.GeometryData(robot.collision_model)
+    assert not pin.computeCollisions(robot.model, robot.model.createData(), robot.collision_model, gd,
+                                     robot.q_start, True)
+    # the overlap is real for the fitted boxes: with every self pair checked, the ready pose collides
+    from ompl_infograsp.model.robot_init import _link_pairs
+    fitted = load_robot(tmp_path / "p" / "p.yaml").collision_model
+    full = pin.GeometryModel(fitted)
+    full.addAllCollisionPairs()
+    gd = pin.GeometryData(full)
+    pin.computeCollisions(robot.model, robot.model.createData(), full, gd, robot.q_start, False)
+    ks = _link_pairs(robot.model, full)[("panda_link3", "panda_link5")]
+    assert any(gd.collisionResults[k].isCollision() for k in ks)
+    proc = robot_init(tmp_path / "p0", *PANDA)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert "panda_hand-panda_link5: their meshes collide there too" in proc.stderr
+
+
+def _three_link_chain(spheres: dict[str, tuple[float, float]]):
+    """Links a - m - b on revolute z joints 5 cm apart, a sphere (radius, z offset) on a and b:
+    a and b are 0.1 |cos(q_m / 2)| apart in the plane."""
+    import coal
+
+    model, geoms, parent = pin.Model(), pin.GeometryModel(), 0
+    for i, link in enumerate(("a", "m", "b")):
+        j = model.addJoint(parent, pin.JointModelRZ(), pin.SE3(np.eye(3), np.array([0.05 if i else 0.0, 0, 0])), f"j_{link}")
+        f = model.addBodyFrame(link, j, pin.SE3.Identity(), model.addJointFrame(j, -1))
+        if link in spheres:
+            r, z = spheres[link]
+            geoms.addGeometryObject(pin.GeometryObject(f"{link}_0", j, f, pin.SE3(np.eye(3), np.array([0, 0, z])), coal.Sphere(r)))
+        parent = j
+    geoms.addAllCollisionPairs()
+    return model, geoms
+
+
+@pytest.mark.parametrize("mesh_spheres, reason, note", [
+    ({"a": (0.01, 0.0), "b": (0.01, 0.05)}, "Never", None),                 # the "meshes" never meet
+    ({"a": (0.01, 0.0), "b": (0.01, 0.0)}, None, "their meshes do not (but collide in 8.5%"),
+    ({"a": (0.016, 0.0), "b": (0.016, 0.0)}, None, "their meshes collide there too"),
+])
+def test_disabled_pairs_looks_at_the_meshes_of_a_start_pair(mesh_spheres, reason, note) -> None:
+    """At q_m = 2.53 a and b are 3 cm apart: their 2 cm "fitted" spheres overlap (and do in 26%
+    of uniform q_m), the smaller "mesh" spheres decide: never meeting -> *Never*; meeting on
+    some samples or at the start -> the start stays in collision, with the note saying which."""
+    from ompl_infograsp.model.robot_init import disabled_pairs
+
+    model, fits = _three_link_chain({"a": (0.02, 0.0), "b": (0.02, 0.0)})
+    _, meshes = _three_link_chain(mesh_spheres)
+    q0, lo, hi = np.array([0.0, 2.53, 0.0]), -np.pi * np.ones(3), np.pi * np.ones(3)
+    at_start: list = []
+    out = disabled_pairs(model, fits, q0, lo, hi, 200, np.random.default_rng(0), frozenset("amb"), at_start, meshes=meshes)
+    without: list = []
+    assert disabled_pairs(model, fits, q0, lo, hi, 200, np.random.default_rng(0), frozenset("amb"), without) == []
+    assert without == [("a", "b", "")]
+    if reason:
+        assert out == [("a", "b", reason)] and at_start == []
+    else:
+        assert out == [] and len(at_start) == 1 and note in at_start[0][2]
+
+
 Z1_TOP = """
 name: z1_top
 robot: {{description: {desc}, start: [0.5, 1.5, -1.6, 1.2, 0.0, 0.0]}}
