@@ -252,7 +252,8 @@ class MujocoExecutor:
         self.touch_adr = np.array([m.sensor_adr[t] for t in tids], dtype=int)
         self.sensor_geom_ids = np.array([name2id(m, obj.mjOBJ_GEOM, g) for g in self.mjcf.sensor_geoms], dtype=int)
         self.object_body = name2id(m, obj.mjOBJ_BODY, self.mjcf.object_body)
-        self.object_geom = name2id(m, obj.mjOBJ_GEOM, OBJECT_GEOM)
+        self.object_geom = np.zeros(m.ngeom, dtype=bool)      # the object's geoms (a mesh: its convex parts)
+        self.object_geom[[name2id(m, obj.mjOBJ_GEOM, g) for g in self.mjcf.object_geoms or (OBJECT_GEOM,)]] = True
         fj = name2id(m, obj.mjOBJ_JOINT, "object_free")
         self.object_qadr = int(m.jnt_qposadr[fj])
         self.object_dofadr = int(m.jnt_dofadr[fj])
@@ -304,9 +305,9 @@ class MujocoExecutor:
         for i in range(d.ncon):
             c = d.contact[i]
             g1, g2 = int(c.geom1), int(c.geom2)
-            if og not in (g1, g2):
+            if not (og[g1] or og[g2]):
                 continue
-            other = g2 if g1 == og else g1
+            other = g2 if og[g1] else g1
             if self.robot_geom[other]:
                 mujoco.mj_contactForce(self.model, d, i, self._force)
                 yield other, abs(float(self._force[0]))

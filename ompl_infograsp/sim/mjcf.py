@@ -18,7 +18,9 @@ The translation (:func:`build_mjcf`):
   ``geometry.placement`` (relative to the joint): coal Box ``halfSide`` -> box half sizes,
   Cylinder / Capsule ``(radius, halfLength)`` -> ``size="r halfLength"`` (MuJoCo's half-height),
   Sphere; a BVH / convex mesh -> a ``mesh`` asset with its vertices and faces (MuJoCo collides a
-  mesh as its convex hull).
+  mesh as its convex hull). A mesh *object* is split into convex parts first
+  (:mod:`.convex_parts`, CoACD; ``simulation.mesh_parts``), one geom each (``object_geom``,
+  ``object_geom:1``, ...), the mass shared by volume, so that a mug's opening stays open.
 * **Tactile sensors**: each sensor sphere is itself a collision geom (``sensor:<name>``, the
   sensor radius, on the body of its frame's parent joint) so that the physical hand has the pads
   the kinematic model assumes, plus a ``site`` of radius ``radius + TOUCH_MARGIN`` at the same
@@ -73,6 +75,7 @@ from ..model.robot import RobotModel
 from ..model.scene import Box, Cylinder, Scene, Sphere
 from ..model.shapes import Capsule, Mesh
 from .options import SimOptions
+from .convex_parts import closed_volume, convex_parts
 
 __all__ = ["MjcfModel", "build_mjcf", "compile_model", "TOUCH_MARGIN", "OBJECT_BODY", "TABLE_GEOM"]
 
@@ -111,6 +114,7 @@ class MjcfModel:
     touch_sensors: tuple[str, ...]
     actuators: tuple[str, ...]
     object_body: str | None
+    object_geoms: tuple[str, ...] = ()     # the object's geoms: one, or a mesh's convex parts
 
 
 def _v(x: Any) -> str:
@@ -298,6 +302,7 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
 
     scene_xml: list[str] = []
     object_body = None
+    object_geoms: list[str] = []
     if scene is not None:
         pose = scene.object_pose if object_pose is None else object_pose
         fr = f'friction="{_v([opt.friction, opt.torsional_friction, 1e-4])}"'
@@ -306,12 +311,26 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
         for i, (shape, p) in enumerate(scene.extra):
             scene_xml.append("    " + _geom_xml(f"extra:{i}", shape.to_coal(), p, f'{SCENE_BITS} {fr}', assets))
         object_body = OBJECT_BODY
+        bits = f'{SCENE_BITS} {fr} condim="4"'
+        colour = 'rgba="0.2 0.5 0.9 1"'
+        parts = (convex_parts(scene.object_shape, opt.mesh_parts, opt.mesh_concavity)
+                 if isinstance(scene.object_shape, Mesh) and opt.mesh_parts > 0 else [])
         scene_xml += [f'    <body name="{OBJECT_BODY}" {_pose_attrs(pose)}>',
-                      '      <freejoint name="object_free"/>',
-                      "      " + _shape_geom(OBJECT_GEOM, scene.object_shape,
-                                             f'{SCENE_BITS} {fr} condim="4" mass="{opt.object_mass:.10g}" '
-                                             f'rgba="0.2 0.5 0.9 1"', assets),
-                      "    </body>"]
+                      '      <freejoint name="object_free"/>']
+        if len(parts) > 1:          # MuJoCo hulls each mesh geom: one geom per convex part
+            volumes = np.array([closed_volume(v, f) for v, f in parts])
+            for i, ((v, f), vol) in enumerate(zip(parts, volumes)):
+                name = OBJECT_GEOM if i == 0 else f"{OBJECT_GEOM}:{i}"
+                mesh = quoteattr(f"mesh:{name}")
+                assets.append(f'<mesh name={mesh} vertex="{_v(v)}" face="{_v(f)}"/>')
+                scene_xml.append(f'      <geom name={quoteattr(name)} type="mesh" mesh={mesh} {bits} '
+                                 f'mass="{opt.object_mass * vol / volumes.sum():.10g}" {colour}/>')
+                object_geoms.append(name)
+        else:
+            scene_xml.append("      " + _shape_geom(OBJECT_GEOM, scene.object_shape,
+                                                    f'{bits} mass="{opt.object_mass:.10g}" {colour}', assets))
+            object_geoms.append(OBJECT_GEOM)
+        scene_xml.append("    </body>")
 
     xml = "\n".join([
         f'<mujoco model={quoteattr(robot.name)}>',
@@ -334,7 +353,7 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
         "</mujoco>",
     ])
     return MjcfModel(xml, tuple(model.names[1:]), tuple(body_names), geom_names, sensor_geoms, sensor_sites,
-                     touch_sensors, tuple(actuators), object_body)
+                     touch_sensors, tuple(actuators), object_body, tuple(object_geoms))
 
 
 def compile_model(mjcf: MjcfModel) -> Any:

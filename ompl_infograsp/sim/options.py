@@ -56,6 +56,12 @@ class SimOptions:
         held object slide out of a grasp with 15 times the friction it needed (the Panda's jaws:
         2 cm in the 3 s of lift and hold, and off-centre grasps dropped). 0: the soft contacts
         alone (benchmarks/trials_x_mujoco* were run so).
+    mesh_parts: integer >= 0, at most this many convex parts of a mesh object
+        (:mod:`~ompl_infograsp.sim.convex_parts`, CoACD): MuJoCo collides each mesh geom as its
+        convex hull, which closes a mug's opening and fills an L-bracket's notch. 0: the one
+        hull (as before 2026-12-18).
+    mesh_concavity: (0, 1), CoACD's concavity threshold, relative to the mesh's size (smaller:
+        tighter parts, more of them).
     """
 
     timestep: float = 0.002
@@ -84,6 +90,8 @@ class SimOptions:
     tactile_check: bool = True
     guarded_closing: bool = True
     noslip_iterations: int = 5
+    mesh_parts: int = 16
+    mesh_concavity: float = 0.08
 
     def __post_init__(self) -> None:
         def num(name: str, lo_open: bool) -> None:
@@ -101,6 +109,11 @@ class SimOptions:
                                            lo=0.0, lo_open=True, hi=1.0))
         object.__setattr__(self, "noslip_iterations",
                            validate.integer("simulation.noslip_iterations", self.noslip_iterations, lo=0, hi=1000))
+        object.__setattr__(self, "mesh_parts",
+                           validate.integer("simulation.mesh_parts", self.mesh_parts, lo=0, hi=256))
+        object.__setattr__(self, "mesh_concavity",
+                           validate.number("simulation.mesh_concavity", self.mesh_concavity, lo=0.0,
+                                           lo_open=True, hi=1.0, hi_open=True))
         object.__setattr__(self, "tactile_check", validate.boolean("simulation.tactile_check", self.tactile_check))
         object.__setattr__(self, "guarded_closing", validate.boolean("simulation.guarded_closing", self.guarded_closing))
         object.__setattr__(self, "gravity_compensation",

@@ -210,6 +210,9 @@ def test_booleans_are_only_true_or_false(spec, name, value):
     (SPECS[11], dict(timestep=0.0), "simulation.timestep"),
     (SPECS[11], dict(timestep=0.1), "simulation.timestep"),
     (SPECS[11], dict(hand_torque_limit=0.0), "simulation.hand_torque_limit"),
+    (SPECS[11], dict(mesh_parts=-1), "simulation.mesh_parts"),
+    (SPECS[11], dict(mesh_concavity=0.0), "simulation.mesh_concavity"),
+    (SPECS[11], dict(mesh_concavity=1.0), "simulation.mesh_concavity"),
     (SPECS[12], dict(radius=0.0), "radius"),
     (SPECS[15], dict(radius=0.0), "radius"),
 ], ids=lambda v: v if isinstance(v, str) else "")

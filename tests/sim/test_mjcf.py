@@ -193,9 +193,48 @@ def test_mesh_object_compiles():
     cfg = load_config("configs/mug.yaml")
     robot = load_robot("ur5_fivefinger")
     scene = cfg.scene.build()
-    m = compile_model(build_mjcf(robot, scene))
+    m = compile_model(build_mjcf(robot, scene, options=SimOptions(mesh_parts=0)))   # the one hull
     gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, OBJECT_GEOM)
     assert m.geom_type[gid] == mujoco.mjtGeom.mjGEOM_MESH
+
+
+def _bracket_scene(probe_in_notch: np.ndarray, radius: float):
+    from pathlib import Path
+
+    from ompl_infograsp.model.shapes import load_mesh
+
+    scene = default_scene()
+    bracket = load_mesh(str(Path(__file__).resolve().parents[2] / "objects" / "bracket.obj"))
+    pose = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.3), np.array([0.5, 0.1, 0.09]))
+    probe = pose * pin.SE3(np.eye(3), probe_in_notch)
+    return type(scene)(scene.table_shape, scene.table_pose, bracket, pose, ((Sphere(radius), probe),)), bracket
+
+
+@pytest.mark.parametrize("parts", [0, 16])
+def test_mesh_object_is_its_convex_parts_so_a_notch_stays_open(parts):
+    """The L-bracket's notch (post 4 cm thick, foot 3 cm) lies inside its convex hull: a 5 mm
+    probe sphere 1.5 cm from the post and 2 cm above the foot overlaps MuJoCo's hull
+    (``mesh_parts: 0``) but clears the CoACD parts by its true 1 cm; the parts share the
+    object's mass by volume, and together hold the bracket's volume."""
+    from ompl_infograsp.sim.convex_parts import closed_volume
+
+    scene, bracket = _bracket_scene(np.array([0.01, 0.0, -0.04]), 0.005)
+    mj = build_mjcf(load_robot("ur5_fivefinger"), scene, options=SimOptions(object_mass=0.4, mesh_parts=parts))
+    m = compile_model(mj)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, g) for g in mj.object_geoms]
+    probe = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "extra:0")
+    gap = min(mujoco.mj_geomDistance(m, d, probe, g, 0.05, None) for g in ids)
+    assert m.body_mass[m.geom_bodyid[ids[0]]] == pytest.approx(0.4)
+    if parts == 0:
+        assert len(ids) == 1 and gap < 0
+    else:
+        assert len(ids) >= 2 and gap == pytest.approx(0.01, abs=1e-3)
+        vol = sum(closed_volume(m.mesh_vert[m.mesh_vertadr[k]:m.mesh_vertadr[k] + m.mesh_vertnum[k]],
+                                m.mesh_face[m.mesh_faceadr[k]:m.mesh_faceadr[k] + m.mesh_facenum[k]])
+                  for k in (m.geom_dataid[g] for g in ids))
+        assert vol == pytest.approx(bracket.volume, rel=0.05)
 
 
 def test_urdf_mesh_collision_geometry_becomes_mesh_assets():
@@ -212,3 +251,19 @@ def test_urdf_mesh_collision_geometry_becomes_mesh_assets():
     _set_q(robot, mj, m, d, q)
     sites = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, s) for s in mj.sensor_sites]
     np.testing.assert_allclose(d.site_xpos[sites], robot.sensor_positions(q), atol=1e-9)
+
+
+def test_mesh_parts_without_coacd_names_the_key(monkeypatch, tmp_path):
+    """Without the ``coacd`` package a mesh object's decomposition fails in one line naming
+    ``simulation.mesh_parts`` (and how to do without); nothing is cached."""
+    import sys
+
+    from ompl_infograsp.errors import ModelError
+    from ompl_infograsp.sim.convex_parts import convex_parts
+
+    monkeypatch.setitem(sys.modules, "coacd", None)        # import coacd -> ImportError
+    monkeypatch.setenv("OMPL_INFOGRASP_CACHE", str(tmp_path))
+    _, bracket = _bracket_scene(np.zeros(3), 0.005)
+    with pytest.raises(ModelError, match="simulation.mesh_parts: .*coacd.*or set it to 0"):
+        convex_parts(bracket)
+    assert not any(tmp_path.iterdir())
