@@ -283,6 +283,7 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
         nominal = nominal_approach_yaw(robot, scene.object_pose.translation)
     out: list[GraspCandidate] = []
     best_err = math.inf
+    rejected: list[tuple[float, bool, list[np.ndarray]]] = []   # variants whose every IK branch collides
     for yaw, flip in _candidate_variants(nominal, options.yaw_step, options.candidates):
         target = pregrasp_pose(scene.object_pose, obj, yaw, options.standoff, flip, options.approach)
         sols = ik_solutions(robot, target, q_start_arm, options, rng)
@@ -304,10 +305,11 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
                 best = GraspCandidate(qa, target, float(yaw), bool(flip), pe, re, True, jd, score)
         if best is not None:
             out.append(best)
+        else:
+            rejected.append((float(yaw), bool(flip), [np.asarray(s[0], float) for s in sols]))
     if not out:
         p = np.round(np.asarray(scene.object_pose.translation), 3).tolist()
-        why = ("every IK solution collides (the open hand with the object or the table; a low or wide "
-               "object may need grasp.approach: top)" if best_err == 0.0 else
+        why = (_collision_summary(robot, checker, rejected, options) if best_err == 0.0 else
                f"best IK position error {best_err:.3f} m: object out of reach")
         raise ConfigError("scene.object", f"no collision-free pre-grasp found for the object at "
                           f"{p} ({options.candidates} {options.approach} approach variants; {why})"
@@ -316,6 +318,35 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
     if criterion is not None:
         out = _grasping_first(robot, scene, options, criterion, out)
     return out
+
+
+def _collision_summary(robot: RobotModel, checker: CollisionChecker,
+                       rejected: list[tuple[float, bool, list[np.ndarray]]], options: GraspOptions) -> str:
+    """Why every IK solution of every variant was refused: per variant, the pair of bodies that
+    collides in most of its IK solutions (``CollisionChecker.colliding_bodies``), and what to try.
+    The hint to grasp from the top where the hand itself meets the table or the object; where an
+    arm link is in the way (or the hand with the arm), the arm cannot take that approach."""
+    from collections import Counter
+    hand, scene_bodies = set(robot.hand_links), {"table", "object"}
+    parts, hand_on_scene, other = [], False, False
+    for yaw, flip, qs in rejected:
+        count: Counter = Counter()
+        for qa in qs:
+            count.update(checker.colliding_bodies(robot.full_q(qa)))
+        if not count:
+            continue
+        (a, b), n = count.most_common(1)[0]
+        on_scene = (a in scene_bodies and b in hand) or (b in scene_bodies and a in hand)
+        hand_on_scene, other = hand_on_scene or on_scene, other or not on_scene
+        what = "outside the joint limits" if a == "joint limits" else f"{a} with {b}"
+        parts.append(f"yaw {yaw:.2f}{' flipped' if flip else ''}: {what} in {n} of {len(qs)}")
+    hints = []
+    if hand_on_scene and options.approach == "side":
+        hints.append("a low or wide object may need grasp.approach: top")
+    if other or not hints:
+        hints.append("another grasp.approach_yaw" + (" (null: the default)" if options.approach_yaw is not None else "")
+                     + ", more grasp.candidates, or the object elsewhere may be within reach")
+    return f"every IK solution collides ({'; '.join(parts + hints)})"
 
 
 def _offset_hint(scene: Scene) -> str:

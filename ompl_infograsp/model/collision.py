@@ -182,6 +182,23 @@ class CollisionChecker:
                 out.append((names[cp.first], names[cp.second]))
         return out
 
+    def colliding_bodies(self, q_full: np.ndarray) -> list[tuple[str, str]]:
+        """Colliding pairs at q (21,) by body: a robot geometry as its link's name, the scene's as
+        ``table``, ``object``, ``obstacle_<k>``; each pair once, sorted. ``("joint limits", "")``
+        first if q is outside the joint limits (:meth:`is_valid` is then False for that reason)."""
+        q = np.asarray(q_full, float)
+        out = [("joint limits", "")] if outside_limits(np.ascontiguousarray(q), self._lower, self._upper) else []
+        gd = pin.GeometryData(self.geom_model)
+        pin.computeCollisions(self.model, self.data, self.geom_model, gd, q, False)
+        link = self.robot.geometry_link
+        names = [link[i] if i < self.n_robot_geoms else g.name for i, g in enumerate(self.geom_model.geometryObjects)]
+        pairs = set()
+        for k, cr in enumerate(gd.collisionResults):
+            if cr.isCollision():
+                cp = self.geom_model.collisionPairs[k]
+                pairs.add(tuple(sorted((names[cp.first], names[cp.second]))))
+        return out + sorted(pairs)
+
     def min_distance(self, q_full: np.ndarray) -> float:
         """Smallest distance [m] over all checked pairs at q (negative: penetration)."""
         gd = pin.GeometryData(self.geom_model)

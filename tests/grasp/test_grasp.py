@@ -272,3 +272,33 @@ def test_default_grasp_thumb_opposes_fingers(robot, scene, candidates):
     assert fc.max_penetration <= 1e-3
     assert v.max_penetration <= 1e-3
     assert CollisionChecker(robot, scene).colliding_pairs(fc.q, hand_only=True) == []
+
+
+def test_colliding_pregrasp_names_the_bodies(robot, scene):
+    """Object at (0.35, 0.2) with the approach fixed at 45 deg (default.yaml's): the IK solutions
+    exist but the arm folds into the table (or the hand into it). The error said only 'the open hand
+    with the object or the table; ... may need grasp.approach: top' (an arm link was in the way); it names the
+    colliding bodies per variant and points at the approach yaw."""
+    near = Scene(scene.table_shape, scene.table_pose, scene.object_shape,
+                 pin.SE3(np.eye(3), np.array([0.35, 0.2, 0.1])))
+    with pytest.raises(ConfigError) as e:
+        find_pregrasp(robot, near, CollisionChecker(robot, near),
+                      GraspOptions(approach_yaw=0.7854, candidates=2, standoff=0.05),
+                      np.random.default_rng(1), np.array([-1.0623, -2.1747, 2.4973, -0.3225, 1.2939, 0.0]))
+    msg = str(e.value)
+    assert e.value.key == "scene.object" and "every IK solution collides" in msg, msg
+    assert "yaw 0.79:" in msg and "yaw 0.79 flipped:" in msg, msg
+    assert any(f"{l} with" in msg or f"with {l}" in msg for l in robot.arm_links), msg   # an arm link
+    assert "grasp.approach_yaw (null: the default)" in msg, msg
+
+
+def test_colliding_bodies_names_links_and_scene(robot, scene):
+    checker = CollisionChecker(robot, scene)
+    q = robot.full_q(np.zeros(len(robot.arm_joint_names)))
+    q_low = q.copy()
+    q_low[robot.arm_idx_q[0]] = robot.arm_lower[0] - 0.1
+    bodies = checker.colliding_bodies(q_low)
+    assert bodies[0] == ("joint limits", "")
+    names = set(robot.geometry_link) | {"table", "object", "joint limits", ""}
+    assert all(a in names and b in names for a, b in bodies)
+    assert checker.colliding_bodies(q) == sorted(set(checker.colliding_bodies(q)))
