@@ -16,10 +16,12 @@ palm's offset from the pre-grasp.
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 import pinocchio as pin
 
+from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.grasp.ik import solve_ik
 from ompl_infograsp.grasp.pregrasp import find_pregrasp, nominal_approach_yaw
 from ompl_infograsp.run.config import load_config
@@ -63,6 +65,14 @@ def continuation(setup, q_goal: np.ndarray, back: float, up: float, step: float 
 
 
 def main() -> None:
+    try:
+        _main()
+    except ConfigError as e:             # a config this script cannot start from: one line, exit 2
+        print(f"scenario_start: error: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+def _main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("config")
     ap.add_argument("--back", type=float, default=0.25)

@@ -50,3 +50,15 @@ def test_an_unreachable_start_says_how_far_it_got_and_which_joints_stopped_it() 
     assert "did not converge" in lines[0] and "cm of the 200.0 cm" in lines[0] and "--back" in lines[0]
     reached = float(lines[0].split("converge ")[1].split(" cm")[0])
     assert 10.0 < reached < 200.0                      # the UR5 reaches some way back, not 2 m
+
+
+def test_a_config_without_a_pregrasp_is_one_line(tmp_path) -> None:
+    """An object the arm cannot take at the configured approach (default.yaml's 45 deg, object at
+    (0.35, 0.2)): the script printed find_pregrasp's traceback; now the ConfigError's line, exit 2."""
+    cfg = tmp_path / "near.yaml"
+    cfg.write_text("scene: {object: {position: [0.35, 0.2, 0.1]}}\ngrasp: {standoff: 0.05, approach_yaw: 0.7854, candidates: 2}\n"
+                   "robot: {start: [-1.0623, -2.1747, 2.4973, -0.3225, 1.2939, 0.0]}\n")
+    proc = subprocess.run([sys.executable, str(SCRIPT), str(cfg)], capture_output=True, text=True, cwd=ROOT)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert lines[0].startswith("scenario_start: error: scene.object: no collision-free pre-grasp"), lines[0]
