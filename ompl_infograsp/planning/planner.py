@@ -179,9 +179,17 @@ class PlanResult:
 
 
 def make_planner(si: ob.SpaceInformation, spec: PlannerSpec):
-    """An OMPL planner of ``spec.type`` with ``spec.params`` applied through its setters."""
+    """An OMPL planner of ``spec.type`` with ``spec.params`` applied through its setters.
+
+    A planner with a ``range`` (RRT, RRT*, Informed RRT*, SORRT*, RRTConnect) not given one has
+    it set to ``spec.max_edge``: the space rejects every motion longer than that, and OMPL's
+    default range (a fifth of the space's extent, about 1.8 rad on the UR5's box) made most
+    extensions invalid (RRT* on default.yaml: approximate after 10 s; with range = max_edge,
+    exact)."""
     planner = getattr(og, spec.name)(si)
     setters = planner_parameters(spec.name)
+    if spec.max_edge is not None and "range" in setters and "range" not in spec.params:
+        planner.setRange(float(spec.max_edge))
     for key, value in spec.params.items():
         try:
             getattr(planner, setters[key])(value)

@@ -130,3 +130,25 @@ def test_query_box_holds_a_start_beyond_pi(margin, sampler) -> None:
     assert si.satisfiesBounds(arm_state(si, q_root)) and si.satisfiesBounds(arm_state(si, q_goal))
     lo, hi = pipeline.joint_box(setup.robot, q_root, q_goal, margin)
     assert np.all(lo <= np.minimum(q_root, q_goal)) and np.all(hi >= np.maximum(q_root, q_goal))
+
+
+@pytest.mark.parametrize("name", ["RRT", "RRTstar", "InformedRRTstar", "SORRTstar", "RRTConnect"])
+def test_tree_planner_range_defaults_to_max_edge(name: str) -> None:
+    """The space rejects motions longer than planner.max_edge; a tree planner extending by OMPL's
+    default range (1/5 of the extent) had most extensions rejected (RRT* on default.yaml:
+    approximate after 10 s, 1.17 rad short of the goal). Its range is max_edge unless given."""
+    from ompl import base as ob
+    from ompl_infograsp.planning.planner import make_planner
+
+    space = ob.RealVectorStateSpace(6)
+    bounds = ob.RealVectorBounds(6)
+    bounds.setLow(-6.0)
+    bounds.setHigh(6.0)
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+    assert make_planner(si, PlannerSpec(type=f"geometric::{name}", max_edge=0.4)).getRange() == pytest.approx(0.4)
+    given = PlannerSpec(type=f"geometric::{name}", max_edge=0.4, params={"range": 0.25})
+    assert make_planner(si, given).getRange() == pytest.approx(0.25)
+    free = make_planner(si, PlannerSpec(type=f"geometric::{name}", max_edge=None))
+    free.setup()
+    assert free.getRange() > 1.0                         # OMPL's own default on this 12-rad box
