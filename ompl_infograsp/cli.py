@@ -45,15 +45,38 @@ def _plan(args: argparse.Namespace) -> int:
     setup = pipeline.build_setup(cfg)
     outcome = pipeline.run(cfg, setup)
     res = write_outputs(outcome, target, pipeline.model_files(setup.robot))
-    m = res["metrics"]
-    crit = res["grasp"]["criterion"]
-    grasp = "" if crit is None else ("; grasp criterion holds" if crit["success"] else f"; grasp criterion fails ({crit['reason']})")
-    print(
-        f"{res['status']}: {cfg.objective} with {outcome.plan.planner}, cost {res['objective']['cost']}, "
-        f"{outcome.plan.milestones} milestones, {outcome.plan.planning_time:.2f} s; "
-        f"particle coverage {m['particle_coverage']}{grasp}; wrote {cfg.output.dir}/result.json"
-    )
+    print(summary_line(res, str(cfg.output.dir)))
     return EXIT_OK if res["status"] != "failed" else EXIT_NO_PATH
+
+
+def summary_line(res: dict, out_dir: str) -> str:
+    """``plan``'s one-line report from its ``result.json`` content. An exact plan: cost, budget
+    used, coverage, the grasp criterion. An approximate one says how far short of the goal it
+    ends (no grasp is closed); a failed one that the planner found no path within its budget,
+    which budget it had, and what to raise (exit 1)."""
+    pl, m, status = res["planner"], res["metrics"], res["status"]
+    objective, name = res["objective"]["name"], pl["name"]
+    used = f"{pl['milestones']} milestones, {res['timing']['planning']:.2f} s"
+    if status == "failed":
+        cap = pl.get("max_milestones")
+        limits = f"planner.time {pl['time']:g} s" + (f", planner.max_milestones {cap}" if cap is not None and name in ("PRM", "PRMstar") else "")
+        why = ("its roadmap does not connect them" if name in ("PRM", "PRMstar") else f"OMPL: {pl.get('ompl_status')}")
+        edge = res["config"]["planner"].get("max_edge")
+        if edge is not None and name in ("FMT", "BFMT"):    # they connect neighbours farther than that
+            why += f"; planner.max_edge {edge:g} rad makes every longer motion invalid, and {name} connects farther (null lifts it)"
+        return (f"failed: no path from the start to the goal: {objective} with {name} found none within its budget "
+                f"({limits}; used {used}; {why}); a larger budget or another planner.type may find one; "
+                f"wrote {out_dir}/result.json")
+    crit = res["grasp"]["criterion"]
+    if status == "approximate":
+        import numpy as np
+        q = np.asarray(res["path"]["milestones_arm"], float)
+        short = float(np.linalg.norm(q[-1] - np.asarray(res["path"]["goal_arm"], float))) if len(q) else float("nan")
+        grasp = f"; the path ends {short:.3f} rad (joint distance) short of the goal, so no grasp was closed"
+    else:
+        grasp = "" if crit is None else ("; grasp criterion holds" if crit["success"] else f"; grasp criterion fails ({crit['reason']})")
+    return (f"{status}: {objective} with {name}, cost {res['objective']['cost']}, {used}; "
+            f"particle coverage {m['particle_coverage']}{grasp}; wrote {out_dir}/result.json")
 
 
 def _trials(args: argparse.Namespace) -> int:

@@ -199,3 +199,34 @@ def test_a_bad_start_says_what_collides_or_which_joint(tmp_path, start, says):
     p = cli("plan", str(cfg), "--out", str(tmp_path / "o"))
     assert p.returncode == 2 and p.stderr.count("\n") == 1 and "robot.start: " in p.stderr and says in p.stderr, p.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_a_failed_or_approximate_plan_says_why(tmp_path):
+    """20 PRM milestones cannot connect the default scene's start and goal: exit 1, and the line
+    said 'failed: ..., cost None, ...; particle coverage None'; it now says that no path was found
+    within which budget. An approximate path (RRT* for 0.2 s) says how far short of the goal it
+    ends and that no grasp was closed (it said nothing of it)."""
+    raw = yaml.safe_load((ROOT / "configs" / "default.yaml").read_text())
+    raw["planner"]["max_milestones"] = 20
+    raw["output"] = {"figure": False, "html": False}
+    cfg = tmp_path / "few.yaml"
+    cfg.write_text(yaml.safe_dump(raw))
+    p = cli("plan", str(cfg), "--out", str(tmp_path / "few"))
+    line = p.stdout.strip().splitlines()[-1]
+    assert p.returncode == 1, p.stderr[-2000:]
+    assert line.startswith("failed: no path from the start to the goal: information with PRM found none"), line
+    assert "planner.max_milestones 20" in line and "does not connect" in line and "None" not in line, line
+    assert json.loads((tmp_path / "few" / "result.json").read_text())["status"] == "failed"
+
+    from ompl_infograsp.cli import summary_line
+    res = {"status": "approximate", "planner": {"name": "RRTstar", "milestones": 155, "time": 0.2},
+           "timing": {"planning": 0.2}, "objective": {"name": "information", "cost": 1.5},
+           "metrics": {"particle_coverage": 0.0}, "grasp": {"criterion": None},
+           "path": {"milestones_arm": [[0.0] * 6, [0.3, 0.4, 0, 0, 0, 0]], "goal_arm": [0.3, 0.4, 1.2, 0, 0, 0]}}
+    fmt = {"status": "failed", "planner": {"name": "FMT", "milestones": 1002, "time": 10.0, "ompl_status": "Timeout"},
+           "timing": {"planning": 12.3}, "objective": {"name": "information"}, "metrics": {},
+           "config": {"planner": {"max_edge": 0.4}}}
+    assert "planner.max_edge 0.4 rad makes every longer motion invalid" in summary_line(fmt, "o")
+    line = summary_line(res, "out/x")
+    assert line.startswith("approximate: information with RRTstar") and "ends 1.200 rad" in line, line
+    assert "no grasp was closed" in line, line
