@@ -63,7 +63,7 @@ def summary_line(res: dict, out_dir: str) -> str:
         why = ("its roadmap does not connect them" if name in ("PRM", "PRMstar") else f"OMPL: {pl.get('ompl_status')}")
         edge = res["config"]["planner"].get("max_edge")
         if edge is not None and name in ("FMT", "BFMT"):    # they connect neighbours farther than that
-            why += f"; planner.max_edge {edge:g} rad makes every longer motion invalid, and {name} connects farther (null lifts it)"
+            why += f"; planner.max_edge {edge:g} rad makes every longer motion invalid, and {name} connects farther (null lifts the limit)"
         return (f"failed: no path from the start to the goal: {objective} with {name} found none within its budget "
                 f"({limits}; used {used}; {why}); a larger budget or another planner.type may find one; "
                 f"wrote {out_dir}/result.json")
