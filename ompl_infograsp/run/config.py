@@ -100,12 +100,44 @@ class SceneSection:
         except ConfigError as e:
             raise ConfigError("scene.table.size", e.problem) from None
         obj = self.shape()
-        return Scene(
+        scene = Scene(
             table,
             pin.SE3(np.eye(3), np.array(self.table_position)),
             obj,
             pose_from_xyz_rpy(self.object_position, self.object_rpy),
         )
+        _check_not_in_table(scene)
+        return scene
+
+
+#: How far [m] the object may reach into the table (a mesh's float32 vertices, rounding in a config)
+TABLE_PENETRATION_TOL = 1e-3
+
+
+def _check_not_in_table(scene: Scene) -> None:
+    """The object at p^1 must rest on or above the table, not in it: an object placed with its
+    bottom below the table top (its centre given as its base, say) made the pre-grasp search fail
+    with 'every IK solution collides ... the table' and a hint to grasp from the top.
+    ``ConfigError("scene.object.position")`` with the depth and the z that sets it on the table."""
+    import coal
+
+    from ..model.shapes import support
+
+    R, t = scene.object_pose.rotation, scene.object_pose.translation
+    lowest = -support(scene.object_shape, R, t, np.array([0.0, 0.0, -1.0]))
+    top = scene.table_top_z
+    depth = top - lowest
+    if depth <= TABLE_PENETRATION_TOL:
+        return
+    def tf(M: pin.SE3) -> "coal.Transform3s":
+        return coal.Transform3s(np.ascontiguousarray(M.rotation), np.ascontiguousarray(M.translation))
+    res = coal.CollisionResult()
+    if not coal.collide(scene.table_shape.to_coal(), tf(scene.table_pose), scene.object_shape.to_coal(),
+                        tf(scene.object_pose), coal.CollisionRequest(), res):
+        return                                       # beside or under the table, not in it
+    raise ConfigError("scene.object.position",
+                      f"the object reaches {depth * 100:.1f} cm into the table (its lowest point at z = "
+                      f"{lowest:.3f}, the table top at z = {top:.3f}); z = {float(t[2]) + depth:.4g} sets it on the table")
 
 
 @dataclass(frozen=True)

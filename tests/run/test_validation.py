@@ -381,3 +381,23 @@ def test_a_full_config_round_trips():
         raw[section] = value
     cfg = parse_config(raw)
     assert isinstance(cfg, RunConfig) and parse_config(cfg.to_dict()) == cfg
+
+
+@pytest.mark.parametrize("obj,depth,z_fix", [
+    ({"position": [0.5, 0.1, 0.05]}, "5.0 cm", "z = 0.1 "),                        # default cylinder, 20 cm
+    ({"shape": "box", "size": [0.07, 0.05, 0.1], "position": [0.5, 0.1, 0.0], "rpy": [0.0, 0.0, 0.7]}, "5.0 cm", "z = 0.05 "),
+    ({"shape": "sphere", "radius": 0.03, "position": [0.5, 0.0, 0.02]}, "1.0 cm", "z = 0.03 "),
+])
+def test_an_object_in_the_table_names_the_position(obj, depth, z_fix):
+    """An object placed with its bottom below the table top (its base given as its centre): the
+    pre-grasp search failed with 'every IK solution collides ... with table' and a hint to grasp
+    from the top. Refused up front, naming the depth and the z that sets it on the table."""
+    with pytest.raises(ConfigError) as e:
+        parse_config({"scene": {"object": obj}}).scene.build()
+    assert e.value.key == "scene.object.position", e.value
+    assert f"reaches {depth} into the table" in e.value.problem and z_fix in e.value.problem + " ", e.value.problem
+
+
+def test_an_object_on_beside_or_above_the_table_is_accepted():
+    for pos in ([0.5, 0.1, 0.1], [0.5, 0.1, 0.1005], [0.5, 0.1, 0.3], [1.5, 0.0, 0.0], [0.5, 0.1, -0.5]):
+        parse_config({"scene": {"object": {"position": pos}}}).scene.build()   # on, 0.5 mm in, above, beside, under
