@@ -401,3 +401,20 @@ def test_an_object_in_the_table_names_the_position(obj, depth, z_fix):
 def test_an_object_on_beside_or_above_the_table_is_accepted():
     for pos in ([0.5, 0.1, 0.1], [0.5, 0.1, 0.1005], [0.5, 0.1, 0.3], [1.5, 0.0, 0.0], [0.5, 0.1, -0.5]):
         parse_config({"scene": {"object": {"position": pos}}}).scene.build()   # on, 0.5 mm in, above, beside, under
+
+
+def test_readme_states_the_defaults_of_an_empty_config():
+    """The README said every default is shown in configs/x_uncertainty.yaml; `{}` in fact plans
+    with no uncertainty, d_max 5 cm and a 2 cm stand-off (coverage 1.0 by arriving), PRM* and
+    the uniform sampler. The README sentence now names the defaults; they are checked here."""
+    text = " ".join(README.read_text().split())
+    assert "defaults shown in `configs/x_uncertainty.yaml`" not in text
+    c = parse_config({})
+    assert c.belief.std == (0.0, 0.0, 0.0) and "`belief.std` [0, 0, 0]" in text
+    assert c.observation.d_max == 0.05 and c.observation.lam == 50.0 and "`observation.d_max` 0.05 and `lambda` 50" in text
+    assert c.grasp.standoff == 0.02 and "`grasp.standoff` 0.02" in text
+    assert c.grasp.approach_yaw is None and c.grasp.candidates == 8 and "null with 8 candidates" in text
+    p = c.planner
+    assert (p.type, p.max_milestones, p.time, p.max_edge, p.bounds_margin) == ("geometric::PRMstar", 1000, 5.0, None, None)
+    assert "`geometric::PRMstar` with 1000 milestones, 5 s, no `max_edge` / `bounds_margin`" in text
+    assert c.sampler.type == "uniform" and "OMPL's `uniform` sampler" in text
