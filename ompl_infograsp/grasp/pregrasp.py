@@ -283,6 +283,8 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
         nominal = nominal_approach_yaw(robot, scene.object_pose.translation)
     out: list[GraspCandidate] = []
     best_err = math.inf
+    hits: dict[tuple[str, str], int] = {}        # colliding pairs over the rejected IK solutions
+    n_rejected = 0
     for yaw, flip in _candidate_variants(nominal, options.yaw_step, options.candidates):
         target = pregrasp_pose(scene.object_pose, obj, yaw, options.standoff, flip, options.approach)
         sols = ik_solutions(robot, target, q_start_arm, options, rng)
@@ -296,6 +298,9 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
         for qa, pe, re in sols:          # the best collision-free IK branch of this variant
             qa = np.where(beyond_pi, nearest_equivalent(qa, q_start_arm, robot.arm_lower, robot.arm_upper), qa)
             if not checker.is_valid(robot.full_q(qa)):
+                n_rejected += 1
+                for pair in {_link_pair(a, b) for a, b in checker.colliding_pairs(robot.full_q(qa))}:
+                    hits[pair] = hits.get(pair, 0) + 1
                 continue
             jd = float(np.linalg.norm(qa - q_start_arm))
             score = jd + options.limit_weight * _limit_penalty(qa, robot.arm_lower, robot.arm_upper,
@@ -306,8 +311,7 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
             out.append(best)
     if not out:
         p = np.round(np.asarray(scene.object_pose.translation), 3).tolist()
-        why = ("every IK solution collides (the open hand with the object or the table; a low or wide "
-               "object may need grasp.approach: top)" if best_err == 0.0 else
+        why = (_collision_reason(hits, n_rejected) if best_err == 0.0 else
                f"best IK position error {best_err:.3f} m: object out of reach")
         raise ConfigError("scene.object", f"no collision-free pre-grasp found for the object at "
                           f"{p} ({options.candidates} {options.approach} approach variants; {why})"
@@ -316,6 +320,32 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
     if criterion is not None:
         out = _grasping_first(robot, scene, options, criterion, out)
     return out
+
+
+def _link_pair(a: str, b: str) -> tuple[str, str]:
+    """A colliding pair of geometry names as (link, link): pinocchio's ``_<k>`` suffix dropped."""
+    def link(n: str) -> str:
+        head, _, tail = n.rpartition("_")
+        return head if head and tail.isdigit() else n
+    return tuple(sorted((link(a), link(b))))
+
+
+def _collision_reason(hits: dict[tuple[str, str], int], n: int) -> str:
+    """Why every IK solution was rejected: the pairs colliding most often, and what kind of
+    collision that is (the open hand or arm with the scene, or the robot with itself)."""
+    if not hits:
+        return "every IK solution collides"
+    top = sorted(hits.items(), key=lambda kv: (-kv[1], kv[0]))[:3]
+    pairs = ", ".join(f"{a}-{b} ({k} of {n})" for (a, b), k in top)
+    scene_hit = any({"object", "table"} & set(pair) for pair, _ in top)
+    self_hit = any(not ({"object", "table"} & set(pair)) for pair, _ in top)
+    hint = []
+    if scene_hit:
+        hint.append("with the object or table: a low or wide object may need grasp.approach: top")
+    if self_hit:
+        hint.append("the robot with itself: the object may be too near the base or too low for this arm, "
+                    "or the fitted collision primitives too coarse there (robot init --mesh-links)")
+    return f"every IK solution collides, most often {pairs}; {'; '.join(hint)}"
 
 
 def _offset_hint(scene: Scene) -> str:

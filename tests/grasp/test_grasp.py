@@ -216,6 +216,23 @@ def test_unreachable_object_raises(robot, scene):
     assert "no collision-free pre-grasp" in str(e.value)
 
 
+def test_a_self_colliding_pregrasp_names_the_pairs_not_the_scene(robot, scene):
+    """An object 15 cm from the base: every IK solution folds the arm into itself. The message
+    names the pairs that collided (links, counted over the rejected solutions) and says it is
+    a self-collision, instead of blaming the open hand and the object or table."""
+    near = Scene(scene.table_shape, scene.table_pose, scene.object_shape,
+                 pin.SE3(np.eye(3), np.array([0.15, 0.0, 0.1])))
+    with pytest.raises(ConfigError) as e:
+        find_pregrasp(robot, near, CollisionChecker(robot, near), GraspOptions(candidates=4),
+                      np.random.default_rng(0))
+    msg = str(e.value)
+    assert e.value.key == "scene.object" and "\n" not in msg
+    assert "most often palm-shoulder_link (" in msg, msg          # link names, no geometry suffix
+    n, of = (int(x) for x in msg.split("palm-shoulder_link (")[1].split(")")[0].split(" of "))
+    assert 1 <= n <= of
+    assert "the robot with itself" in msg and "with the object or table" not in msg
+
+
 def test_close_fingers_wraps_distal_joints(robot, candidates):
     """A thin cylinder near the finger roots: the proximal links touch first, so the distal
     joints must keep flexing (second/third 1-D search) until the tips touch, within 1 mm."""
