@@ -16,10 +16,12 @@ palm's offset from the pre-grasp.
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 import pinocchio as pin
 
+from ompl_infograsp.errors import InfograspError
 from ompl_infograsp.grasp.ik import solve_ik
 from ompl_infograsp.grasp.pregrasp import find_pregrasp, nominal_approach_yaw
 from ompl_infograsp.run.config import load_config
@@ -69,6 +71,14 @@ def main() -> None:
     ap.add_argument("--up", type=float, default=0.12)
     ap.add_argument("--iterations", type=int, default=1)
     a = ap.parse_args()
+    try:
+        _run(a)
+    except InfograspError as exc:            # bad input (config, robot, no pre-grasp): one line, exit 2
+        sys.stderr.write(f"scenario_start: error: {exc}\n")
+        raise SystemExit(2) from None
+
+
+def _run(a: argparse.Namespace) -> None:
     cfg = load_config(a.config)
     setup = build_setup(cfg)
     robot = setup.robot

@@ -50,3 +50,17 @@ def test_an_unreachable_start_says_how_far_it_got_and_which_joints_stopped_it() 
     assert "did not converge" in lines[0] and "cm of the 200.0 cm" in lines[0] and "--back" in lines[0]
     reached = float(lines[0].split("converge ")[1].split(" cm")[0])
     assert 10.0 < reached < 200.0                      # the UR5 reaches some way back, not 2 m
+
+
+def test_a_config_without_a_pregrasp_exits_2_with_one_line(tmp_path) -> None:
+    """An object out of reach: find_pregrasp's ConfigError is the one line on stderr (the key
+    and the problem), exit 2, no traceback."""
+    text = CONFIG.read_text()
+    assert "position: [0.5, 0.1, 0.1]" in text
+    cfg = tmp_path / "far.yaml"
+    cfg.write_text(text.replace("position: [0.5, 0.1, 0.1]", "position: [3.0, 0.1, 0.1]"))
+    proc = subprocess.run([sys.executable, str(SCRIPT), str(cfg)], capture_output=True, text=True, cwd=ROOT)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert lines[0].startswith("scenario_start: error: scene.object: no collision-free pre-grasp")
+    assert "out of reach" in lines[0]
