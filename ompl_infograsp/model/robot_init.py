@@ -405,23 +405,27 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
 
 
 def _hand_links_without_collision(robot: RobotModel, urdfs: list[Path]) -> list[str]:
-    """Hand links (moved by a hand joint, or the link the hand joints hang from: a gripper's
+    """Hand links (moved by a hand joint, or the URDF link a hand joint hangs from: a gripper's
     fixed jaw) with a ``<visual>`` but no ``<collision>`` (the SO-100's jaws): nothing there for
-    the planner's checks nor for MuJoCo; only their sensor spheres touch."""
+    the planner's checks nor for MuJoCo; only their sensor spheres touch. Other links fixed to
+    the wrist (the Baxter's hand camera and range finder) are not fingers and not listed."""
     import xml.etree.ElementTree as ET
 
     import pinocchio as pin
 
     m = robot.model
     hand = {int(m.getJointId(n)) for n in robot.hand_joint_names}
-    joints = hand | {int(m.parents[j]) for j in hand}
     out = []
     for urdf in urdfs:
-        for link in ET.fromstring(Path(urdf).read_text()).iter("link"):
+        root = ET.fromstring(Path(urdf).read_text())
+        jaw_roots = {str(j.find("parent").get("link")) for j in root.iter("joint")
+                     if j.get("name") in robot.hand_joint_names and j.find("parent") is not None}
+        for link in root.iter("link"):
             name = str(link.get("name"))
             if (link.find("visual") is not None and link.find("collision") is None
                     and m.existFrame(name, pin.FrameType.BODY)
-                    and int(m.frames[m.getFrameId(name, pin.FrameType.BODY)].parentJoint) in joints):
+                    and (name in jaw_roots
+                         or int(m.frames[m.getFrameId(name, pin.FrameType.BODY)].parentJoint) in hand)):
                 out.append(name)
     return out
 

@@ -332,3 +332,26 @@ def test_robot_init_warns_of_links_without_collision_geometry(tmp_path: Path) ->
     assert "warning: links with a visual but no collision geometry in the URDF: gripper, jaw;" in so.stderr
     z1 = robot_init(tmp_path / "z1", *Z1, "--palm-frame", "link06", "--sensors", "link06:0.01", f"--start={Z1_START}")
     assert z1.returncode == 0 and "warning" not in z1.stderr, z1.stderr
+
+
+BAXTER_RIGHT = ["--arm-urdf", "baxter_description/urdf/baxter.urdf",
+                "--arm-joints", "right_s0,right_s1,right_e0,right_e1,right_w0,right_w1,right_w2",
+                "--hand-joints", "r_gripper_l_finger_joint,r_gripper_r_finger_joint",
+                "--palm-frame", "palm_center=right_gripper_base_link:0,0,0.088:0,0,-1.5707963",
+                "--frame", "left_pad=r_gripper_l_finger:0,0.0165,0.095",
+                "--frame", "right_pad=r_gripper_r_finger:0,-0.0165,0.095",
+                "--sensors", "left_pad:0.006,right_pad:0.006,palm_center:0.015",
+                "--hand-open", "r_gripper_l_finger_joint=0.020833,r_gripper_r_finger_joint=-0.020833",
+                "--hand-closed", "r_gripper_l_finger_joint=0,r_gripper_r_finger_joint=0",
+                "--grasp-criterion", "gripper"]
+
+
+def test_wrist_links_without_collision_are_not_called_fingers(tmp_path: Path) -> None:
+    """The Baxter's right wrist carries a camera, a range finder and an accelerometer link with a
+    visual and no collision geometry, fixed to the link the gripper hangs from. They are not
+    fingers: robot init warns of nothing (it said 'the fingers pass through the object')."""
+    proc = robot_init(tmp_path / "baxter", *BAXTER_RIGHT)
+    assert proc.returncode == 0, proc.stderr
+    assert "warning" not in proc.stderr, proc.stderr
+    robot = load_robot(tmp_path / "baxter" / "baxter.yaml")
+    assert len(robot.arm_idx_q) == 7 and robot.nq == 19
