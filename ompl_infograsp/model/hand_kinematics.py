@@ -75,9 +75,11 @@ class RigidHand:
             [(palm_inv * self.data.oMf[s.frame_id]).translation for s in robot.sensors]
         )  # (S, 3)
         self.sensor_radii = np.array([s.radius for s in robot.sensors])
-        # FK along edges runs on the arm alone: the hand joints locked at q_hand (6 instead of
-        # 21 joints per pass).
-        locked = [robot.model.getJointId(n) for n in robot.hand_joint_names]
+        # FK along edges runs on the arm alone: every joint but the planned arm joints locked
+        # (the hand at q_hand, the rest of a big URDF -- the Baxter's other arm and head -- at its
+        # held value): 6 instead of 21 joints per pass.
+        planned = set(robot.arm_joint_names)
+        locked = [j for j in range(1, robot.model.njoints) if robot.model.names[j] not in planned]
         self.arm_model = pin.buildReducedModel(_unshadowed(robot.model, locked), locked, self.q_template)
         self.arm_data = self.arm_model.createData()
         self.arm_palm_id = frame_index(self.arm_model, robot.palm_frame, robot.model.frames[self.palm_id].type)

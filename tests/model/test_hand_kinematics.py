@@ -41,3 +41,29 @@ def test_palm_jacobian_matches_finite_differences():
             fd[:3, j] = (p - p0) / 1e-7
             fd[3:, j] = pin.log3(r @ r0.T) / 1e-7  # world-frame angular velocity
         assert np.allclose(jac, fd, atol=1e-5), np.abs(jac - fd).max()
+
+
+def test_rigid_hand_of_a_few_planned_joints_of_a_big_urdf(tmp_path):
+    """The Baxter's right arm (``arm.joints``: 7 of its 19 joints; head and left arm held): the
+    reduced arm chain keeps the planned joints only (it kept the left arm and head, and packing
+    the chain failed with a KeyError), and its palm placements equal the full model's."""
+    from ompl_infograsp.model.resources import example_robot_data_share
+    share = example_robot_data_share() / "example-robot-data" / "robots"
+    right = [f"right_{j}" for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2")]
+    spec = tmp_path / "baxter.yaml"
+    spec.write_text(f"arm: {{urdf: {share / 'baxter_description/urdf/baxter.urdf'}, joints: [{', '.join(right)}]}}\n"
+                    "hand: {joints: [r_gripper_l_finger_joint, r_gripper_r_finger_joint]}\n"
+                    "hand_open: {r_gripper_l_finger_joint: 0.02, r_gripper_r_finger_joint: -0.02}\n"
+                    "palm_frame: right_gripper\nstart_arm: [0, 0, 0, 0, 0, 0, 0]\n"
+                    "sensors: [{name: tip, frame: r_gripper_l_finger_tip, radius: 0.01}]\n")
+    robot = load_robot(spec)
+    assert robot.model.nq == 19 and len(robot.arm_idx_q) == 7
+    hand = RigidHand(robot)
+    assert hand.arm_model.nq == 7 and list(hand.arm_model.names[1:]) == right
+    qs = np.random.default_rng(2).uniform(robot.arm_lower, robot.arm_upper, (20, 7))
+    pos, rot = hand.palm_batch(qs)
+    for i, q in enumerate(qs):
+        m = robot.frame_placement(robot.full_q(q), robot.palm_frame)
+        assert np.allclose(pos[i], m.translation, atol=1e-12) and np.allclose(rot[i], m.rotation, atol=1e-12)
+    jac = hand.palm_jacobian(qs[0])
+    assert jac.shape == (6, 7)
