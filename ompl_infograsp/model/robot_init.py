@@ -15,7 +15,7 @@ reads), ``<name>_collision.yaml`` (fitted primitives) and ``<name>.srdf`` (disab
   least half of the samples, a designed-in overlap: an arm whose zero pose is folded, as the
   Unitree Z1's, would otherwise never check its elbow against its wrist), *Always* (colliding in every sampled
   configuration) and *Never* (colliding in none of ``samples`` random configurations within the
-  joint limits). Sampled with the geometry the description plans with (the fitted primitives, or
+  joint limits; joints neither planned nor in the hand held where the planner holds them). Sampled with the geometry the description plans with (the fitted primitives, or
   the meshes with ``--no-fit``): a pair never seen in collision with the enclosing primitives is
   never in collision with the meshes either on those samples. As in MoveIt, *Never* is a
   statistical verdict: more samples make it safer.
@@ -187,9 +187,14 @@ DEFAULT_ARM_FRACTION = 0.5
 def disabled_pairs(model: pin.Model, geom_model: pin.GeometryModel, q_default: np.ndarray,
                    lower: np.ndarray, upper: np.ndarray, samples: int,
                    rng: np.random.Generator, arm_links: frozenset[str] | None = None,
-                   start_collisions: list[tuple[str, str]] | None = None) -> list[tuple[str, str, str]]:
+                   start_collisions: list[tuple[str, str]] | None = None,
+                   moving: np.ndarray | None = None) -> list[tuple[str, str, str]]:
     """(link1, link2, reason) for every link pair to disable (module docstring); ``geom_model``
     holds every self pair to consider. Random configurations are uniform in [lower, upper].
+
+    ``moving``: indices into q of the joints that move (the planned arm joints and the hand's);
+    the others are held at ``q_default`` in every sample, as the planner holds them (the rest of
+    a big URDF: the Baxter's left arm, a Tiago's torso and other arm). None: every joint moves.
 
     ``arm_links``: the links the hand joints do not move. A pair of two of them colliding at
     ``q_default`` is disabled only if it collides in at least ``DEFAULT_ARM_FRACTION`` of the
@@ -214,8 +219,14 @@ def disabled_pairs(model: pin.Model, geom_model: pin.GeometryModel, q_default: n
         out.append((*pair, "Default"))
         del remaining[pair]
     counts = {p: 0 for p in remaining}
+    held = None
+    if moving is not None:
+        held = np.ones(len(q_default), dtype=bool)
+        held[np.asarray(moving, dtype=int)] = False
     for _ in range(samples):
         q = rng.uniform(lower, upper)
+        if held is not None:
+            q[held] = q_default[held]
         pin.computeCollisions(model, data, geom_model, gd, q, False)
         for p, ks in remaining.items():
             if hit(ks):
@@ -379,7 +390,8 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
         at_start: list[tuple[str, str]] = []
         pairs = disabled_pairs(robot.model, robot.collision_model, q_default, lower, upper,
                                o.samples, np.random.default_rng(o.seed),
-                               frozenset(robot.arm_links), at_start)
+                               frozenset(robot.arm_links), at_start,
+                               np.concatenate([robot.arm_idx_q, robot.hand_idx_q]))
         if at_start:
             listed = ", ".join(f"{a}-{b}" for a, b in at_start)
             if o.start is not None:

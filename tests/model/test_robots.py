@@ -355,3 +355,22 @@ def test_wrist_links_without_collision_are_not_called_fingers(tmp_path: Path) ->
     assert "warning" not in proc.stderr, proc.stderr
     robot = load_robot(tmp_path / "baxter" / "baxter.yaml")
     assert len(robot.arm_idx_q) == 7 and robot.nq == 19
+
+
+def test_joints_neither_planned_nor_in_the_hand_are_held_when_sampling_pairs(tmp_path: Path) -> None:
+    """The Baxter's right arm planned, its head and left arm held at 0: two links that no planned
+    or hand joint moves never move relative to each other, so no such pair is left checked (the
+    samples moved the held left arm, leaving its pairs checked, and the Tiago Pro's left arm
+    resting on the torso at 0 made robot init ask for a --start, which cannot move it)."""
+    proc = robot_init(tmp_path / "baxter", *BAXTER_RIGHT)
+    assert proc.returncode == 0, proc.stderr
+    robot = load_robot(tmp_path / "baxter" / "baxter.yaml")
+    m, gm = robot.model, robot.collision_model
+    moving = {int(m.getJointId(n)) for n in robot.arm_joint_names + robot.hand_joint_names}
+    held = lambda g: not (set(int(j) for j in m.supports[int(gm.geometryObjects[g].parentJoint)]) & moving)  # noqa: E731
+    both_held = [(gm.geometryObjects[cp.first].name, gm.geometryObjects[cp.second].name)
+                 for cp in gm.collisionPairs if held(cp.first) and held(cp.second)]
+    assert both_held == []
+    assert any(held(k) for k in range(gm.ngeoms))          # the left arm, head and torso are there
+    right = [cp for cp in gm.collisionPairs if not held(cp.first) and not held(cp.second)]
+    assert len(right) > 0                                   # the right arm is still checked against itself
