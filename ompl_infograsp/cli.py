@@ -163,6 +163,7 @@ def _init_options(args: argparse.Namespace) -> "InitOptions":
         arm_joints=tuple(j for j in (args.arm_joints or "").split(",") if j),
         frames=tuple(frames), hand_open=_assignments("--hand-open", args.hand_open),
         hand_closed=_assignments("--hand-closed", args.hand_closed),
+        held=_assignments("--hold", args.hold),
         start=_floats("--start", args.start) if args.start else None,
         samples=args.samples, fit=not args.no_fit, seed=args.seed,
         grasp_criterion=args.grasp_criterion, mesh_links=args.mesh_links)
@@ -230,6 +231,8 @@ def build_parser() -> argparse.ArgumentParser:
     ri.add_argument("--sensors", required=True, help="tactile sensors 'frame-regex:radius,...' [m]")
     ri.add_argument("--hand-open", help="open posture joint=value,...")
     ri.add_argument("--hand-closed", help="closed posture joint=value,... (default: upper limits)")
+    ri.add_argument("--hold", help="joints neither planned nor in the hand (a second arm, a torso), held at "
+                                   "joint=value,... (default: 0, or the limit nearest it)")
     ri.add_argument("--start", help="start arm configuration, comma-separated [rad]")
     ri.add_argument("--samples", type=int, default=10000, help="random configurations for the disabled pairs")
     ri.add_argument("--no-fit", action="store_true", help="plan with the URDF's meshes (no fitted primitives)")

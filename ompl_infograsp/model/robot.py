@@ -349,6 +349,25 @@ class RobotModel:
             for jn, v, lo_, hi_ in zip(hand_joint_names, posture, hand_lo, hand_hi):
                 if not lo_ - 1e-9 <= v <= hi_ + 1e-9:
                     raise fail(key, f"{key}: {jn} = {v:g} is outside its limits [{lo_:g}, {hi_:g}]")
+        # Joints neither planned nor in the hand (the rest of a big URDF: a second arm, a torso,
+        # a head) are held: at ``held`` {joint: value}, the others at 0 (or the limit nearest it).
+        self.held_joint_names: tuple[str, ...] = tuple(
+            str(self.model.names[j]) for j in range(1, self.model.njoints)
+            if self.model.names[j] not in arm_joint_names and self.model.names[j] not in hand_joint_names)
+        self._q_held = np.clip(np.zeros(self.model.nq), self.lower, self.upper)
+        held = spec.get("held") or {}
+        if not isinstance(held, dict):
+            raise fail("held", "held: expected {joint: value, ...}")
+        for jn, v in held.items():
+            if jn not in self.held_joint_names:
+                why = ("a planned arm joint" if jn in arm_joint_names else "a hand joint" if jn in hand_joint_names
+                       else "not a joint of the model")
+                raise fail("held", f"held: {jn!r} is {why} (held joints: {', '.join(self.held_joint_names) or 'none'})")
+            iq = int(self.model.joints[self.model.getJointId(jn)].idx_q)
+            v = float(v)
+            if not self.lower[iq] - 1e-9 <= v <= self.upper[iq] + 1e-9:
+                raise fail("held", f"held: {jn} = {v:g} is outside its limits [{self.lower[iq]:g}, {self.upper[iq]:g}]")
+            self._q_held[iq] = v
         start_arm = np.asarray(need(spec, "start_arm", ""), dtype=float)
         if start_arm.shape != (len(arm_joint_names),):
             raise fail("start_arm", f"start_arm needs {len(arm_joint_names)} values")
@@ -414,8 +433,9 @@ class RobotModel:
 
     # ------------------------------------------------------------------ configurations
     def full_q(self, q_arm: np.ndarray, q_hand: np.ndarray | None = None) -> np.ndarray:
-        """The (21,) full configuration from 6 arm values and 15 hand values (default: open)."""
-        q = np.zeros(self.model.nq)
+        """The (21,) full configuration from 6 arm values and 15 hand values (default: open);
+        any other joint at its ``held`` value."""
+        q = self._q_held.copy()
         q[self.arm_idx_q] = np.asarray(q_arm, dtype=float)
         q[self.hand_idx_q] = self.q_hand_open if q_hand is None else np.asarray(q_hand, dtype=float)
         return q

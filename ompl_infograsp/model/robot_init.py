@@ -274,6 +274,7 @@ class InitOptions:
     frames: tuple[dict, ...] = ()                     # {name, parent, xyz, rpy}
     hand_open: tuple[tuple[str, float], ...] = ()
     hand_closed: tuple[tuple[str, float], ...] = ()
+    held: tuple[tuple[str, float], ...] = ()          # joints neither planned nor in the hand
     start: tuple[float, ...] | None = None
     samples: int = 10000
     fit: bool = True
@@ -321,6 +322,8 @@ def _spec(o: InitOptions) -> dict[str, Any]:
     spec["hand_open"] = {j: float(v) for j, v in o.hand_open}
     if o.hand_closed:
         spec["hand_closed"] = {j: float(v) for j, v in o.hand_closed}
+    if o.held:
+        spec["held"] = {j: float(v) for j, v in o.held}
     spec["palm_frame"] = o.palm_frame
     if o.grasp_criterion != "hand":
         spec["grasp"] = {"criterion": o.grasp_criterion}
@@ -467,7 +470,7 @@ def _load(path: Path, spec: dict[str, Any], lenient_start: bool = False):
 # ------------------------------------------------------------------------------ the typed entry point
 #: The ``robot init`` flag behind each description key a :class:`ModelError` can name.
 _FLAGS = {"mount.frame": "--mount-frame", "arm.joints": "--arm-joints", "hand.joints": "--hand-joints",
-          "hand_open": "--hand-open", "hand_closed": "--hand-closed", "start_arm": "--start",
+          "hand_open": "--hand-open", "hand_closed": "--hand-closed", "held": "--hold", "start_arm": "--start",
           "palm_frame": "--palm-frame", "sensors": "--sensors", "frames": "--frame"}
 
 

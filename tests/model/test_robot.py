@@ -144,3 +144,37 @@ def test_unknown_palm_frame_and_joint_in_yaml(tmp_path):
         load_robot(_write_variant(tmp_path, lambda s: s.__setitem__("palm_frame", "palm_middle")))
     with pytest.raises(ModelError, match="pinky_joint9"):
         load_robot(_write_variant(tmp_path, lambda s: s["hand_open"].__setitem__("pinky_joint9", 0.1)))
+
+
+def _baxter_spec(tmp_path, extra: str = "") -> Path:
+    from ompl_infograsp.model.resources import example_robot_data_share
+    share = example_robot_data_share() / "example-robot-data" / "robots"
+    right = ", ".join(f"right_{j}" for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2"))
+    spec = tmp_path / "baxter.yaml"
+    spec.write_text(f"arm: {{urdf: {share / 'baxter_description/urdf/baxter.urdf'}, joints: [{right}]}}\n"
+                    "hand: {joints: [r_gripper_l_finger_joint, r_gripper_r_finger_joint]}\n"
+                    "palm_frame: right_gripper\nstart_arm: [0, 0, 0, 0, 0, 0, 0]\n"
+                    "sensors: [{name: tip, frame: r_gripper_l_finger_tip, radius: 0.01}]\n" + extra)
+    return spec
+
+
+def test_held_joints_take_their_values_and_bad_ones_name_the_key(tmp_path):
+    """``held``: the joints neither planned nor in the hand (the Baxter's head and left arm) sit
+    at the given values in every full q (start, planning, checks), the others at 0; an arm or
+    hand joint, an unknown joint or a value outside the limits is a ModelError naming ``held``."""
+    robot = load_robot(_baxter_spec(tmp_path, "held: {left_s1: -1.0, left_e1: 1.5}\n"))
+    assert len(robot.held_joint_names) == 10 and "head_pan" in robot.held_joint_names
+    for q in (robot.q_start, robot.full_q(np.full(7, 0.3))):
+        assert q[robot.joint_q_index("left_s1")] == -1.0 and q[robot.joint_q_index("left_e1")] == 1.5
+        assert q[robot.joint_q_index("left_s0")] == 0.0
+    # the held left elbow really moves the left hand
+    (tmp_path / "free").mkdir()
+    free = load_robot(_baxter_spec(tmp_path / "free"))
+    a = robot.frame_placement(robot.q_start, "left_gripper").translation
+    b = free.frame_placement(free.q_start, "left_gripper").translation
+    assert np.linalg.norm(a - b) > 0.2
+    for held, words in (("{right_s0: 0.1}", "a planned arm joint"), ("{r_gripper_l_finger_joint: 0.01}", "a hand joint"),
+                        ("{nope: 0}", "not a joint of the model"), ("{left_e1: 5.0}", "outside its limits")):
+        with pytest.raises(ModelError) as e:
+            load_robot(_baxter_spec(tmp_path, f"held: {held}\n"))
+        assert e.value.key == "held" and words in str(e.value), str(e.value)

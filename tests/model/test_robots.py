@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+import yaml
 
 from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.run import pipeline
@@ -374,3 +375,16 @@ def test_joints_neither_planned_nor_in_the_hand_are_held_when_sampling_pairs(tmp
     assert any(held(k) for k in range(gm.ngeoms))          # the left arm, head and torso are there
     right = [cp for cp in gm.collisionPairs if not held(cp.first) and not held(cp.second)]
     assert len(right) > 0                                   # the right arm is still checked against itself
+
+
+def test_robot_init_hold_writes_held_and_names_the_flag(tmp_path: Path) -> None:
+    """``--hold joint=value``: the description's ``held``; a planned joint there exits 2 with one
+    line naming --hold."""
+    ok = robot_init(tmp_path / "baxter", *BAXTER_RIGHT, "--hold", "left_s1=-1.0")
+    assert ok.returncode == 0, ok.stderr
+    spec = yaml.safe_load((tmp_path / "baxter" / "baxter.yaml").read_text())
+    assert spec["held"] == {"left_s1": -1.0}
+    bad = robot_init(tmp_path / "bad", *BAXTER_RIGHT, "--hold", "right_s1=-1.0")
+    lines = bad.stderr.strip().splitlines()
+    assert bad.returncode == 2 and len(lines) == 1 and lines[0].startswith("ompl-infograsp: error: --hold: "), bad.stderr
+    assert "a planned arm joint" in lines[0] and not (tmp_path / "bad").exists()
