@@ -126,6 +126,20 @@ def _finger_groups(robot: RobotModel) -> list[tuple[str, list[int], list[int], i
     return out
 
 
+def _chain_anchors(robot: RobotModel, qidx: list[int]) -> np.ndarray:
+    """For each joint of a finger chain (proximal -> distal), the chain position of the first
+    joint it moves with: itself, or an earlier joint of the chain that is its URDF mimic leader or
+    follows the same leader (the Tiago Pro gripper's fingertip joint, -1 x the finger joint, as
+    its inner finger joint is +1 x: a parallel linkage). The closing moves a coupled joint only
+    together with its anchor, never flexes it on its own after the anchor stopped."""
+    model = robot.model
+    names = [next(str(model.names[k]) for k in range(1, model.njoints) if int(model.joints[k].idx_q) == iq)
+             for iq in qidx]
+    mimic = getattr(robot, "mimic", {}) or {}
+    leaders = [mimic[n][0] if n in mimic else n for n in names]
+    return np.array([leaders.index(lead) for lead in leaders], dtype=int)
+
+
 def _has_opposition_joint(robot: RobotModel, qidx: list[int]) -> bool:
     """True if the finger's first joint turns about an axis not parallel to its second joint's
     (an opposition joint, the thumb's CMC) rather than flexing in the finger's plane."""
@@ -165,7 +179,9 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
     3. If the link that stopped the finger is its distal link (or the tip sensor), the tip
        touches: done. Otherwise lock the joints up to and including that link's joint and
        repeat 1-2 with the joints distal to it only (the "second 1-D search"), so the finger
-       wraps until its tip touches or its joints reach their limits.
+       wraps until its tip touches or its joints reach their limits. A joint coupled by a URDF
+       mimic to an earlier joint of its chain (:func:`_chain_anchors`: a parallel linkage's
+       fingertip) moves only with that joint: it is never flexed on its own.
     4. If the distal link touches with its side but the tip sensor is still farther than
        ``contact_tolerance``, flex the distal joint alone once more, with link distances offset by
        ``0.9 * max_penetration``, until the tip touches (links then sink < 1 mm).
@@ -207,6 +223,7 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
         others = {g: [o for o in pair_map.get(g, []) if o in hand_set and o not in geoms] for g in geoms}
         distal = max(chain_pos.values()) if chain_pos else len(qidx) - 1
         oppose_first = _has_opposition_joint(robot, qidx)
+        anchor = _chain_anchors(robot, qidx)
 
         def evaluate(qq: np.ndarray, first: int = 0, allow: float = 0.0) -> tuple[float, int, bool, str]:
             """(min distance, chain position of the closest link, closest is the object?, what)
@@ -243,6 +260,9 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
             q_from = q[qidx_a].copy()
             target = q_from.copy()
             target[start:stop] = q_closed[active]
+            # a joint coupled (URDF mimic) to a locked joint of its chain stays with it
+            locked_to = anchor[start:stop] < start
+            target[start:stop][locked_to] = q_from[start:stop][locked_to]
             if np.allclose(target, q_from):
                 if oppose_first:                  # opposition joint already closed: flex
                     oppose_first, start = False, start + 1

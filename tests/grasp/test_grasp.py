@@ -289,3 +289,45 @@ def test_default_grasp_thumb_opposes_fingers(robot, scene, candidates):
     assert fc.max_penetration <= 1e-3
     assert v.max_penetration <= 1e-3
     assert CollisionChecker(robot, scene).colliding_pairs(fc.q, hand_only=True) == []
+
+
+def test_a_mimic_coupled_fingertip_moves_only_with_its_chain(tmp_path):
+    """The Tiago Pro's parallel gripper: each inner finger carries a fingertip joint that the URDF
+    couples (mimic) at -1 x the finger joint, +1 x for the inner finger, so the pad stays parallel.
+    Closing on a cylinder between the pads keeps fingertip = -inner finger on both sides; it
+    used to flex the fingertip on its own to its -0.80 limit after the inner finger stopped,
+    turning the pad 16 mm away from the object."""
+    import itertools
+    from ompl_infograsp.model.resources import example_robot_data_share
+    from ompl_infograsp.model.scene import Cylinder
+    share = example_robot_data_share() / "example-robot-data" / "robots"
+    g = "gripper_right"
+    hj = [f"{g}_finger_joint", f"{g}_inner_finger_left_joint", f"{g}_inner_finger_right_joint",
+          f"{g}_outer_finger_right_joint", f"{g}_fingertip_left_joint", f"{g}_fingertip_right_joint"]
+    closed = dict(zip(hj, [0.8028] * 4 + [-0.8028] * 2))
+    links = [f"{g}_base_link"] + [f"{g}_{a}_{b}_link" for a in ("inner_finger", "outer_finger", "fingertip")
+                                  for b in ("left", "right")]
+    (tmp_path / "tp.srdf").write_text('<robot name="tp">' + "".join(
+        f'<disable_collisions link1="{a}" link2="{b}" reason="Linkage"/>' for a, b in itertools.combinations(links, 2))
+        + "</robot>")
+    arm = ", ".join(f"arm_right_{i}_joint" for i in range(1, 8))
+    spec = tmp_path / "tp.yaml"
+    spec.write_text(f"arm: {{urdf: {share / 'tiago_pro_description/robots/tiago_pro.urdf'}, joints: [{arm}]}}\n"
+                    f"hand: {{joints: [{', '.join(hj)}]}}\n"
+                    f"hand_closed: {{{', '.join(f'{k}: {v}' for k, v in closed.items())}}}\n"
+                    f"frames: [{{name: palm_center, parent: {g}_base_link, xyz: [0, 0, 0.113], rpy: [0, 0, -1.5707963]}},\n"
+                    f"  {{name: left_pad, parent: {g}_fingertip_left_link, xyz: [-0.0055, 0.033, 0]}},\n"
+                    f"  {{name: right_pad, parent: {g}_fingertip_right_link, xyz: [-0.0055, 0.033, 0]}}]\n"
+                    "srdf: tp.srdf\npalm_frame: palm_center\nstart_arm: [0, 0, 0, 0, 0, 0, 0]\n"
+                    "sensors: [{name: left_pad, frame: left_pad, radius: 0.006}, "
+                    "{name: right_pad, frame: right_pad, radius: 0.006}]\n")
+    tp = load_robot(spec)
+    M = tp.frame_placement(tp.q_start, "palm_center")      # cylinder axis across the closing plane
+    pose = pin.SE3(M.rotation @ pin.rpy.rpyToMatrix(-math.pi / 2, 0.0, 0.0), M.translation + 0.032 * M.rotation[:, 2])
+    fc = close_fingers(tp, pose, Cylinder(0.025, 0.1), np.zeros(7))
+    q = {n: fc.q[tp.joint_q_index(n)] for n in hj}
+    for side in ("left", "right"):
+        inner, tip = q[f"{g}_inner_finger_{side}_joint"], q[f"{g}_fingertip_{side}_joint"]
+        assert 0.1 < inner < 0.8028 and tip == pytest.approx(-inner, abs=1e-12), q
+    assert f"{g}_fingertip_left_link" in fc.contact_link and f"{g}_fingertip_right_link" in fc.contact_link
+    assert np.all(fc.tip_distances[np.isfinite(fc.tip_distances)] < 0.005), fc.tip_distances
