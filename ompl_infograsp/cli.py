@@ -181,6 +181,13 @@ def _robot_init(args: argparse.Namespace) -> int:
         print(f"warning: links with a visual but no collision geometry in the URDF: {', '.join(summary['no_collision'])}; "
               "the planner and MuJoCo see nothing there (only sensor spheres on them touch): the fingers pass "
               "through the object", file=sys.stderr)
+    if summary.get("buried"):
+        links = sorted({link for _, link, _ in summary["buried"]})
+        listed = ", ".join(f"{name} {depth * 1e3:.1f} mm inside {link}" for name, link, depth in summary["buried"])
+        print(f"warning: sensors inside their link's fitted primitive ({listed}): the primitive meets the object "
+              f"before the sensor, which may never touch it; if the sensor is flush with the mesh's face, keep "
+              f"those meshes: --mesh-links '{'|'.join(links)}'",
+              file=sys.stderr)
     return 0
 
 

@@ -416,7 +416,46 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
     return {"dof": final.nq, "arm_dof": len(final.arm_idx_q), "geometries": final.collision_model.ngeoms,
             "self_pairs": len(final.collision_model.collisionPairs), "disabled": reasons,
             "sensors": len(final.sensors),
-            "no_collision": _hand_links_without_collision(final, [Path(o.arm_urdf)] + ([Path(o.hand_urdf)] if o.hand_urdf else []))}
+            "no_collision": _hand_links_without_collision(final, [Path(o.arm_urdf)] + ([Path(o.hand_urdf)] if o.hand_urdf else [])),
+            "buried": _buried_sensors(final) if o.fit else []}
+
+
+#: a sensor sphere this far [m] or more inside a fitted primitive of its own link is reported
+BURIED_TOL = 2e-3
+
+
+def _buried_sensors(robot: RobotModel, tol: float = BURIED_TOL) -> list[tuple[str, str, float]]:
+    """(sensor, link, depth [m]) for each sensor whose sphere lies at least ``tol`` inside a
+    fitted primitive (not a mesh) on its own link, open hand at the start: depth = distance from
+    the sphere's centre to the primitive's nearest face minus the radius (a pad flush with the
+    mesh's face: 0). The primitive, which encloses the whole mesh, then meets the object before
+    the pad, which may never touch it (the PR2's and Tiago Pro's fingertip boxes, tilted to the
+    mesh's principal axes, stand 10-14 mm proud of the pad)."""
+    import pinocchio as pin
+
+    m, gm = robot.model, robot.collision_model
+    data, gd = m.createData(), pin.GeometryData(gm)
+    pin.framesForwardKinematics(m, data, robot.q_start)
+    pin.updateGeometryPlacements(m, data, gm, gd)
+    point, req = coal.Sphere(1e-9), coal.DistanceRequest()
+    out = []
+    for s in robot.sensors:
+        c = np.ascontiguousarray(data.oMf[s.frame_id].translation)
+        joint = int(m.frames[s.frame_id].parentJoint)
+        worst = None
+        for i, g in enumerate(gm.geometryObjects):
+            if int(g.parentJoint) != joint or hasattr(g.geometry, "vertices"):
+                continue
+            M = gd.oMg[i]
+            d = coal.distance(point, coal.Transform3s(np.eye(3), c), g.geometry,
+                              coal.Transform3s(np.ascontiguousarray(M.rotation), np.ascontiguousarray(M.translation)),
+                              req, coal.DistanceResult())
+            depth = -float(d) - s.radius
+            if depth >= tol and (worst is None or depth > worst[2]):
+                worst = (s.name, robot.geometry_link[i], depth)
+        if worst is not None:
+            out.append(worst)
+    return out
 
 
 def _hand_links_without_collision(robot: RobotModel, urdfs: list[Path]) -> list[str]:

@@ -332,7 +332,7 @@ def test_robot_init_warns_of_links_without_collision_geometry(tmp_path: Path) ->
     assert so.returncode == 0, so.stderr
     assert "warning: links with a visual but no collision geometry in the URDF: gripper, jaw;" in so.stderr
     z1 = robot_init(tmp_path / "z1", *Z1, "--palm-frame", "link06", "--sensors", "link06:0.01", f"--start={Z1_START}")
-    assert z1.returncode == 0 and "warning" not in z1.stderr, z1.stderr
+    assert z1.returncode == 0 and "visual but no collision" not in z1.stderr, z1.stderr
 
 
 BAXTER_RIGHT = ["--arm-urdf", "baxter_description/urdf/baxter.urdf",
@@ -388,3 +388,37 @@ def test_robot_init_hold_writes_held_and_names_the_flag(tmp_path: Path) -> None:
     lines = bad.stderr.strip().splitlines()
     assert bad.returncode == 2 and len(lines) == 1 and lines[0].startswith("ompl-infograsp: error: --hold: "), bad.stderr
     assert "a planned arm joint" in lines[0] and not (tmp_path / "bad").exists()
+
+
+PR2_RIGHT = ["--arm-urdf", "pr2_description/urdf/pr2.urdf",
+             "--arm-joints", "r_shoulder_pan_joint,r_shoulder_lift_joint,r_upper_arm_roll_joint,r_elbow_flex_joint,"
+                             "r_forearm_roll_joint,r_wrist_flex_joint,r_wrist_roll_joint",
+             "--hand-joints", "r_gripper_l_finger_joint,r_gripper_r_finger_joint,r_gripper_l_finger_tip_joint,"
+                              "r_gripper_r_finger_tip_joint",
+             "--palm-frame", "palm_center=r_gripper_palm_link:0.117,0,0:1.5707963,0,1.5707963",
+             "--frame", "left_pad=r_gripper_l_finger_tip_link:0.005,-0.0098,0",
+             "--frame", "right_pad=r_gripper_r_finger_tip_link:0.005,0.0098,0",
+             "--sensors", "left_pad:0.006,right_pad:0.006,palm_center:0.01",
+             "--hand-open", "r_gripper_l_finger_joint=0.548,r_gripper_r_finger_joint=0.548,"
+                            "r_gripper_l_finger_tip_joint=0.548,r_gripper_r_finger_tip_joint=0.548",
+             "--hand-closed", "r_gripper_l_finger_joint=0,r_gripper_r_finger_joint=0,"
+                              "r_gripper_l_finger_tip_joint=0,r_gripper_r_finger_tip_joint=0",
+             "--grasp-criterion", "gripper"]
+
+
+def test_robot_init_warns_of_pads_buried_in_their_fitted_box(tmp_path: Path) -> None:
+    """The PR2's fingertip boxes (fitted to the mesh's principal axes, tilted 0.6 rad) hold the
+    pad spheres 4.5 mm inside their nearest face: the box meets the object first and the pads
+    never touched (grasp criterion failed). robot init warns, naming the sensors, the links and
+    the --mesh-links that keeps those meshes; with it there is no such warning. The Baxter's
+    pads, flush with its URDF boxes, are not reported."""
+    fitted = robot_init(tmp_path / "pr2", *PR2_RIGHT)
+    assert fitted.returncode == 0, fitted.stderr
+    line = next(l for l in fitted.stderr.splitlines() if "sensors inside" in l)
+    depth = float(line.split("left_pad ")[1].split(" mm inside r_gripper_l_finger_tip_link")[0])
+    assert 3.0 < depth < 8.0, line
+    assert "--mesh-links 'r_gripper_l_finger_tip_link|r_gripper_r_finger_tip_link'" in line
+    meshed = robot_init(tmp_path / "pr2m", *PR2_RIGHT, "--mesh-links", "r_gripper_._finger_tip_link")
+    assert meshed.returncode == 0 and "sensors inside" not in meshed.stderr, meshed.stderr
+    baxter = robot_init(tmp_path / "baxter", *BAXTER_RIGHT)
+    assert baxter.returncode == 0 and "sensors inside" not in baxter.stderr, baxter.stderr
