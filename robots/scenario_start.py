@@ -64,6 +64,16 @@ def continuation(setup, q_goal: np.ndarray, back: float, up: float, step: float 
     return q
 
 
+def printed(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, digits: int = 4) -> np.ndarray:
+    """``q`` rounded to ``digits`` decimals, rounded inwards where plain rounding would leave the
+    joint limits (a start the continuation clipped to the Talos's arm_right_1 limit -0.785398
+    printed as -0.7854, which the config then refused)."""
+    k = 10.0 ** digits
+    r = np.round(np.asarray(q, float), digits)
+    r = np.where(r < lower, np.ceil(lower * k) / k, r)
+    return np.where(r > upper, np.floor(upper * k) / k, r)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("config")
@@ -101,11 +111,12 @@ def _run(a: argparse.Namespace) -> None:
         q_start, q_goal_prev = q_new, q_goal
         if moved is not None and moved < 1e-3:
             break
+    q_start = printed(q_start, robot.arm_lower, robot.arm_upper)   # what robot.start will hold
     free = setup.checker.is_valid_arm(q_start)
     Mg = robot.frame_placement(robot.full_q(q_goal), robot.palm_frame)
     Ms = robot.frame_placement(robot.full_q(q_start), robot.palm_frame)
     d = Ms.translation - Mg.translation
-    print(f"start: {np.round(q_start, 4).tolist()}")
+    print(f"start: {q_start.tolist()}")
     print(f"valid: {free}; palm offset: back {float(d @ back_direction(setup, Mg)):.3f} m, up {d[2]:.3f} m, "
           f"rotation error {float(np.linalg.norm(pin.log3(Ms.rotation.T @ Mg.rotation))):.2e} rad; "
           f"joint distance to the goal {float(np.linalg.norm(q_start - q_goal)):.3f} rad")

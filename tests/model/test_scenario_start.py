@@ -64,3 +64,13 @@ def test_a_config_without_a_pregrasp_exits_2_with_one_line(tmp_path) -> None:
     assert proc.returncode == 2 and len(lines) == 1, proc.stderr
     assert lines[0].startswith("scenario_start: error: scene.object: no collision-free pre-grasp")
     assert "out of reach" in lines[0]
+
+
+def test_the_printed_start_stays_within_the_joint_limits() -> None:
+    """A start at a limit that 4-decimal rounding would push out (-0.785398 -> -0.7854, the
+    Talos's arm_right_1) is rounded inwards; other values are rounded as usual."""
+    mod = _script()
+    lo, hi = np.array([-0.785398163, -1.0, 0.0]), np.array([1.570796327, 1.0, 0.123456])
+    out = mod.printed(np.array([-0.785398163, 0.12345678, 0.123456]), lo, hi)
+    assert out.tolist() == [-0.7853, 0.1235, 0.1234]
+    assert np.all(out >= lo) and np.all(out <= hi)
