@@ -179,6 +179,9 @@ def build_setup(cfg: RunConfig) -> Setup:
         robot = load_robot(cfg.robot.description)
     except ModelError as exc:
         raise ConfigError("robot.description", str(exc)) from None
+    if not robot.sensors:       # the objectives, the belief update and the grasp criteria all need them
+        raise ConfigError("robot.description", f"{cfg.robot.description}: sensors: the robot has no tactile "
+                          "sensor (give at least one: {name, frame, radius})")
     check_edge_memory(cfg, robot, len(robot.sensors))
     cfg.timing.acceleration_limits(len(robot.arm_idx_q))   # a per-joint list must fit the arm (before any work)
     scene = cfg.scene.build()

@@ -167,3 +167,20 @@ def test_huge_k_is_refused_before_anything_is_allocated(tmp_path):
     assert code == 2 and "belief.k" in p.stderr and "Traceback" not in p.stderr
     assert peak_kib < 600 * 1024, f"peak {peak_kib / 1024:.0f} MiB"
     assert not (tmp_path / "out").exists()
+
+
+def test_a_robot_without_sensors_exits_2_naming_the_description(tmp_path):
+    """A hand-written description with ``sensors: []`` (the Panda's, otherwise intact): one line
+    naming robot.description and its sensors, exit 2; it crashed in RigidHand with a numpy
+    AxisError traceback."""
+    import yaml
+    panda = ROOT / "robots" / "panda"
+    spec = yaml.safe_load((panda / "panda.yaml").read_text())
+    spec.update(sensors=[], collision=str(panda / "panda_collision.yaml"), srdf=str(panda / "panda.srdf"))
+    spec.pop("grasp", None)
+    (tmp_path / "nosens.yaml").write_text(yaml.safe_dump(spec))
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(f"robot: {{description: {tmp_path / 'nosens.yaml'}}}\nobjective: {{name: path_length}}\n")
+    p = _run(tmp_path, cfg)
+    _check(p, "robot.description", tmp_path, {"bad.yaml", "nosens.yaml"})
+    assert "sensors: the robot has no tactile sensor" in p.stderr
