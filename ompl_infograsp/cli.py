@@ -184,9 +184,9 @@ def _robot_init(args: argparse.Namespace) -> int:
     if summary.get("buried"):
         links = sorted({link for _, link, _ in summary["buried"]})
         listed = ", ".join(f"{name} {depth * 1e3:.1f} mm inside {link}" for name, link, depth in summary["buried"])
-        print(f"warning: sensors inside their link's fitted primitive ({listed}): the primitive meets the object "
-              f"before the sensor, which may never touch it; if the sensor is flush with the mesh's face, keep "
-              f"those meshes: --mesh-links '{'|'.join(links)}'",
+        print(f"warning: sensors inside their link's collision primitive ({listed}): the primitive meets the "
+              f"object before the sensor, which may never touch it; where the primitive was fitted to a mesh the "
+              f"sensor is flush with, keep those meshes: --mesh-links '{'|'.join(links)}'",
               file=sys.stderr)
     return 0
 

@@ -414,7 +414,7 @@ def test_robot_init_warns_of_pads_buried_in_their_fitted_box(tmp_path: Path) -> 
     pads, flush with its URDF boxes, are not reported."""
     fitted = robot_init(tmp_path / "pr2", *PR2_RIGHT)
     assert fitted.returncode == 0, fitted.stderr
-    line = next(l for l in fitted.stderr.splitlines() if "sensors inside" in l)
+    line = next(l for l in fitted.stderr.splitlines() if "sensors inside their link's collision primitive" in l)
     depth = float(line.split("left_pad ")[1].split(" mm inside r_gripper_l_finger_tip_link")[0])
     assert 3.0 < depth < 8.0, line
     assert "--mesh-links 'r_gripper_l_finger_tip_link|r_gripper_r_finger_tip_link'" in line
