@@ -250,6 +250,10 @@ class RobotModel:
             for jn in names:
                 if not self.model.existJointName(jn):
                     raise fail(group, f"unknown joint {jn!r}")
+        for group, names in (("arm.joints", arm_joint_names), ("hand.joints", hand_joint_names)):
+            twice = sorted({jn for jn in names if names.count(jn) > 1})
+            if twice:
+                raise fail(group, f"{group}: {', '.join(twice)} listed more than once")
         both = sorted(set(arm_joint_names) & set(hand_joint_names))
         if both:
             raise fail("hand.joints", f"{', '.join(both)}: both an arm and a hand joint")

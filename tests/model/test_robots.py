@@ -422,3 +422,22 @@ def test_robot_init_warns_of_pads_buried_in_their_fitted_box(tmp_path: Path) -> 
     assert meshed.returncode == 0 and "sensors inside" not in meshed.stderr, meshed.stderr
     baxter = robot_init(tmp_path / "baxter", *BAXTER_RIGHT)
     assert baxter.returncode == 0 and "sensors inside" not in baxter.stderr, baxter.stderr
+
+
+def test_a_joint_listed_twice_exits_2_naming_the_flag(tmp_path: Path) -> None:
+    """``--hand-joints a,a,b`` (easy to get from a grep that also matches the URDF's
+    transmissions) was written into the description as is; now one line naming --hand-joints,
+    exit 2, nothing written. The same for --arm-joints."""
+    base = [a for a in BAXTER_RIGHT]
+    k = base.index("--hand-joints")
+    base[k + 1] = "r_gripper_l_finger_joint,r_gripper_l_finger_joint,r_gripper_r_finger_joint"
+    proc = robot_init(tmp_path / "dup", *base)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert lines[0].startswith("ompl-infograsp: error: --hand-joints: ") and "r_gripper_l_finger_joint listed more than once" in lines[0]
+    assert not (tmp_path / "dup").exists()
+    base = [a for a in BAXTER_RIGHT]
+    k = base.index("--arm-joints")
+    base[k + 1] = "right_s0,right_s0,right_s1,right_e0,right_e1,right_w0,right_w1,right_w2"
+    proc = robot_init(tmp_path / "dup2", *base)
+    assert proc.returncode == 2 and "--arm-joints: " in proc.stderr and "right_s0 listed more than once" in proc.stderr, proc.stderr
