@@ -182,12 +182,13 @@ def _robot_init(args: argparse.Namespace) -> int:
               "the planner and MuJoCo see nothing there (only sensor spheres on them touch): the fingers pass "
               "through the object", file=sys.stderr)
     if summary.get("buried"):
-        links = sorted({link for _, link, _ in summary["buried"]})
+        meshed = set(summary.get("meshed_links", ()))
+        links = sorted({link for _, link, _ in summary["buried"] if link in meshed})
         listed = ", ".join(f"{name} {depth * 1e3:.1f} mm inside {link}" for name, link, depth in summary["buried"])
+        hint = (f"; where the sensor is flush with the mesh's face, keep those meshes: --mesh-links '{'|'.join(links)}'"
+                if links else "; those primitives are the URDF's own (no mesh to keep): move the sensor")
         print(f"warning: sensors inside their link's collision primitive ({listed}): the primitive meets the "
-              f"object before the sensor, which may never touch it; where the primitive was fitted to a mesh the "
-              f"sensor is flush with, keep those meshes: --mesh-links '{'|'.join(links)}'",
-              file=sys.stderr)
+              f"object before the sensor, which may never touch it{hint}", file=sys.stderr)
     return 0
 
 

@@ -342,6 +342,8 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
         first = dict(spec, start_arm=[0.0], sensors=[])
         robot = _load(probe, first, lenient_start=True)
         model = robot.model
+        urdf_meshed = {model.frames[g.parentFrame].name for g in robot.collision_model.geometryObjects
+                       if hasattr(g.geometry, "vertices")}
         if len(robot.hand_joint_names) == 0:
             fixed = [f.name for f in model.frames if f.type == pin.FrameType.FIXED_JOINT
                      and re.search("finger|grip|jaw", f.name, re.I)]
@@ -417,7 +419,8 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
             "self_pairs": len(final.collision_model.collisionPairs), "disabled": reasons,
             "sensors": len(final.sensors),
             "no_collision": _hand_links_without_collision(final, [Path(o.arm_urdf)] + ([Path(o.hand_urdf)] if o.hand_urdf else [])),
-            "buried": _buried_sensors(final) if o.fit else []}
+            "buried": _buried_sensors(final) if o.fit else [],
+            "meshed_links": sorted(urdf_meshed)}
 
 
 #: a sensor sphere this far [m] or more inside a fitted primitive of its own link is reported

@@ -422,6 +422,13 @@ def test_robot_init_warns_of_pads_buried_in_their_fitted_box(tmp_path: Path) -> 
     assert meshed.returncode == 0 and "sensors inside" not in meshed.stderr, meshed.stderr
     baxter = robot_init(tmp_path / "baxter", *BAXTER_RIGHT)
     assert baxter.returncode == 0 and "sensors inside" not in baxter.stderr, baxter.stderr
+    # a 2 mm pad at the middle of the Baxter's finger, a URDF box (4.75 mm deep): reported, with no
+    # --mesh-links to offer
+    deep = [a.replace("r_gripper_l_finger:0,0.0165,0.095", "r_gripper_l_finger:0,0.01725,0.095")
+            .replace("left_pad:0.006", "left_pad:0.002") for a in BAXTER_RIGHT]
+    boxed = robot_init(tmp_path / "baxter_deep", *deep)
+    line = next(l for l in boxed.stderr.splitlines() if "sensors inside" in l)
+    assert "left_pad" in line and "r_gripper_l_finger" in line and "--mesh-links" not in line and "move the sensor" in line
 
 
 def test_a_joint_listed_twice_exits_2_naming_the_flag(tmp_path: Path) -> None:
