@@ -186,6 +186,7 @@ def _init_options(args: argparse.Namespace) -> "InitOptions":
         arm_joints=tuple(j for j in (args.arm_joints or "").split(",") if j),
         frames=tuple(frames), hand_open=_assignments("--hand-open", args.hand_open),
         hand_closed=_assignments("--hand-closed", args.hand_closed),
+        held=_assignments("--hold", args.hold),
         start=_floats("--start", args.start) if args.start else None,
         samples=args.samples, fit=not args.no_fit, seed=args.seed,
         grasp_criterion=args.grasp_criterion, mesh_links=args.mesh_links)
@@ -203,6 +204,14 @@ def _robot_init(args: argparse.Namespace) -> int:
         print(f"warning: links with a visual but no collision geometry in the URDF: {', '.join(summary['no_collision'])}; "
               "the planner and MuJoCo see nothing there (only sensor spheres on them touch): the fingers pass "
               "through the object", file=sys.stderr)
+    if summary.get("buried"):
+        meshed = set(summary.get("meshed_links", ()))
+        links = sorted({link for _, link, _ in summary["buried"] if link in meshed})
+        listed = ", ".join(f"{name} {depth * 1e3:.1f} mm inside {link}" for name, link, depth in summary["buried"])
+        hint = (f"; where the sensor is flush with the mesh's face, keep those meshes: --mesh-links '{'|'.join(links)}'"
+                if links else "; those primitives are the URDF's own (no mesh to keep): move the sensor")
+        print(f"warning: sensors inside their link's collision primitive ({listed}): the primitive meets the "
+              f"object before the sensor, which may never touch it{hint}", file=sys.stderr)
     return 0
 
 
@@ -253,6 +262,8 @@ def build_parser() -> argparse.ArgumentParser:
     ri.add_argument("--sensors", required=True, help="tactile sensors 'frame-regex:radius,...' [m]")
     ri.add_argument("--hand-open", help="open posture joint=value,...")
     ri.add_argument("--hand-closed", help="closed posture joint=value,... (default: upper limits)")
+    ri.add_argument("--hold", help="joints neither planned nor in the hand (a second arm, a torso), held at "
+                                   "joint=value,... (default: 0, or the limit nearest it)")
     ri.add_argument("--start", help="start arm configuration, comma-separated [rad]")
     ri.add_argument("--samples", type=int, default=10000, help="random configurations for the disabled pairs")
     ri.add_argument("--no-fit", action="store_true", help="plan with the URDF's meshes (no fitted primitives)")

@@ -21,7 +21,7 @@ import sys
 import numpy as np
 import pinocchio as pin
 
-from ompl_infograsp.errors import ConfigError
+from ompl_infograsp.errors import InfograspError
 from ompl_infograsp.grasp.ik import solve_ik
 from ompl_infograsp.grasp.pregrasp import find_pregrasp, nominal_approach_yaw
 from ompl_infograsp.run.config import load_config
@@ -64,21 +64,31 @@ def continuation(setup, q_goal: np.ndarray, back: float, up: float, step: float 
     return q
 
 
+def printed(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, digits: int = 4) -> np.ndarray:
+    """``q`` rounded to ``digits`` decimals, rounded inwards where plain rounding would leave the
+    joint limits (a start the continuation clipped to the Talos's arm_right_1 limit -0.785398
+    printed as -0.7854, which the config then refused)."""
+    k = 10.0 ** digits
+    r = np.round(np.asarray(q, float), digits)
+    r = np.where(r < lower, np.ceil(lower * k) / k, r)
+    return np.where(r > upper, np.floor(upper * k) / k, r)
+
+
 def main() -> None:
-    try:
-        _main()
-    except ConfigError as e:             # a config this script cannot start from: one line, exit 2
-        print(f"scenario_start: error: {e}", file=sys.stderr)
-        raise SystemExit(2) from None
-
-
-def _main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("config")
     ap.add_argument("--back", type=float, default=0.25)
     ap.add_argument("--up", type=float, default=0.12)
     ap.add_argument("--iterations", type=int, default=1)
     a = ap.parse_args()
+    try:
+        _run(a)
+    except InfograspError as exc:            # bad input (config, robot, no pre-grasp): one line, exit 2
+        sys.stderr.write(f"scenario_start: error: {exc}\n")
+        raise SystemExit(2) from None
+
+
+def _run(a: argparse.Namespace) -> None:
     cfg = load_config(a.config)
     setup = build_setup(cfg)
     robot = setup.robot
@@ -101,11 +111,12 @@ def _main() -> None:
         q_start, q_goal_prev = q_new, q_goal
         if moved is not None and moved < 1e-3:
             break
+    q_start = printed(q_start, robot.arm_lower, robot.arm_upper)   # what robot.start will hold
     free = setup.checker.is_valid_arm(q_start)
     Mg = robot.frame_placement(robot.full_q(q_goal), robot.palm_frame)
     Ms = robot.frame_placement(robot.full_q(q_start), robot.palm_frame)
     d = Ms.translation - Mg.translation
-    print(f"start: {np.round(q_start, 4).tolist()}")
+    print(f"start: {q_start.tolist()}")
     print(f"valid: {free}; palm offset: back {float(d @ back_direction(setup, Mg)):.3f} m, up {d[2]:.3f} m, "
           f"rotation error {float(np.linalg.norm(pin.log3(Ms.rotation.T @ Mg.rotation))):.2e} rad; "
           f"joint distance to the goal {float(np.linalg.norm(q_start - q_goal)):.3f} rad")

@@ -325,10 +325,12 @@ def _collision_summary(robot: RobotModel, checker: CollisionChecker,
     """Why every IK solution of every variant was refused: per variant, the pair of bodies that
     collides in most of its IK solutions (``CollisionChecker.colliding_bodies``), and what to try.
     The hint to grasp from the top where the hand itself meets the table or the object; where an
-    arm link is in the way (or the hand with the arm), the arm cannot take that approach."""
+    arm link is in the way (or the hand with the arm), the arm cannot take that approach; where
+    the robot meets itself (the UR3 + Allegro's forearm and wrist 2), its reach or its fitted
+    primitives."""
     from collections import Counter
     hand, scene_bodies = set(robot.hand_links), {"table", "object"}
-    parts, hand_on_scene, other = [], False, False
+    parts, hand_on_scene, other, itself = [], False, False, False
     for yaw, flip, qs in rejected:
         count: Counter = Counter()
         for qa in qs:
@@ -338,11 +340,15 @@ def _collision_summary(robot: RobotModel, checker: CollisionChecker,
         (a, b), n = count.most_common(1)[0]
         on_scene = (a in scene_bodies and b in hand) or (b in scene_bodies and a in hand)
         hand_on_scene, other = hand_on_scene or on_scene, other or not on_scene
+        itself = itself or (a not in scene_bodies and b not in scene_bodies and a != "joint limits")
         what = "outside the joint limits" if a == "joint limits" else f"{a} with {b}"
         parts.append(f"yaw {yaw:.2f}{' flipped' if flip else ''}: {what} in {n} of {len(qs)}")
     hints = []
     if hand_on_scene and options.approach == "side":
         hints.append("a low or wide object may need grasp.approach: top")
+    if itself:
+        hints.append("the robot with itself: the object may be too near the base or too low for this arm, "
+                     "or the fitted collision primitives too coarse there (robot init --mesh-links)")
     if other or not hints:
         hints.append("another grasp.approach_yaw" + (" (null: the default)" if options.approach_yaw is not None else "")
                      + ", more grasp.candidates, or the object elsewhere may be within reach")

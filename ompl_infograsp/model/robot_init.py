@@ -17,7 +17,7 @@ reads), ``<name>_collision.yaml`` (fitted primitives) and ``<name>.srdf`` (disab
   primitives collide there and their meshes never do on the samples, they are *Never*: the
   Panda's link3 and link5 in its ready pose), *Always* (colliding in every sampled
   configuration) and *Never* (colliding in none of ``samples`` random configurations within the
-  joint limits). Sampled with the geometry the description plans with (the fitted primitives, or
+  joint limits; joints neither planned nor in the hand held where the planner holds them). Sampled with the geometry the description plans with (the fitted primitives, or
   the meshes with ``--no-fit``): a pair never seen in collision with the enclosing primitives is
   never in collision with the meshes either on those samples. As in MoveIt, *Never* is a
   statistical verdict: more samples make it safer.
@@ -186,9 +186,14 @@ def disabled_pairs(model: pin.Model, geom_model: pin.GeometryModel, q_default: n
                    lower: np.ndarray, upper: np.ndarray, samples: int,
                    rng: np.random.Generator, arm_links: frozenset[str] | None = None,
                    start_collisions: list[tuple[str, str, str]] | None = None,
+                   moving: np.ndarray | None = None,
                    meshes: pin.GeometryModel | None = None) -> list[tuple[str, str, str]]:
     """(link1, link2, reason) for every link pair to disable (module docstring); ``geom_model``
     holds every self pair to consider. Random configurations are uniform in [lower, upper].
+
+    ``moving``: indices into q of the joints that move (the planned arm joints and the hand's);
+    the others are held at ``q_default`` in every sample, as the planner holds them (the rest of
+    a big URDF: the Baxter's left arm, a Tiago's torso and other arm). None: every joint moves.
 
     ``arm_links``: the links the hand joints do not move. A pair of two of them colliding at
     ``q_default`` is disabled only if it collides in at least ``DEFAULT_ARM_FRACTION`` of the
@@ -221,8 +226,14 @@ def disabled_pairs(model: pin.Model, geom_model: pin.GeometryModel, q_default: n
         del remaining[pair]
     counts = {p: 0 for p in remaining}
     mesh_check = _MeshPairs(model, meshes, at_start) if meshes is not None and at_start else None
+    held = None
+    if moving is not None:
+        held = np.ones(len(q_default), dtype=bool)
+        held[np.asarray(moving, dtype=int)] = False
     for _ in range(samples):
         q = rng.uniform(lower, upper)
+        if held is not None:
+            q[held] = q_default[held]
         pin.computeCollisions(model, data, geom_model, gd, q, False)
         for p, ks in remaining.items():
             if hit(ks):
@@ -322,6 +333,7 @@ class InitOptions:
     frames: tuple[dict, ...] = ()                     # {name, parent, xyz, rpy}
     hand_open: tuple[tuple[str, float], ...] = ()
     hand_closed: tuple[tuple[str, float], ...] = ()
+    held: tuple[tuple[str, float], ...] = ()          # joints neither planned nor in the hand
     start: tuple[float, ...] | None = None
     samples: int = 10000
     fit: bool = True
@@ -373,6 +385,8 @@ def _spec(o: InitOptions) -> dict[str, Any]:
     spec["hand_open"] = {j: float(v) for j, v in o.hand_open}
     if o.hand_closed:
         spec["hand_closed"] = {j: float(v) for j, v in o.hand_closed}
+    if o.held:
+        spec["held"] = {j: float(v) for j, v in o.held}
     spec["palm_frame"] = o.palm_frame
     if o.grasp_criterion != "hand":
         spec["grasp"] = {"criterion": o.grasp_criterion}
@@ -391,6 +405,8 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
         first = dict(spec, start_arm=[0.0], sensors=[])
         robot = _load(probe, first, lenient_start=True)
         model = robot.model
+        urdf_meshed = {model.frames[g.parentFrame].name for g in robot.collision_model.geometryObjects
+                       if hasattr(g.geometry, "vertices")}
         if len(robot.hand_joint_names) == 0:
             fixed = [f.name for f in model.frames if f.type == pin.FrameType.FIXED_JOINT
                      and re.search("finger|grip|jaw", f.name, re.I)]
@@ -444,6 +460,7 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
         pairs = disabled_pairs(robot.model, robot.collision_model, q_default, lower, upper,
                                o.samples, np.random.default_rng(o.seed),
                                frozenset(robot.arm_links), at_start,
+                               np.concatenate([robot.arm_idx_q, robot.hand_idx_q]),
                                meshes=urdf_geometry if o.fit else None)
         if at_start:
             listed = ", ".join(f"{a}-{b}" + (f": {note}" if note else "") for a, b, note in at_start)
@@ -469,27 +486,71 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
     return {"dof": final.nq, "arm_dof": len(final.arm_idx_q), "geometries": final.collision_model.ngeoms,
             "self_pairs": len(final.collision_model.collisionPairs), "disabled": reasons,
             "sensors": len(final.sensors),
-            "no_collision": _hand_links_without_collision(final, [Path(o.arm_urdf)] + ([Path(o.hand_urdf)] if o.hand_urdf else []))}
+            "no_collision": _hand_links_without_collision(final, [Path(o.arm_urdf)] + ([Path(o.hand_urdf)] if o.hand_urdf else [])),
+            "buried": _buried_sensors(final) if o.fit else [],
+            "meshed_links": sorted(urdf_meshed)}
+
+
+#: a sensor sphere this far [m] or more inside a fitted primitive of its own link is reported
+BURIED_TOL = 2e-3
+
+
+def _buried_sensors(robot: RobotModel, tol: float = BURIED_TOL) -> list[tuple[str, str, float]]:
+    """(sensor, link, depth [m]) for each sensor whose sphere lies at least ``tol`` inside a
+    fitted primitive (not a mesh) on its own link, open hand at the start: depth = distance from
+    the sphere's centre to the primitive's nearest face minus the radius (a pad flush with the
+    mesh's face: 0). The primitive, which encloses the whole mesh, then meets the object before
+    the pad, which may never touch it (the PR2's and Tiago Pro's fingertip boxes, tilted to the
+    mesh's principal axes, stand 10-14 mm proud of the pad)."""
+    import pinocchio as pin
+
+    m, gm = robot.model, robot.collision_model
+    data, gd = m.createData(), pin.GeometryData(gm)
+    pin.framesForwardKinematics(m, data, robot.q_start)
+    pin.updateGeometryPlacements(m, data, gm, gd)
+    point, req = coal.Sphere(1e-9), coal.DistanceRequest()
+    out = []
+    for s in robot.sensors:
+        c = np.ascontiguousarray(data.oMf[s.frame_id].translation)
+        joint = int(m.frames[s.frame_id].parentJoint)
+        worst = None
+        for i, g in enumerate(gm.geometryObjects):
+            if int(g.parentJoint) != joint or hasattr(g.geometry, "vertices"):
+                continue
+            M = gd.oMg[i]
+            d = coal.distance(point, coal.Transform3s(np.eye(3), c), g.geometry,
+                              coal.Transform3s(np.ascontiguousarray(M.rotation), np.ascontiguousarray(M.translation)),
+                              req, coal.DistanceResult())
+            depth = -float(d) - s.radius
+            if depth >= tol and (worst is None or depth > worst[2]):
+                worst = (s.name, robot.geometry_link[i], depth)
+        if worst is not None:
+            out.append(worst)
+    return out
 
 
 def _hand_links_without_collision(robot: RobotModel, urdfs: list[Path]) -> list[str]:
-    """Hand links (moved by a hand joint, or the link the hand joints hang from: a gripper's
+    """Hand links (moved by a hand joint, or the URDF link a hand joint hangs from: a gripper's
     fixed jaw) with a ``<visual>`` but no ``<collision>`` (the SO-100's jaws): nothing there for
-    the planner's checks nor for MuJoCo; only their sensor spheres touch."""
+    the planner's checks nor for MuJoCo; only their sensor spheres touch. Other links fixed to
+    the wrist (the Baxter's hand camera and range finder) are not fingers and not listed."""
     import xml.etree.ElementTree as ET
 
     import pinocchio as pin
 
     m = robot.model
     hand = {int(m.getJointId(n)) for n in robot.hand_joint_names}
-    joints = hand | {int(m.parents[j]) for j in hand}
     out = []
     for urdf in urdfs:
-        for link in ET.fromstring(Path(urdf).read_text()).iter("link"):
+        root = ET.fromstring(Path(urdf).read_text())
+        jaw_roots = {str(j.find("parent").get("link")) for j in root.iter("joint")
+                     if j.get("name") in robot.hand_joint_names and j.find("parent") is not None}
+        for link in root.iter("link"):
             name = str(link.get("name"))
             if (link.find("visual") is not None and link.find("collision") is None
                     and m.existFrame(name, pin.FrameType.BODY)
-                    and int(m.frames[m.getFrameId(name, pin.FrameType.BODY)].parentJoint) in joints):
+                    and (name in jaw_roots
+                         or int(m.frames[m.getFrameId(name, pin.FrameType.BODY)].parentJoint) in hand)):
                 out.append(name)
     return out
 
@@ -519,7 +580,7 @@ def _load(path: Path, spec: dict[str, Any], lenient_start: bool = False):
 # ------------------------------------------------------------------------------ the typed entry point
 #: The ``robot init`` flag behind each description key a :class:`ModelError` can name.
 _FLAGS = {"mount.frame": "--mount-frame", "arm.joints": "--arm-joints", "hand.joints": "--hand-joints",
-          "hand_open": "--hand-open", "hand_closed": "--hand-closed", "start_arm": "--start",
+          "hand_open": "--hand-open", "hand_closed": "--hand-closed", "held": "--hold", "start_arm": "--start",
           "palm_frame": "--palm-frame", "sensors": "--sensors", "frames": "--frame"}
 
 

@@ -216,6 +216,23 @@ def test_unreachable_object_raises(robot, scene):
     assert "no collision-free pre-grasp" in str(e.value)
 
 
+def test_a_self_colliding_pregrasp_names_the_pairs_not_the_scene(robot, scene):
+    """An object 15 cm from the base: every IK solution folds the arm into itself. The message
+    names the pairs that collided (links, counted over the rejected solutions) and says it is
+    a self-collision, instead of blaming the open hand and the object or table."""
+    near = Scene(scene.table_shape, scene.table_pose, scene.object_shape,
+                 pin.SE3(np.eye(3), np.array([0.15, 0.0, 0.1])))
+    with pytest.raises(ConfigError) as e:
+        find_pregrasp(robot, near, CollisionChecker(robot, near), GraspOptions(candidates=4),
+                      np.random.default_rng(0))
+    msg = str(e.value)
+    assert e.value.key == "scene.object" and "\n" not in msg
+    pair = next(p for p in ("palm with shoulder_link in ", "shoulder_link with palm in ") if p in msg)  # link names
+    n, of = (int(x) for x in msg.split(pair)[1].split(";")[0].split(")")[0].split(" of "))
+    assert 1 <= n <= of
+    assert "the robot with itself" in msg and "grasp.approach: top" not in msg
+
+
 def test_close_fingers_wraps_distal_joints(robot, candidates):
     """A thin cylinder near the finger roots: the proximal links touch first, so the distal
     joints must keep flexing (second/third 1-D search) until the tips touch, within 1 mm."""
@@ -302,3 +319,45 @@ def test_colliding_bodies_names_links_and_scene(robot, scene):
     names = set(robot.geometry_link) | {"table", "object", "joint limits", ""}
     assert all(a in names and b in names for a, b in bodies)
     assert checker.colliding_bodies(q) == sorted(set(checker.colliding_bodies(q)))
+
+
+def test_a_mimic_coupled_fingertip_moves_only_with_its_chain(tmp_path):
+    """The Tiago Pro's parallel gripper: each inner finger carries a fingertip joint that the URDF
+    couples (mimic) at -1 x the finger joint, +1 x for the inner finger, so the pad stays parallel.
+    Closing on a cylinder between the pads keeps fingertip = -inner finger on both sides; it
+    used to flex the fingertip on its own to its -0.80 limit after the inner finger stopped,
+    turning the pad 16 mm away from the object."""
+    import itertools
+    from ompl_infograsp.model.resources import example_robot_data_share
+    from ompl_infograsp.model.scene import Cylinder
+    share = example_robot_data_share() / "example-robot-data" / "robots"
+    g = "gripper_right"
+    hj = [f"{g}_finger_joint", f"{g}_inner_finger_left_joint", f"{g}_inner_finger_right_joint",
+          f"{g}_outer_finger_right_joint", f"{g}_fingertip_left_joint", f"{g}_fingertip_right_joint"]
+    closed = dict(zip(hj, [0.8028] * 4 + [-0.8028] * 2))
+    links = [f"{g}_base_link"] + [f"{g}_{a}_{b}_link" for a in ("inner_finger", "outer_finger", "fingertip")
+                                  for b in ("left", "right")]
+    (tmp_path / "tp.srdf").write_text('<robot name="tp">' + "".join(
+        f'<disable_collisions link1="{a}" link2="{b}" reason="Linkage"/>' for a, b in itertools.combinations(links, 2))
+        + "</robot>")
+    arm = ", ".join(f"arm_right_{i}_joint" for i in range(1, 8))
+    spec = tmp_path / "tp.yaml"
+    spec.write_text(f"arm: {{urdf: {share / 'tiago_pro_description/robots/tiago_pro.urdf'}, joints: [{arm}]}}\n"
+                    f"hand: {{joints: [{', '.join(hj)}]}}\n"
+                    f"hand_closed: {{{', '.join(f'{k}: {v}' for k, v in closed.items())}}}\n"
+                    f"frames: [{{name: palm_center, parent: {g}_base_link, xyz: [0, 0, 0.113], rpy: [0, 0, -1.5707963]}},\n"
+                    f"  {{name: left_pad, parent: {g}_fingertip_left_link, xyz: [-0.0055, 0.033, 0]}},\n"
+                    f"  {{name: right_pad, parent: {g}_fingertip_right_link, xyz: [-0.0055, 0.033, 0]}}]\n"
+                    "srdf: tp.srdf\npalm_frame: palm_center\nstart_arm: [0, 0, 0, 0, 0, 0, 0]\n"
+                    "sensors: [{name: left_pad, frame: left_pad, radius: 0.006}, "
+                    "{name: right_pad, frame: right_pad, radius: 0.006}]\n")
+    tp = load_robot(spec)
+    M = tp.frame_placement(tp.q_start, "palm_center")      # cylinder axis across the closing plane
+    pose = pin.SE3(M.rotation @ pin.rpy.rpyToMatrix(-math.pi / 2, 0.0, 0.0), M.translation + 0.032 * M.rotation[:, 2])
+    fc = close_fingers(tp, pose, Cylinder(0.025, 0.1), np.zeros(7))
+    q = {n: fc.q[tp.joint_q_index(n)] for n in hj}
+    for side in ("left", "right"):
+        inner, tip = q[f"{g}_inner_finger_{side}_joint"], q[f"{g}_fingertip_{side}_joint"]
+        assert 0.1 < inner < 0.8028 and tip == pytest.approx(-inner, abs=1e-12), q
+    assert f"{g}_fingertip_left_link" in fc.contact_link and f"{g}_fingertip_right_link" in fc.contact_link
+    assert np.all(fc.tip_distances[np.isfinite(fc.tip_distances)] < 0.005), fc.tip_distances

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+import yaml
 
 from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.run import pipeline
@@ -405,4 +406,119 @@ def test_robot_init_warns_of_links_without_collision_geometry(tmp_path: Path) ->
     assert so.returncode == 0, so.stderr
     assert "warning: links with a visual but no collision geometry in the URDF: gripper, jaw;" in so.stderr
     z1 = robot_init(tmp_path / "z1", *Z1, "--palm-frame", "link06", "--sensors", "link06:0.01", f"--start={Z1_START}")
-    assert z1.returncode == 0 and "warning" not in z1.stderr, z1.stderr
+    assert z1.returncode == 0 and "visual but no collision" not in z1.stderr, z1.stderr
+
+
+BAXTER_RIGHT = ["--arm-urdf", "baxter_description/urdf/baxter.urdf",
+                "--arm-joints", "right_s0,right_s1,right_e0,right_e1,right_w0,right_w1,right_w2",
+                "--hand-joints", "r_gripper_l_finger_joint,r_gripper_r_finger_joint",
+                "--palm-frame", "palm_center=right_gripper_base_link:0,0,0.088:0,0,-1.5707963",
+                "--frame", "left_pad=r_gripper_l_finger:0,0.0165,0.095",
+                "--frame", "right_pad=r_gripper_r_finger:0,-0.0165,0.095",
+                "--sensors", "left_pad:0.006,right_pad:0.006,palm_center:0.015",
+                "--hand-open", "r_gripper_l_finger_joint=0.020833,r_gripper_r_finger_joint=-0.020833",
+                "--hand-closed", "r_gripper_l_finger_joint=0,r_gripper_r_finger_joint=0",
+                "--grasp-criterion", "gripper"]
+
+
+def test_wrist_links_without_collision_are_not_called_fingers(tmp_path: Path) -> None:
+    """The Baxter's right wrist carries a camera, a range finder and an accelerometer link with a
+    visual and no collision geometry, fixed to the link the gripper hangs from. They are not
+    fingers: robot init warns of nothing (it said 'the fingers pass through the object')."""
+    proc = robot_init(tmp_path / "baxter", *BAXTER_RIGHT)
+    assert proc.returncode == 0, proc.stderr
+    assert "warning" not in proc.stderr, proc.stderr
+    robot = load_robot(tmp_path / "baxter" / "baxter.yaml")
+    assert len(robot.arm_idx_q) == 7 and robot.nq == 19
+
+
+def test_joints_neither_planned_nor_in_the_hand_are_held_when_sampling_pairs(tmp_path: Path) -> None:
+    """The Baxter's right arm planned, its head and left arm held at 0: two links that no planned
+    or hand joint moves never move relative to each other, so no such pair is left checked (the
+    samples moved the held left arm, leaving its pairs checked, and the Tiago Pro's left arm
+    resting on the torso at 0 made robot init ask for a --start, which cannot move it)."""
+    proc = robot_init(tmp_path / "baxter", *BAXTER_RIGHT)
+    assert proc.returncode == 0, proc.stderr
+    robot = load_robot(tmp_path / "baxter" / "baxter.yaml")
+    m, gm = robot.model, robot.collision_model
+    moving = {int(m.getJointId(n)) for n in robot.arm_joint_names + robot.hand_joint_names}
+    held = lambda g: not (set(int(j) for j in m.supports[int(gm.geometryObjects[g].parentJoint)]) & moving)  # noqa: E731
+    both_held = [(gm.geometryObjects[cp.first].name, gm.geometryObjects[cp.second].name)
+                 for cp in gm.collisionPairs if held(cp.first) and held(cp.second)]
+    assert both_held == []
+    assert any(held(k) for k in range(gm.ngeoms))          # the left arm, head and torso are there
+    right = [cp for cp in gm.collisionPairs if not held(cp.first) and not held(cp.second)]
+    assert len(right) > 0                                   # the right arm is still checked against itself
+
+
+def test_robot_init_hold_writes_held_and_names_the_flag(tmp_path: Path) -> None:
+    """``--hold joint=value``: the description's ``held``; a planned joint there exits 2 with one
+    line naming --hold."""
+    ok = robot_init(tmp_path / "baxter", *BAXTER_RIGHT, "--hold", "left_s1=-1.0")
+    assert ok.returncode == 0, ok.stderr
+    spec = yaml.safe_load((tmp_path / "baxter" / "baxter.yaml").read_text())
+    assert spec["held"] == {"left_s1": -1.0}
+    bad = robot_init(tmp_path / "bad", *BAXTER_RIGHT, "--hold", "right_s1=-1.0")
+    lines = bad.stderr.strip().splitlines()
+    assert bad.returncode == 2 and len(lines) == 1 and lines[0].startswith("ompl-infograsp: error: --hold: "), bad.stderr
+    assert "a planned arm joint" in lines[0] and not (tmp_path / "bad").exists()
+
+
+PR2_RIGHT = ["--arm-urdf", "pr2_description/urdf/pr2.urdf",
+             "--arm-joints", "r_shoulder_pan_joint,r_shoulder_lift_joint,r_upper_arm_roll_joint,r_elbow_flex_joint,"
+                             "r_forearm_roll_joint,r_wrist_flex_joint,r_wrist_roll_joint",
+             "--hand-joints", "r_gripper_l_finger_joint,r_gripper_r_finger_joint,r_gripper_l_finger_tip_joint,"
+                              "r_gripper_r_finger_tip_joint",
+             "--palm-frame", "palm_center=r_gripper_palm_link:0.117,0,0:1.5707963,0,1.5707963",
+             "--frame", "left_pad=r_gripper_l_finger_tip_link:0.005,-0.0098,0",
+             "--frame", "right_pad=r_gripper_r_finger_tip_link:0.005,0.0098,0",
+             "--sensors", "left_pad:0.006,right_pad:0.006,palm_center:0.01",
+             "--hand-open", "r_gripper_l_finger_joint=0.548,r_gripper_r_finger_joint=0.548,"
+                            "r_gripper_l_finger_tip_joint=0.548,r_gripper_r_finger_tip_joint=0.548",
+             "--hand-closed", "r_gripper_l_finger_joint=0,r_gripper_r_finger_joint=0,"
+                              "r_gripper_l_finger_tip_joint=0,r_gripper_r_finger_tip_joint=0",
+             "--grasp-criterion", "gripper"]
+
+
+def test_robot_init_warns_of_pads_buried_in_their_fitted_box(tmp_path: Path) -> None:
+    """The PR2's fingertip boxes (fitted to the mesh's principal axes, tilted 0.6 rad) hold the
+    pad spheres 4.5 mm inside their nearest face: the box meets the object first and the pads
+    never touched (grasp criterion failed). robot init warns, naming the sensors, the links and
+    the --mesh-links that keeps those meshes; with it there is no such warning. The Baxter's
+    pads, flush with its URDF boxes, are not reported."""
+    fitted = robot_init(tmp_path / "pr2", *PR2_RIGHT)
+    assert fitted.returncode == 0, fitted.stderr
+    line = next(l for l in fitted.stderr.splitlines() if "sensors inside their link's collision primitive" in l)
+    depth = float(line.split("left_pad ")[1].split(" mm inside r_gripper_l_finger_tip_link")[0])
+    assert 3.0 < depth < 8.0, line
+    assert "--mesh-links 'r_gripper_l_finger_tip_link|r_gripper_r_finger_tip_link'" in line
+    meshed = robot_init(tmp_path / "pr2m", *PR2_RIGHT, "--mesh-links", "r_gripper_._finger_tip_link")
+    assert meshed.returncode == 0 and "sensors inside" not in meshed.stderr, meshed.stderr
+    baxter = robot_init(tmp_path / "baxter", *BAXTER_RIGHT)
+    assert baxter.returncode == 0 and "sensors inside" not in baxter.stderr, baxter.stderr
+    # a 2 mm pad at the middle of the Baxter's finger, a URDF box (4.75 mm deep): reported, with no
+    # --mesh-links to offer
+    deep = [a.replace("r_gripper_l_finger:0,0.0165,0.095", "r_gripper_l_finger:0,0.01725,0.095")
+            .replace("left_pad:0.006", "left_pad:0.002") for a in BAXTER_RIGHT]
+    boxed = robot_init(tmp_path / "baxter_deep", *deep)
+    line = next(l for l in boxed.stderr.splitlines() if "sensors inside" in l)
+    assert "left_pad" in line and "r_gripper_l_finger" in line and "--mesh-links" not in line and "move the sensor" in line
+
+
+def test_a_joint_listed_twice_exits_2_naming_the_flag(tmp_path: Path) -> None:
+    """``--hand-joints a,a,b`` (easy to get from a grep that also matches the URDF's
+    transmissions) was written into the description as is; now one line naming --hand-joints,
+    exit 2, nothing written. The same for --arm-joints."""
+    base = [a for a in BAXTER_RIGHT]
+    k = base.index("--hand-joints")
+    base[k + 1] = "r_gripper_l_finger_joint,r_gripper_l_finger_joint,r_gripper_r_finger_joint"
+    proc = robot_init(tmp_path / "dup", *base)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert lines[0].startswith("ompl-infograsp: error: --hand-joints: ") and "r_gripper_l_finger_joint listed more than once" in lines[0]
+    assert not (tmp_path / "dup").exists()
+    base = [a for a in BAXTER_RIGHT]
+    k = base.index("--arm-joints")
+    base[k + 1] = "right_s0,right_s0,right_s1,right_e0,right_e1,right_w0,right_w1,right_w2"
+    proc = robot_init(tmp_path / "dup2", *base)
+    assert proc.returncode == 2 and "--arm-joints: " in proc.stderr and "right_s0 listed more than once" in proc.stderr, proc.stderr
