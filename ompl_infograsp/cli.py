@@ -189,7 +189,7 @@ def _init_options(args: argparse.Namespace) -> "InitOptions":
         held=_assignments("--hold", args.hold),
         start=_floats("--start", args.start) if args.start else None,
         samples=args.samples, fit=not args.no_fit, seed=args.seed,
-        grasp_criterion=args.grasp_criterion, mesh_links=args.mesh_links)
+        grasp_criterion=args.grasp_criterion, mesh_links=args.mesh_links, drop_links=args.drop_links)
 
 
 def _robot_init(args: argparse.Namespace) -> int:
@@ -269,6 +269,8 @@ def build_parser() -> argparse.ArgumentParser:
     ri.add_argument("--no-fit", action="store_true", help="plan with the URDF's meshes (no fitted primitives)")
     ri.add_argument("--mesh-links", help="links (regex, full match) whose collision meshes are kept instead of "
                                          "fitted: a concave part the object must fit into, e.g. a gripper's L-shaped jaw")
+    ri.add_argument("--drop-links", help="links (regex, full match) whose collision geometry is left out: a "
+                                         "safety volume around a whole hand (the Tiago's hand_safety_box)")
     ri.add_argument("--seed", type=int, default=0)
     ri.add_argument("--grasp-criterion", choices=("hand", "gripper"), default="hand",
                     help="grasp test: thumb + fingers (hand) or two jaw pads '*_pad' (gripper)")

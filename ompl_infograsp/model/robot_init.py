@@ -129,14 +129,19 @@ def _mesh_entry(link: str, g: Any, in_link: pin.SE3) -> dict[str, Any]:
 
 
 def fit_link_geometry(model: pin.Model, geom_model: pin.GeometryModel, margin: float = 5e-4,
-                      keep_mesh: "re.Pattern[str] | None" = None) -> list[dict[str, Any]]:
+                      keep_mesh: "re.Pattern[str] | None" = None,
+                      drop: "re.Pattern[str] | None" = None) -> list[dict[str, Any]]:
     """Overlay entries for every collision geometry: meshes fitted, primitives copied; the meshes
     of links whose name ``keep_mesh`` matches in full are kept as meshes (a concave part the
-    object must fit into, e.g. a gripper's L-shaped jaw, whose enclosing box would fill the gap)."""
+    object must fit into, e.g. a gripper's L-shaped jaw, whose enclosing box would fill the gap);
+    the geometry of links whose name ``drop`` matches in full is left out (a safety volume the
+    URDF puts around a whole hand, as the Tiago's ``hand_safety_box``)."""
     out = []
     eye = {"centre": np.zeros(3), "rotation": np.eye(3)}
     for g in geom_model.geometryObjects:
         frame = model.frames[g.parentFrame]
+        if drop is not None and drop.fullmatch(frame.name):
+            continue
         in_link = frame.placement.inverse() * g.placement     # the geometry in its link frame
         shape = g.geometry
         if keep_mesh is not None and hasattr(shape, "vertices") and keep_mesh.fullmatch(frame.name):
@@ -341,6 +346,7 @@ class InitOptions:
     seed: int = 0
     grasp_criterion: str = "hand"                     # "gripper": the two-jaw criterion (grasp/quality.py)
     mesh_links: str | None = None                     # regex: links whose collision meshes are kept (not fitted)
+    drop_links: str | None = None                     # regex: links whose collision geometry is left out
 
     def __post_init__(self) -> None:
         if not re.fullmatch(r"[A-Za-z0-9_.-]+", self.name):
@@ -431,8 +437,20 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
         spec["sensors"] = sensors
         if o.mesh_links is not None and not o.fit:
             raise ConfigError("--mesh-links", "goes with fitted primitives; --no-fit keeps every mesh already")
+        if o.drop_links is not None and not o.fit:
+            raise ConfigError("--drop-links", "goes with fitted primitives (the overlay it leaves them out of); "
+                                              "--no-fit plans with every URDF geometry")
         if o.fit:
-            keep = None
+            keep = drop = None
+            if o.drop_links is not None:
+                try:
+                    drop = re.compile(o.drop_links)
+                except re.error as exc:
+                    raise ConfigError("--drop-links", f"bad regex {o.drop_links!r}: {exc}") from None
+                with_geometry = {model.frames[g.parentFrame].name for g in robot.collision_model.geometryObjects}
+                if not any(drop.fullmatch(n) for n in with_geometry):
+                    raise ConfigError("--drop-links", f"no link with collision geometry matches {o.drop_links!r} "
+                                      f"(links with geometry: {', '.join(sorted(with_geometry))})")
             if o.mesh_links is not None:
                 try:
                     keep = re.compile(o.mesh_links)
@@ -443,7 +461,7 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
                 if not any(keep.fullmatch(n) for n in meshed):
                     raise ConfigError("--mesh-links", f"no link with a collision mesh matches {o.mesh_links!r} "
                                       f"(links with meshes: {', '.join(sorted(meshed))})")
-            entries = fit_link_geometry(model, robot.collision_model, o.margin, keep)
+            entries = fit_link_geometry(model, robot.collision_model, o.margin, keep, drop)
             (out_dir / f"{o.name}_collision.yaml").write_text(
                 f"# Fitted by `ompl-infograsp robot init`: one primitive per URDF collision geometry, "
                 f"enclosing every mesh vertex (+{o.margin * 1e3:.1f} mm); URDF primitives kept as given.\n"

@@ -243,6 +243,26 @@ def test_robot_init_disables_a_start_pair_that_only_the_fitted_primitives_make_c
     assert "panda_hand-panda_link5: their meshes collide there too" in proc.stderr
 
 
+def test_robot_init_drop_links_leaves_their_geometry_out(tmp_path: Path) -> None:
+    """``--drop-links REGEX``: the matching links' collision geometry is not in the overlay nor
+    in the planning model (a safety volume around a hand); the others are fitted as before. A bad
+    regex, one matching no link with geometry, or --no-fit exits 2 naming the flag, writing nothing."""
+    import yaml
+
+    proc = robot_init(tmp_path / "p", *PANDA, f"--start={PANDA_READY}", "--drop-links", "panda_link[67]")
+    assert proc.returncode == 0, proc.stderr
+    links = [e["link"] for e in yaml.safe_load((tmp_path / "p" / "p_collision.yaml").read_text())["geometries"]]
+    assert "panda_link6" not in links and "panda_link7" not in links and "panda_link5" in links and "panda_hand" in links
+    robot = load_robot(tmp_path / "p" / "p.yaml")
+    assert not {"panda_link6", "panda_link7"} & set(robot.geometry_link) and "panda_link5" in robot.geometry_link
+    for extra, says in ((["--drop-links", "panda_link["], "bad regex"), (["--drop-links", "no_such_link"], "no link"),
+                        (["--drop-links", "panda_link6", "--no-fit"], "fitted primitives")):
+        out = tmp_path / f"bad{len(says)}"
+        proc = robot_init(out, *PANDA, f"--start={PANDA_READY}", *extra)
+        assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "--drop-links" in proc.stderr, proc.stderr
+        assert says in proc.stderr and not out.exists()
+
+
 def _three_link_chain(spheres: dict[str, tuple[float, float]]):
     """Links a - m - b on revolute z joints 5 cm apart, a sphere (radius, z offset) on a and b:
     a and b are 0.1 |cos(q_m / 2)| apart in the plane."""
