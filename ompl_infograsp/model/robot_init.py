@@ -359,6 +359,23 @@ class InitOptions:
             raise ConfigError("--samples", f"must be >= 100, got {self.samples}")
 
 
+def _link_pattern(flag: str, pattern: str | None, links: set[str], what: str,
+                  listed: str) -> "re.Pattern[str] | None":
+    """``pattern`` (a link regex, full match) compiled, which must match one of ``links`` (the
+    links with ``what``, listed as "links with ``listed``"); None for None. Else ConfigError
+    naming ``flag``."""
+    if pattern is None:
+        return None
+    try:
+        rx = re.compile(pattern)
+    except re.error as exc:
+        raise ConfigError(flag, f"bad regex {pattern!r}: {exc}") from None
+    if not any(rx.fullmatch(n) for n in links):
+        raise ConfigError(flag, f"no link with {what} matches {pattern!r} "
+                          f"(links with {listed}: {', '.join(sorted(links))})")
+    return rx
+
+
 def _package_uri(path: Path) -> str:
     """``package://example-robot-data/...`` for a file inside example-robot-data, else absolute."""
     p = path.resolve()
@@ -441,26 +458,9 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
             raise ConfigError("--drop-links", "goes with fitted primitives (the overlay it leaves them out of); "
                                               "--no-fit plans with every URDF geometry")
         if o.fit:
-            keep = drop = None
-            if o.drop_links is not None:
-                try:
-                    drop = re.compile(o.drop_links)
-                except re.error as exc:
-                    raise ConfigError("--drop-links", f"bad regex {o.drop_links!r}: {exc}") from None
-                with_geometry = {model.frames[g.parentFrame].name for g in robot.collision_model.geometryObjects}
-                if not any(drop.fullmatch(n) for n in with_geometry):
-                    raise ConfigError("--drop-links", f"no link with collision geometry matches {o.drop_links!r} "
-                                      f"(links with geometry: {', '.join(sorted(with_geometry))})")
-            if o.mesh_links is not None:
-                try:
-                    keep = re.compile(o.mesh_links)
-                except re.error as exc:
-                    raise ConfigError("--mesh-links", f"bad regex {o.mesh_links!r}: {exc}") from None
-                meshed = {model.frames[g.parentFrame].name for g in robot.collision_model.geometryObjects
-                          if hasattr(g.geometry, "vertices")}
-                if not any(keep.fullmatch(n) for n in meshed):
-                    raise ConfigError("--mesh-links", f"no link with a collision mesh matches {o.mesh_links!r} "
-                                      f"(links with meshes: {', '.join(sorted(meshed))})")
+            with_geometry = {model.frames[g.parentFrame].name for g in robot.collision_model.geometryObjects}
+            drop = _link_pattern("--drop-links", o.drop_links, with_geometry, "collision geometry", "geometry")
+            keep = _link_pattern("--mesh-links", o.mesh_links, urdf_meshed, "a collision mesh", "meshes")
             entries = fit_link_geometry(model, robot.collision_model, o.margin, keep, drop)
             (out_dir / f"{o.name}_collision.yaml").write_text(
                 f"# Fitted by `ompl-infograsp robot init`: one primitive per URDF collision geometry, "
