@@ -169,18 +169,19 @@ class CollisionChecker:
         q[self._arm_slice] = q_arm
         return not self._bp_arm(q)
 
-    def colliding_pairs(self, q_full: np.ndarray, hand_only: bool = False) -> list[tuple[str, str]]:
-        """Names of every colliding pair at q (all pairs; ``hand_only``: hand-internal pairs)."""
+    def _colliding(self, q_full: np.ndarray) -> list[tuple[int, int, int]]:
+        """(pair index, geometry, geometry) of every colliding pair at q, by a fresh check."""
         gd = pin.GeometryData(self.geom_model)
         pin.computeCollisions(self.model, self.data, self.geom_model, gd, np.asarray(q_full, float), False)
+        pairs = self.geom_model.collisionPairs
+        return [(k, int(pairs[k].first), int(pairs[k].second))
+                for k, cr in enumerate(gd.collisionResults) if cr.isCollision()]
+
+    def colliding_pairs(self, q_full: np.ndarray, hand_only: bool = False) -> list[tuple[str, str]]:
+        """Names of every colliding pair at q (all pairs; ``hand_only``: hand-internal pairs)."""
         names = [g.name for g in self.geom_model.geometryObjects]
         keep = set(self.hand_internal_pairs) if hand_only else None
-        out = []
-        for k, cr in enumerate(gd.collisionResults):
-            if cr.isCollision() and (keep is None or k in keep):
-                cp = self.geom_model.collisionPairs[k]
-                out.append((names[cp.first], names[cp.second]))
-        return out
+        return [(names[a], names[b]) for k, a, b in self._colliding(q_full) if keep is None or k in keep]
 
     def colliding_bodies(self, q_full: np.ndarray) -> list[tuple[str, str]]:
         """Colliding pairs at q (21,) by body: a robot geometry as its link's name, the scene's as
@@ -188,16 +189,9 @@ class CollisionChecker:
         first if q is outside the joint limits (:meth:`is_valid` is then False for that reason)."""
         q = np.asarray(q_full, float)
         out = [("joint limits", "")] if outside_limits(np.ascontiguousarray(q), self._lower, self._upper) else []
-        gd = pin.GeometryData(self.geom_model)
-        pin.computeCollisions(self.model, self.data, self.geom_model, gd, q, False)
         link = self.robot.geometry_link
         names = [link[i] if i < self.n_robot_geoms else g.name for i, g in enumerate(self.geom_model.geometryObjects)]
-        pairs = set()
-        for k, cr in enumerate(gd.collisionResults):
-            if cr.isCollision():
-                cp = self.geom_model.collisionPairs[k]
-                pairs.add(tuple(sorted((names[cp.first], names[cp.second]))))
-        return out + sorted(pairs)
+        return out + sorted({tuple(sorted((names[a], names[b]))) for _, a, b in self._colliding(q)})
 
     def min_distance(self, q_full: np.ndarray) -> float:
         """Smallest distance [m] over all checked pairs at q (negative: penetration)."""
