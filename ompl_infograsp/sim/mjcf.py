@@ -173,10 +173,16 @@ def _geom_xml(name: str, geom: Any, M: pin.SE3, attrs: str, assets: list[str],
     v, f = _mesh_arrays(geom)
     if scale is not None:
         v = v * np.asarray(scale, dtype=float)
+    return _mesh_geom(name, v, f, f"{pose} {attrs}", assets)
+
+
+def _mesh_geom(name: str, v: np.ndarray, f: np.ndarray, attrs: str, assets: list[str]) -> str:
+    """A ``mesh`` geom ``name`` and its asset ``mesh:<name>`` (appended to ``assets``): vertices
+    ``v`` (V, 3), faces ``f`` (F, 3; none: MuJoCo takes the hull of the points)."""
     mesh = quoteattr(f"mesh:{name}")
     face = f' face="{_v(f)}"' if len(f) else ""
     assets.append(f'<mesh name={mesh} vertex="{_v(v)}"{face}/>')
-    return f'<geom name={n} type="mesh" mesh={mesh} {pose} {attrs}/>'
+    return f'<geom name={quoteattr(name)} type="mesh" mesh={mesh} {attrs}/>'
 
 
 def _shape_geom(name: str, shape: Any, attrs: str, assets: list[str]) -> str:
@@ -191,9 +197,7 @@ def _shape_geom(name: str, shape: Any, attrs: str, assets: list[str]) -> str:
     if isinstance(shape, Sphere):
         return f'<geom name={n} type="sphere" size="{_v([shape.radius])}" {attrs}/>'
     if isinstance(shape, Mesh):
-        mesh = quoteattr(f"mesh:{name}")
-        assets.append(f'<mesh name={mesh} vertex="{_v(shape.vertices)}" face="{_v(shape.faces)}"/>')
-        return f'<geom name={n} type="mesh" mesh={mesh} {attrs}/>'
+        return _mesh_geom(name, shape.vertices, shape.faces, attrs, assets)
     if hasattr(shape, "to_coal"):
         return _geom_xml(name, shape.to_coal(), pin.SE3.Identity(), attrs, assets)
     raise ModelError(f"MJCF: unsupported shape {type(shape).__name__}")
@@ -321,10 +325,8 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
             volumes = np.array([closed_volume(v, f) for v, f in parts])
             for i, ((v, f), vol) in enumerate(zip(parts, volumes)):
                 name = OBJECT_GEOM if i == 0 else f"{OBJECT_GEOM}:{i}"
-                mesh = quoteattr(f"mesh:{name}")
-                assets.append(f'<mesh name={mesh} vertex="{_v(v)}" face="{_v(f)}"/>')
-                scene_xml.append(f'      <geom name={quoteattr(name)} type="mesh" mesh={mesh} {bits} '
-                                 f'mass="{opt.object_mass * vol / volumes.sum():.10g}" {colour}/>')
+                scene_xml.append("      " + _mesh_geom(
+                    name, v, f, f'{bits} mass="{opt.object_mass * vol / volumes.sum():.10g}" {colour}', assets))
                 object_geoms.append(name)
         else:
             scene_xml.append("      " + _shape_geom(OBJECT_GEOM, scene.object_shape,
