@@ -520,8 +520,6 @@ def _buried_sensors(robot: RobotModel, tol: float = BURIED_TOL) -> list[tuple[st
     mesh's face: 0). The primitive, which encloses the whole mesh, then meets the object before
     the pad, which may never touch it (the PR2's and Tiago Pro's fingertip boxes, tilted to the
     mesh's principal axes, stand 10-14 mm proud of the pad)."""
-    import pinocchio as pin
-
     m, gm = robot.model, robot.collision_model
     data, gd = m.createData(), pin.GeometryData(gm)
     pin.framesForwardKinematics(m, data, robot.q_start)
@@ -553,8 +551,6 @@ def _hand_links_without_collision(robot: RobotModel, urdfs: list[Path]) -> list[
     the planner's checks nor for MuJoCo; only their sensor spheres touch. Other links fixed to
     the wrist (the Baxter's hand camera and range finder) are not fingers and not listed."""
     import xml.etree.ElementTree as ET
-
-    import pinocchio as pin
 
     m = robot.model
     hand = {int(m.getJointId(n)) for n in robot.hand_joint_names}
