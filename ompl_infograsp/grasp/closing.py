@@ -14,7 +14,7 @@ import pinocchio as pin
 
 from ..geometry.distances import sensor_object_distances
 from ..model.robot import RobotModel
-from ..model.scene import Cylinder
+from ..model.scene import Cylinder, coal_transform
 from .options import GraspOptions
 
 __all__ = ["FingerClosure", "close_fingers"]
@@ -58,8 +58,7 @@ class _FingerGeometry:
         self.gd = pin.GeometryData(self.gm)
         self.obj = cylinder.to_coal() if hasattr(cylinder, "to_coal") else coal.Cylinder(
             float(cylinder.radius), float(cylinder.height))
-        self.obj_tf = coal.Transform3s(np.ascontiguousarray(object_pose.rotation),
-                                       np.ascontiguousarray(object_pose.translation))
+        self.obj_tf = coal_transform(object_pose)
         self.req = coal.DistanceRequest()
         self.req.enable_signed_distance = True
         hand = set(robot.hand_links)
@@ -72,7 +71,7 @@ class _FingerGeometry:
 
     def object_distance(self, g: int) -> float:
         M = self.gd.oMg[g]
-        tf = coal.Transform3s(np.ascontiguousarray(M.rotation), np.ascontiguousarray(M.translation))
+        tf = coal_transform(M)
         res = coal.DistanceResult()
         return float(coal.distance(self.gm.geometryObjects[g].geometry, tf, self.obj, self.obj_tf,
                                    self.req, res))
@@ -82,9 +81,9 @@ class _FingerGeometry:
         res = coal.DistanceResult()
         return float(coal.distance(
             self.gm.geometryObjects[a].geometry,
-            coal.Transform3s(np.ascontiguousarray(Ma.rotation), np.ascontiguousarray(Ma.translation)),
+            coal_transform(Ma),
             self.gm.geometryObjects[b].geometry,
-            coal.Transform3s(np.ascontiguousarray(Mb.rotation), np.ascontiguousarray(Mb.translation)),
+            coal_transform(Mb),
             self.req, res))
 
 

@@ -42,7 +42,7 @@ import pinocchio as pin
 from ..model.collision import CollisionChecker
 from ..errors import ConfigError
 from ..model.robot import RobotModel
-from ..model.scene import Cylinder, Scene
+from ..model.scene import Cylinder, Scene, coal_transform
 from ..model.shapes import grasp_centre, narrowest_horizontal, support, top_height
 from .ik import ik_solutions, nearest_equivalent, solve_ik
 from .options import GraspOptions
@@ -181,7 +181,7 @@ def _standoff_offset(shape: object, pose: pin.SE3, centre: np.ndarray, z: np.nda
     ``step`` increments until the distance drops to ``standoff``, then bisect (0.01 mm)."""
     from ..geometry.distances import bounding_radius
     geom = shape.to_coal()
-    tf = coal.Transform3s(np.ascontiguousarray(pose.rotation), np.ascontiguousarray(pose.translation))
+    tf = coal_transform(pose)
     reach = float(np.linalg.norm(centre - np.asarray(pose.translation))) + bounding_radius(shape)
     t_out = reach + standoff + 0.01
     t = t_out

@@ -30,7 +30,7 @@ import pinocchio as pin
 from ..errors import ModelError
 from ..kernels import outside_limits
 from .robot import RobotModel
-from .scene import Scene
+from .scene import Scene, coal_transform
 
 
 class CollisionChecker:
@@ -293,7 +293,7 @@ def robot_object_distances(robot: RobotModel, q_full: np.ndarray, geometry_ids: 
     obj = shape.to_coal()
     req, res = coal.DistanceRequest(), coal.DistanceResult()
     req.enable_signed_distance = True
-    tfs = [coal.Transform3s(gd.oMg[g].rotation, gd.oMg[g].translation) for g in ids]
+    tfs = [coal_transform(gd.oMg[g]) for g in ids]
     geoms = [gm.geometryObjects[g].geometry for g in ids]
     out = np.empty(len(tr))
     for k in range(len(tr)):

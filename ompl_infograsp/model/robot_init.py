@@ -40,6 +40,7 @@ import yaml
 from ..errors import ConfigError, ModelError
 from .resources import example_robot_data_share
 from .robot import frame_index
+from .scene import coal_transform
 
 __all__ = ["fit_vertices", "fit_link_geometry", "disabled_pairs", "InitOptions", "init_robot", "create_robot"]
 
@@ -293,8 +294,8 @@ class _MeshPairs:
                 ga, gb = self.meshes.geometryObjects[a], self.meshes.geometryObjects[b]
                 ma, mb = self.gd.oMg[a], self.gd.oMg[b]
                 result = coal.CollisionResult()
-                if coal.collide(ga.geometry, coal.Transform3s(ma.rotation, ma.translation),
-                                gb.geometry, coal.Transform3s(mb.rotation, mb.translation),
+                if coal.collide(ga.geometry, coal_transform(ma),
+                                gb.geometry, coal_transform(mb),
                                 self.request, result):
                     out[p] = True
                     break
@@ -535,7 +536,7 @@ def _buried_sensors(robot: RobotModel, tol: float = BURIED_TOL) -> list[tuple[st
                 continue
             M = gd.oMg[i]
             d = coal.distance(point, coal.Transform3s(np.eye(3), c), g.geometry,
-                              coal.Transform3s(np.ascontiguousarray(M.rotation), np.ascontiguousarray(M.translation)),
+                              coal_transform(M),
                               req, coal.DistanceResult())
             depth = -float(d) - s.radius
             if depth >= tol and (worst is None or depth > worst[2]):

@@ -80,6 +80,11 @@ def _check_pose(key: str, pose: pin.SE3) -> pin.SE3:
     return pose
 
 
+def coal_transform(pose: pin.SE3) -> coal.Transform3s:
+    """The coal transform of a pinocchio placement (its rotation and translation, contiguous)."""
+    return coal.Transform3s(np.ascontiguousarray(pose.rotation), np.ascontiguousarray(pose.translation))
+
+
 def pose_from_xyz_rpy(xyz: tuple[float, float, float] | np.ndarray,
                       rpy: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0),
                       key: str = "position") -> pin.SE3:

@@ -30,7 +30,7 @@ from ..planning.roadmap import ReplanOptions
 from ..planning.sampler import SamplerOptions
 from ..planning.smoothing import SmoothingOptions
 from ..planning.timing import TimingOptions
-from ..model.scene import Box, Cylinder, Scene, pose_from_xyz_rpy
+from ..model.scene import Box, Cylinder, Scene, coal_transform, pose_from_xyz_rpy
 from .trial_options import TrialOptions
 from ..sim.options import SimOptions
 from ..model.shapes import COMMON_KEYS, object_record, object_shape
@@ -129,11 +129,9 @@ def _check_not_in_table(scene: Scene) -> None:
     depth = top - lowest
     if depth <= TABLE_PENETRATION_TOL:
         return
-    def tf(M: pin.SE3) -> "coal.Transform3s":
-        return coal.Transform3s(np.ascontiguousarray(M.rotation), np.ascontiguousarray(M.translation))
     res = coal.CollisionResult()
-    if not coal.collide(scene.table_shape.to_coal(), tf(scene.table_pose), scene.object_shape.to_coal(),
-                        tf(scene.object_pose), coal.CollisionRequest(), res):
+    if not coal.collide(scene.table_shape.to_coal(), coal_transform(scene.table_pose), scene.object_shape.to_coal(),
+                        coal_transform(scene.object_pose), coal.CollisionRequest(), res):
         return                                       # beside or under the table, not in it
     raise ConfigError("scene.object.position",
                       f"the object reaches {depth * 100:.1f} cm into the table (its lowest point at z = "
