@@ -116,6 +116,50 @@ def mesh_edges_ok(faces: np.ndarray) -> tuple[bool, str]:
     return True, ""
 
 
+def _orient_components(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """``faces`` with every closed part facing outwards. Each connected part (triangles sharing
+    vertices) that lies inside no other part is turned outwards if its triangles face inwards (a
+    mirrored part of a CAD assembly is exported inside out; the whole file's volume can still be
+    positive). A part inside another one (every sampled vertex of it: winding number of that
+    part's surface > 1/2) keeps its orientation relative to the outermost part holding it: a
+    cavity written inwards stays a cavity, a solid inside a solid stays their union."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from ..geometry.mesh_sdf import winding_number
+
+    f = np.asarray(faces, dtype=np.int64)
+    nv = len(vertices)
+    adj = coo_matrix((np.ones(2 * len(f)), (np.r_[f[:, 0], f[:, 1]], np.r_[f[:, 1], f[:, 2]])), shape=(nv, nv))
+    _, label = connected_components(adj, directed=False)
+    comp = label[f[:, 0]]
+    parts = np.unique(comp)
+    t = vertices[f]
+    six_vol = np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2]))
+    if len(parts) == 1:
+        return f if six_vol.sum() >= 0 else f[:, [0, 2, 1]]
+    vol = np.array([six_vol[comp == c].sum() for c in parts])
+    vidx = [np.unique(f[comp == c]) for c in parts]
+    lo = np.array([vertices[v].min(axis=0) for v in vidx])
+    hi = np.array([vertices[v].max(axis=0) for v in vidx])
+    outermost = np.arange(len(parts))          # per part: the largest part holding it (itself if none)
+    for i in range(len(parts)):
+        held = np.nonzero(np.all(lo <= lo[i], axis=1) & np.all(hi >= hi[i], axis=1))[0]
+        sample = vertices[vidx[i][np.linspace(0, len(vidx[i]) - 1, min(32, len(vidx[i]))).astype(int)]]
+        for j in held[np.argsort(-np.abs(vol[held]))]:
+            if j == i:
+                continue
+            w = winding_number(sample, t[comp == parts[j]])
+            if np.all(np.abs(w) > 0.5):
+                outermost[i] = j
+                break
+    flip = vol[outermost] < 0
+    out = f.copy()
+    rows = flip[np.searchsorted(parts, comp)]
+    out[rows] = out[rows][:, [0, 2, 1]]
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class Mesh:
     """A closed triangle mesh in the object frame (scale and origin applied).
@@ -273,12 +317,11 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
         raise ConfigError(FILE_KEY, f"mesh {problem}: {path}")
     R = pin.rpy.rpyToMatrix(*np.asarray(origin_rpy, dtype=float))
     vertices = vertices @ R.T + np.asarray(origin_xyz, dtype=float)
+    faces = _orient_components(vertices, faces)
     t = vertices[faces]
     vol = float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0)
-    if abs(vol) < 1e-12:
+    if vol < 1e-12:
         raise ConfigError(FILE_KEY, f"mesh encloses no volume: {path}")
-    if vol < 0:                                 # inward-facing: flip every triangle
-        faces = faces[:, [0, 2, 1]]
     _, nodes = grid_layout(vertices.min(axis=0), vertices.max(axis=0), sdf_resolution, sdf_margin)
     if int(np.prod(nodes)) > MAX_NODES:
         fit = finest_fitting(vertices.min(axis=0), vertices.max(axis=0), sdf_margin)

@@ -355,6 +355,41 @@ def test_a_surface_written_twice_reads_once(tmp_path: Path) -> None:
     assert e.value.key == "scene.object.file" and "watertight" in e.value.problem
 
 
+def test_an_inside_out_part_is_turned_outwards(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Two separate boxes, the second written inside out (a mirrored part of a CAD assembly): the
+    file's total volume is still positive, so only the whole mesh used to be checked and the part
+    stayed inward: volume 400 - 250 cm^3, the centroid 17 cm off (outside both boxes, where the
+    grasp aimed), and the grid read the inside of the second box as outside (+25 mm at its
+    centre). Each free-standing part is now turned outwards; a cavity (a part inside another,
+    written inwards, or the whole file inverted) stays a cavity."""
+    monkeypatch.setenv("OMPL_INFOGRASP_CACHE", str(tmp_path / "cache"))
+    a, fa = gen.box((0.05, 0.05, 0.16))
+    b, fb = gen.box((0.05, 0.05, 0.10))
+    ca, cb = np.array([0.0, -0.04, 0.0]), np.array([0.0, 0.04, -0.03])
+    v = np.concatenate([a + ca, b + cb])
+    path = tmp_path / "pair.obj"
+    path.write_text("\n".join([f"v {x} {y} {z}" for x, y, z in v]
+                              + [f"f {i + 1} {j + 1} {k + 1}" for i, j, k in np.concatenate([fa, (fb + 8)[:, [0, 2, 1]]])]) + "\n")
+    m = load_mesh(str(path), sdf_resolution=0.004, sdf_margin=0.02)
+    va, vb = 0.05 * 0.05 * 0.16, 0.05 * 0.05 * 0.10
+    assert m.volume == pytest.approx(va + vb, rel=1e-6)
+    assert np.allclose(m.centroid, (va * ca + vb * cb) / (va + vb), atol=1e-6)
+    assert m.sdf().distance(cb) < -0.02 and m.sdf().distance(ca) < -0.02   # -25 mm (the grid's kink there)
+    assert m.sdf().distance(cb + [0.0, 0.0, 0.045]) == pytest.approx(-0.005, abs=1e-3)   # 5 mm under its top
+    # a box with a box-shaped cavity: as written (inner part inwards) and with the whole file inverted
+    o, fo = gen.box((0.08, 0.08, 0.08))
+    i, fi = gen.box((0.06, 0.06, 0.06))
+    for name, faces in (("hollow", np.concatenate([fo, (fi + 8)[:, [0, 2, 1]]])),
+                        ("inverted", np.concatenate([fo[:, [0, 2, 1]], fi + 8]))):
+        p = tmp_path / f"{name}.obj"
+        p.write_text("\n".join([f"v {x} {y} {z}" for x, y, z in np.concatenate([o, i])]
+                               + [f"f {q + 1} {r + 1} {s + 1}" for q, r, s in faces]) + "\n")
+        h = load_mesh(str(p), sdf_resolution=0.004, sdf_margin=0.02)
+        assert h.volume == pytest.approx(0.08 ** 3 - 0.06 ** 3, rel=1e-6), name
+        assert h.sdf().distance(np.zeros(3)) > 0.025, name          # the cavity is empty (30 mm to its walls)
+        assert h.sdf().distance(np.array([0.035, 0.0, 0.0])) < -0.003, name   # in the 1 cm wall (-5 mm)
+
+
 @pytest.mark.parametrize("name", ["mug", "bracket"])
 def test_compiled_grid_step_equals_the_numpy_grid(name: str) -> None:
     """The objective's compiled distance step for a mesh (``kernels.grid_distances`` through
