@@ -98,22 +98,23 @@ class KinematicRobot:
                                   f"{', '.join(self.hand_joint_names)})")
         self.q_hand_open = q_open
         self.palm_frame = palm_frame
-        self.palm_frame_id = self.frame_id(palm_frame)
+        self.palm_frame_id = self.frame_id(palm_frame, "palm_frame")
         items = sensors.items() if isinstance(sensors, Mapping) else None
         triples = ([(f, f, r) for f, r in items] if items is not None else list(sensors))
         if not triples:
             raise ConfigError("sensors", "need at least one sensor frame")
-        self.sensors = tuple(TactileSensor(str(n), str(f), self.frame_id(f), float(r)) for n, f, r in triples)
+        self.sensors = tuple(TactileSensor(str(n), str(f), self.frame_id(f, "sensors"), float(r)) for n, f, r in triples)
         for s in self.sensors:
             if not s.radius > 0:
                 raise ConfigError("sensors", f"{s.name}: radius must be > 0, got {s.radius}")
         start = neutral[self.arm_idx_q] if q_start is None else np.asarray(q_start, dtype=float)
         self.q_start = self.full_q(start)
 
-    def frame_id(self, frame: str) -> int:
+    def frame_id(self, frame: str, key: str = "frame") -> int:
+        """The model's frame ``frame``; ``ConfigError(key)`` if it has none of that name."""
         fid = frame_index(self.model, frame)
         if fid is None:
-            raise ConfigError("frame", f"unknown frame {frame!r} in the model")
+            raise ConfigError(key, f"unknown frame {frame!r} in the model")
         return fid
 
     @property
@@ -169,6 +170,16 @@ def information_objective(
     if not isinstance(object_shape, (Cylinder, Box, Sphere, Capsule, Mesh)):
         raise ConfigError("object_shape", f"must be a Cylinder, Box, Sphere, Capsule or Mesh "
                           f"(shapes.load_mesh for a file), got {type(object_shape).__name__}")
+    if not isinstance(si.getStateSpace(), ob.RealVectorStateSpace):
+        raise ConfigError("si", f"the state space must be an ob.RealVectorStateSpace of the arm joints (one "
+                          f"value per joint), got {type(si.getStateSpace()).__name__}")
+    if not isinstance(belief, PoseBelief):
+        raise ConfigError("belief", f"must be a PoseBelief (PoseBelief(rotations (K, 3, 3), translations (K, 3)) "
+                          f"for arrays, PoseBelief.sample for a Gaussian), got {type(belief).__name__}")
+    if not isinstance(observation, ObservationModel):
+        raise ConfigError("observation", f"must be an ObservationModel, got {type(observation).__name__}")
+    if weights is not None and not isinstance(weights, ObjectiveWeights):
+        raise ConfigError("weights", f"must be an ObjectiveWeights or None, got {type(weights).__name__}")
     n = int(si.getStateDimension())
     if arm_joints is None:
         arm_joints = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nq == 1][:n]
@@ -178,8 +189,14 @@ def information_objective(
         robot = KinematicRobot(model, arm_joints, palm_frame, sensors, q_hand)
     except ModelError as exc:  # pragma: no cover - KinematicRobot raises ConfigError itself
         raise ConfigError("model", str(exc)) from None
-    q_goal = np.asarray(q_goal, dtype=float)
-    root = q_goal if q_root is None else np.asarray(q_root, dtype=float)
+    def values(name: str, q: Sequence[float]) -> np.ndarray:
+        try:
+            return np.asarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(name, f"expected {n} arm joint values, got {q!r}") from None
+
+    q_goal = values("q_goal", q_goal)
+    root = q_goal if q_root is None else values("q_root", q_root)
     scene = ObjectModel(object_shape, belief.most_likely)
     problem = PlanningProblem(robot, scene, belief, observation, root, q_goal, robot.q_hand_open)  # type: ignore[arg-type]
     return InformationGainObjective(si, problem, weights, information=information)

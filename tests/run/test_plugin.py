@@ -114,8 +114,14 @@ def test_the_objective_runs_under_an_ompl_planner_with_a_mesh(panda, scenario, t
     ({"object_shape": "mug.obj"}, "object_shape"),
     ({"arm_joints": ARM[:6]}, "arm_joints"),
     ({"sensors": {}}, "sensors"),
-    ({"palm_frame": "no_such_frame"}, "frame"),
+    ({"palm_frame": "no_such_frame"}, "palm_frame"),
+    ({"sensors": {"no_such_frame": 0.01}}, "sensors"),
     ({"q_hand": {"no_such_joint": 0.0}}, "q_hand"),
+    # were AttributeErrors deep inside (belief.most_likely, observation.d_max, weights.position_floor)
+    ({"belief": (np.eye(3)[None], np.zeros((1, 3)))}, "belief"),
+    ({"observation": None}, "observation"),
+    ({"weights": {"alpha": 1.0}}, "weights"),
+    ({"q_goal": "home"}, "q_goal"),            # was numpy's "could not convert string to float"
 ])
 def test_bad_arguments_name_the_argument(panda, scenario, kwargs, key) -> None:
     si, belief, (q_goal, _) = scenario
@@ -125,6 +131,22 @@ def test_bad_arguments_name_the_argument(panda, scenario, kwargs, key) -> None:
     with pytest.raises(ConfigError) as err:
         information_objective(si, panda, **args)
     assert err.value.key == key
+
+
+def test_a_state_space_of_other_values_is_refused(panda, scenario) -> None:
+    """An SE(3) state space has 6 dimensions, as a 6-joint arm, and was accepted: the objective
+    then failed inside the planner's first motionCost ('SE3State' object is not subscriptable)."""
+    _, belief, (q_goal, _) = scenario
+    space = ob.SE3StateSpace()
+    bounds = ob.RealVectorBounds(3)
+    bounds.setLow(-1.0)
+    bounds.setHigh(1.0)
+    space.setBounds(bounds)
+    with pytest.raises(ConfigError) as err:
+        information_objective(ob.SpaceInformation(space), panda, palm_frame="panda_hand", sensors=SENSORS,
+                              belief=belief, observation=ObservationModel(), q_goal=q_goal[:6],
+                              arm_joints=ARM[:6], q_hand=OPEN, object_shape=Box(SIZE))
+    assert err.value.key == "si" and "RealVectorStateSpace" in err.value.problem
 
 
 def test_continuous_joint_is_refused_with_the_way_out() -> None:
