@@ -202,17 +202,44 @@ def information_objective(
     return InformationGainObjective(si, problem, weights, information=information)
 
 
+class _MaxEdgeValidator(ob.MotionValidator):
+    """``inner`` (the user's motion validator) on motions up to ``max_edge`` (the state space's
+    distance); longer motions are invalid: PRM's neighbour threshold (``solve_roadmap``)."""
+
+    def __init__(self, si: ob.SpaceInformation, inner: ob.MotionValidator, max_edge: float) -> None:
+        super().__init__(si)
+        self.inner, self.space, self.max_edge = inner, si.getStateSpace(), max_edge
+
+    def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802 (OMPL's name)
+        if self.space.distance(s1, s2) > self.max_edge:
+            return False
+        return self.inner.checkMotion(s1, s2)
+
+
 def solve_roadmap(si: ob.SpaceInformation, pdef: ob.ProblemDefinition, planner: str = "PRMstar",
                   max_milestones: int = 1000, seconds: float = 60.0,
                   max_edge: float | None = None) -> PlanResult:
     """OMPL's PRM or PRM* on ``pdef`` (objective set), on the calling thread: no deadlock with a
     Python objective. ``planner``: ``PRM`` or ``PRMstar``; growth stops at ``max_milestones`` or
-    after ``seconds``."""
+    after ``seconds``. ``max_edge`` [rad]: the longest motion the roadmap connects (the paper's
+    neighbour threshold; the state space's distance); for the call, ``si``'s motion validator
+    also refuses longer motions, and it is restored afterwards."""
     spec = PlannerSpec(type=f"geometric::{planner}", time=seconds, max_milestones=max_milestones,
                        max_edge=max_edge)
     obj = pdef.getOptimizationObjective()
     name = "information" if isinstance(obj, InformationGainObjective) else "custom"
-    return solve(si, pdef, spec, name)
+    if spec.max_edge is None:
+        return solve(si, pdef, spec, name)
+    if not si.isSetup():
+        si.setup()
+    original = si.getMotionValidator()
+    si.setMotionValidator(_MaxEdgeValidator(si, original, spec.max_edge))
+    si.setup()
+    try:
+        return solve(si, pdef, spec, name)
+    finally:
+        si.setMotionValidator(original)
+        si.setup()
 
 
 def path_information(objective: InformationGainObjective, path: np.ndarray) -> dict[str, float]:

@@ -149,6 +149,41 @@ def test_a_state_space_of_other_values_is_refused(panda, scenario) -> None:
     assert err.value.key == "si" and "RealVectorStateSpace" in err.value.problem
 
 
+def test_solve_roadmap_keeps_max_edge(panda, scenario) -> None:
+    """``solve_roadmap(..., max_edge=...)`` on a user's si: PRM connects no motion longer than
+    ``max_edge``. It was passed on only as the tree planners' range, so PRM joined root and goal
+    by one edge of any length (3.4 rad on a UR10 with max_edge 0.4). The si's own motion
+    validator is back afterwards."""
+    from ompl_infograsp.planning.planner import path_to_array
+    from ompl_infograsp.planning.space import arm_state
+    from ompl_infograsp.run.plugin import solve_roadmap
+    from ompl_infograsp.seeding import seed_ompl
+
+    seed_ompl(5)
+    _, belief, (q_goal, q_side) = scenario
+    d = float(np.linalg.norm(q_goal - q_side))
+    space = ob.RealVectorStateSpace(7)
+    bounds = ob.RealVectorBounds(7)
+    for i in range(7):                       # a small box around both ends: the roadmap is dense
+        bounds.setLow(i, float(min(q_goal[i], q_side[i]) - 0.05))
+        bounds.setHigh(i, float(max(q_goal[i], q_side[i]) + 0.05))
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+    si.setStateValidityChecker(lambda s: True)
+    si.setup()
+    for max_edge in (0.4 * d, 2.0 * d):
+        pdef = ob.ProblemDefinition(si)
+        pdef.setStartAndGoalStates(arm_state(si, q_side), arm_state(si, q_goal))
+        pdef.setOptimizationObjective(objective(si, panda, belief, q_goal, Box(SIZE)))
+        res = solve_roadmap(si, pdef, "PRM", max_milestones=300, max_edge=max_edge)
+        steps = np.linalg.norm(np.diff(res.path, axis=0), axis=1)
+        assert res.status == "exact" and steps.max() <= max_edge + 1e-9, (max_edge, steps)
+        if max_edge < d:
+            assert len(res.path) > 2
+    assert si.checkMotion(arm_state(si, q_side), arm_state(si, q_goal))   # the user's validator again
+    assert np.allclose(path_to_array(pdef.getSolutionPath(), 7), res.path)
+
+
 def test_continuous_joint_is_refused_with_the_way_out() -> None:
     """A model built straight from a URDF with continuous joints (the Kinova Jaco's joints 1, 4,
     6: two configuration values each) is refused naming the joint and ``urdf_text``; the model
