@@ -271,8 +271,9 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
               base_dir: Path | None = None, sdf_resolution: float = 0.0025,
               sdf_margin: float = 0.06, sha256: str | None = None) -> Mesh:
     """Read, scale, place and check a mesh file (module doc). ``ConfigError(scene.object.file)``
-    on any problem; a mesh whose triangles all face inwards is turned outwards. ``sha256``: the
-    file's bytes must have this hash (a config recorded in result.json names the mesh it read)."""
+    on any problem; a part of the mesh whose triangles face inwards is turned outwards
+    (:func:`_orient_components`). ``sha256``: the file's bytes must have this hash (a config
+    recorded in result.json names the mesh it read)."""
     uri = validate.string(FILE_KEY, uri)
     path = _resolve(uri, base_dir)
     try:
