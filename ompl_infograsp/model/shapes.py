@@ -243,9 +243,19 @@ class Mesh:
         """Radius about the object-frame origin of a sphere holding every vertex."""
         return float(np.sqrt(np.max(np.sum(self.vertices ** 2, axis=1))))
 
+    def geometry_hash(self) -> str:
+        """SHA-256 of the triangles as read (vertices and oriented faces): with the file's hash in
+        the cache keys, so a grid or convex parts cached from the same file read differently (an
+        older loader that left a part inside out) are never reused."""
+        if "geometry_hash" not in self._cache:
+            h = hashlib.sha256(np.ascontiguousarray(self.vertices, dtype=np.float64).tobytes())
+            h.update(np.ascontiguousarray(self.faces, dtype=np.int64).tobytes())
+            self._cache["geometry_hash"] = h.hexdigest()
+        return self._cache["geometry_hash"]
+
     def cache_key(self) -> str:
         """Hash of what determines the SDF grid."""
-        blob = repr((self.sha256, self.scale, self.origin_xyz, self.origin_rpy,
+        blob = repr((self.sha256, self.geometry_hash(), self.scale, self.origin_xyz, self.origin_rpy,
                      self.sdf_resolution, self.sdf_margin, 1)).encode()
         return hashlib.sha256(blob).hexdigest()[:24]
 

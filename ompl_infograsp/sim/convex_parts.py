@@ -51,7 +51,7 @@ def closed_volume(vertices: NDArray[np.float64], faces: NDArray[np.int64]) -> fl
 def _key(mesh: Mesh, max_parts: int, concavity: float) -> str:
     import coacd
 
-    blob = repr((mesh.sha256, mesh.scale, mesh.origin_xyz, mesh.origin_rpy, int(max_parts), float(concavity),
+    blob = repr((mesh.sha256, mesh.geometry_hash(), mesh.scale, mesh.origin_xyz, mesh.origin_rpy, int(max_parts), float(concavity),
                  COACD_SEED, sorted(COACD_SEARCH.items()), getattr(coacd, "__version__", "?"))).encode()
     return hashlib.sha256(blob).hexdigest()[:24]
 

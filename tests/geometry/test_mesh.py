@@ -161,6 +161,31 @@ def test_sdf_disk_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None
     assert len(list((tmp_path / "cache" / "sdf").glob("*.npz"))) == 2
 
 
+def test_sdf_cache_is_keyed_by_the_triangles_read(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The same file read into different triangles (here: one part's faces turned, as the
+    loader before the per-part orientation left a mirrored part) gets another cache key, so a
+    grid cached from the older reading is never reused; the same reading keeps its key."""
+    import dataclasses
+
+    monkeypatch.setenv("OMPL_INFOGRASP_CACHE", str(tmp_path / "cache"))
+    a, fa = gen.box((0.05, 0.05, 0.16))
+    b, fb = gen.box((0.05, 0.05, 0.10))
+    v = np.concatenate([a + [0.0, -0.04, 0.0], b + [0.0, 0.04, -0.03]])
+    path = _write_obj(tmp_path / "pair.obj", v, np.concatenate([fa, fb + 8]))
+    m = load_mesh(str(path), sdf_resolution=0.004, sdf_margin=0.02)
+    inward = np.array(m.faces)
+    part = np.isin(inward, np.unique(inward[-12:])).all(axis=1)    # the second box's triangles
+    inward[part] = inward[part][:, [0, 2, 1]]
+    old = dataclasses.replace(m, faces=inward, _cache={})
+    assert old.sha256 == m.sha256 and old.cache_key() != m.cache_key()
+    assert load_mesh(str(path), sdf_resolution=0.004, sdf_margin=0.02).cache_key() == m.cache_key()
+    stale = old.sdf()                                     # cached under the old reading's key
+    assert stale.distance(np.array([0.0, 0.04, -0.03])) > 0      # that grid: the part is hollow
+    fresh = load_mesh(str(path), sdf_resolution=0.004, sdf_margin=0.02).sdf()
+    assert fresh.distance(np.array([0.0, 0.04, -0.03])) < -0.02
+    assert len(list((tmp_path / "cache" / "sdf").glob("*.npz"))) == 2
+
+
 def test_pregrasp_standoff_to_the_real_surface() -> None:
     """For a mesh, the palm centre of the pre-grasp is ``standoff`` from the real surface (coal),
     on the horizontal line through the centroid's vertical axis; a cylinder keeps radius +
