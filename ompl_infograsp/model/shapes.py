@@ -23,8 +23,12 @@ and a signed-distance grid beyond ``mesh_sdf.MAX_NODES`` names ``scene.object.sd
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
+import os
+import sys
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
@@ -271,6 +275,32 @@ def _resolve(uri: str, base_dir: Path | None) -> Path:
     return validate.path(FILE_KEY, uri, base_dir=base_dir)
 
 
+@contextlib.contextmanager
+def _stderr_held():
+    """Hold what C++ code writes to file descriptor 2 in the block: yields a list that receives
+    those bytes (if any) at the end. coal's BVH build of a mesh with NaN coordinates prints Eigen's
+    "too many iterations in Jacobi transform." six times before the file is refused in one line
+    naming scene.object.file; the caller shows the bytes only for a mesh it keeps."""
+    held: list[bytes] = []
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):             # no fd 2 (or a replaced sys.stderr): hold nothing
+        yield held
+        return
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield held
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            data = tmp.read()
+            if data:
+                held.append(data)
+
+
 def _scale_text(sc: np.ndarray) -> str:
     return f"{sc[0]:g}" if np.all(sc == sc[0]) else "[" + ", ".join(f"{v:g}" for v in sc) + "]"
 
@@ -297,12 +327,13 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
         raise ConfigError("scene.object.sha256", f"{path} has changed since this config was recorded: "
                           f"its sha256 is {digest}, not {sha256}")
     sc = np.broadcast_to(np.asarray(scale, dtype=float), (3,)).copy()
-    try:
-        bvh = coal.MeshLoader().load(str(path), sc)
-    except (ValueError, RuntimeError) as exc:
-        reason = str(exc).split("message:")[-1].strip().splitlines()
-        why = reason[1] if len(reason) > 1 else (reason[0] if reason else "unreadable")
-        raise ConfigError(FILE_KEY, f"not a readable mesh (OBJ/STL): {path}: {why}") from None
+    with _stderr_held() as held:      # coal's own output on a file refused below is not shown
+        try:
+            bvh = coal.MeshLoader().load(str(path), sc)
+        except (ValueError, RuntimeError) as exc:
+            reason = str(exc).split("message:")[-1].strip().splitlines()
+            why = reason[1] if len(reason) > 1 else (reason[0] if reason else "unreadable")
+            raise ConfigError(FILE_KEY, f"not a readable mesh (OBJ/STL): {path}: {why}") from None
     n = int(bvh.num_tris)
     if n == 0:
         raise ConfigError(FILE_KEY, f"mesh has no triangles: {path}")
@@ -312,6 +343,8 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
     ext = float(np.max(np.ptp(verts, axis=0)))
     if not np.all(np.isfinite(tris)) or ext <= 0.0:
         raise ConfigError(FILE_KEY, f"mesh has non-finite or zero-extent vertices: {path}")
+    if held:
+        os.write(2, held[0])          # a mesh that is kept: whatever coal said, as it said it
     size = np.ptp(verts, axis=0)
     if ext > MAX_OBJECT_SIZE:
         raise ConfigError("scene.object.scale", f"the mesh is {_dims(size)} (its file's units x scale "

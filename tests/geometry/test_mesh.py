@@ -216,7 +216,7 @@ def _plan(tmp_path: Path, obj: dict) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.parametrize("case", ["missing", "empty", "text", "open", "folder", "no_file", "bad_scale",
-                                  "millimetres"])
+                                  "millimetres", "nan"])
 def test_bad_mesh_exits_2_naming_the_key(tmp_path: Path, case: str) -> None:
     bv, bf = gen.box((0.05, 0.05, 0.05))
     obj: dict = {"shape": "mesh", "file": "m.obj"}
@@ -240,6 +240,10 @@ def test_bad_mesh_exits_2_naming_the_key(tmp_path: Path, case: str) -> None:
     elif case == "millimetres":   # a CAD file in mm without scale: 50 m, was "robot.start: in collision"
         _write_obj(tmp_path / "m.obj", bv * 1000.0, bf)
         key = "scene.object.scale"
+    elif case == "nan":           # coal's BVH build printed Eigen's Jacobi warning 6 times before the line
+        (tmp_path / "m.obj").write_text("\n".join([f"v {x} {y} {z}" for x, y, z in bv[:2]] + ["v -0.025 nan -0.025"]
+                                                  + [f"v {x} {y} {z}" for x, y, z in bv[3:]]
+                                                  + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in bf]) + "\n")
     proc = _plan(tmp_path, obj)
     assert proc.returncode == 2, proc.stderr
     lines = [l for l in proc.stderr.strip().splitlines() if "leaked" not in l]
