@@ -30,8 +30,9 @@ every sensor sphere at every waypoint to the object at every particle pose: thou
 
 Error (documented, tested in tests/geometry/test_mesh.py against direct ``coal.distance``): zero on
 planar faces away from edges; at most about ``h^2 / (8 rho)`` near a surface of curvature radius
-``rho``; largest (up to about ``0.3 h``) within one cell of a convex edge or corner and on the
-interior's medial surface, where the distance field has a kink. Measured at h = 2.5 mm on the
+``rho``; largest within one cell of a convex edge or corner (up to about ``0.3 h``) and on the
+interior's medial surface (up to about ``h / 2``, in the middle of a thin wall), where the distance
+field has a kink. Measured at h = 2.5 mm on the
 shipped objects (2,000+ random points within 5 cm of the surface): max error below 1 mm, mean
 about 0.05 mm (see the test's output and README "Objects").
 
