@@ -408,9 +408,12 @@ def absolute_files(raw: dict[str, Any], folder: Path) -> dict[str, Any]:
     scene = raw.get("scene")
     obj = scene.get("object") if isinstance(scene, dict) else None
     f = obj.get("file") if isinstance(obj, dict) else None
-    if not isinstance(f, str) or not f or f.startswith("package://") or Path(f).is_absolute():
+    if not isinstance(f, str) or not f or f.startswith("package://"):
         return raw
-    return {**raw, "scene": {**scene, "object": {**obj, "file": str((Path(folder) / f).resolve())}}}
+    p = Path(f).expanduser()                   # "~/parts/x.stl": the home folder's, not the config's
+    if p.is_absolute() and str(p) == f:
+        return raw
+    return {**raw, "scene": {**scene, "object": {**obj, "file": str(p if p.is_absolute() else (Path(folder) / p).resolve())}}}
 
 
 def load_raw(path: str | Path) -> dict[str, Any]:

@@ -310,6 +310,25 @@ def test_config_records_the_mesh(tmp_path: Path) -> None:
     json.dumps(d)
 
 
+def test_mesh_file_under_the_home_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``file: ~/parts/box.obj`` in a config file is the home folder's file: the config's folder
+    was put in front of it ("file not found: <config folder>/~/parts/box.obj")."""
+    from ompl_infograsp.run.config import load_config
+    import yaml
+
+    home = tmp_path / "home"
+    (home / "parts").mkdir(parents=True)
+    monkeypatch.setenv("HOME", str(home))
+    bv, bf = gen.box((0.05, 0.05, 0.1))
+    _write_obj(home / "parts" / "box.obj", bv, bf)
+    (tmp_path / "cfgs").mkdir()
+    cfg_path = tmp_path / "cfgs" / "c.yaml"
+    cfg_path.write_text(yaml.safe_dump({"scene": {"object": {"shape": "mesh", "file": "~/parts/box.obj"}}}))
+    cfg = load_config(cfg_path)
+    assert cfg.to_dict()["scene"]["object"]["file"] == str(home / "parts" / "box.obj")
+    assert cfg.scene.shape().volume == pytest.approx(0.05 * 0.05 * 0.1, rel=1e-6)
+
+
 def test_recorded_mesh_config_reads_back_with_its_grid(tmp_path: Path) -> None:
     """result.json's ``config`` of a mesh run is a config again: the same grid spacing and margin
     (they were left out, so a re-run or a resumed trials folder used the default 2.5 mm grid on
