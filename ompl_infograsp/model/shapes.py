@@ -23,8 +23,12 @@ and a signed-distance grid beyond ``mesh_sdf.MAX_NODES`` names ``scene.object.sd
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
+import os
+import sys
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
@@ -116,6 +120,50 @@ def mesh_edges_ok(faces: np.ndarray) -> tuple[bool, str]:
     return True, ""
 
 
+def _orient_components(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """``faces`` with every closed part facing outwards. Each connected part (triangles sharing
+    vertices) that lies inside no other part is turned outwards if its triangles face inwards (a
+    mirrored part of a CAD assembly is exported inside out; the whole file's volume can still be
+    positive). A part inside another one (every sampled vertex of it: winding number of that
+    part's surface > 1/2) keeps its orientation relative to the outermost part holding it: a
+    cavity written inwards stays a cavity, a solid inside a solid stays their union."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from ..geometry.mesh_sdf import winding_number
+
+    f = np.asarray(faces, dtype=np.int64)
+    nv = len(vertices)
+    adj = coo_matrix((np.ones(2 * len(f)), (np.r_[f[:, 0], f[:, 1]], np.r_[f[:, 1], f[:, 2]])), shape=(nv, nv))
+    _, label = connected_components(adj, directed=False)
+    comp = label[f[:, 0]]
+    parts = np.unique(comp)
+    t = vertices[f]
+    six_vol = np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2]))
+    if len(parts) == 1:
+        return f if six_vol.sum() >= 0 else f[:, [0, 2, 1]]
+    vol = np.array([six_vol[comp == c].sum() for c in parts])
+    vidx = [np.unique(f[comp == c]) for c in parts]
+    lo = np.array([vertices[v].min(axis=0) for v in vidx])
+    hi = np.array([vertices[v].max(axis=0) for v in vidx])
+    outermost = np.arange(len(parts))          # per part: the largest part holding it (itself if none)
+    for i in range(len(parts)):
+        held = np.nonzero(np.all(lo <= lo[i], axis=1) & np.all(hi >= hi[i], axis=1))[0]
+        sample = vertices[vidx[i][np.linspace(0, len(vidx[i]) - 1, min(32, len(vidx[i]))).astype(int)]]
+        for j in held[np.argsort(-np.abs(vol[held]))]:
+            if j == i:
+                continue
+            w = winding_number(sample, t[comp == parts[j]])
+            if np.all(np.abs(w) > 0.5):
+                outermost[i] = j
+                break
+    flip = vol[outermost] < 0
+    out = f.copy()
+    rows = flip[np.searchsorted(parts, comp)]
+    out[rows] = out[rows][:, [0, 2, 1]]
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class Mesh:
     """A closed triangle mesh in the object frame (scale and origin applied).
@@ -199,9 +247,19 @@ class Mesh:
         """Radius about the object-frame origin of a sphere holding every vertex."""
         return float(np.sqrt(np.max(np.sum(self.vertices ** 2, axis=1))))
 
+    def geometry_hash(self) -> str:
+        """SHA-256 of the triangles as read (vertices and oriented faces): with the file's hash in
+        the cache keys, so a grid or convex parts cached from the same file read differently (an
+        older loader that left a part inside out) are never reused."""
+        if "geometry_hash" not in self._cache:
+            h = hashlib.sha256(np.ascontiguousarray(self.vertices, dtype=np.float64).tobytes())
+            h.update(np.ascontiguousarray(self.faces, dtype=np.int64).tobytes())
+            self._cache["geometry_hash"] = h.hexdigest()
+        return self._cache["geometry_hash"]
+
     def cache_key(self) -> str:
         """Hash of what determines the SDF grid."""
-        blob = repr((self.sha256, self.scale, self.origin_xyz, self.origin_rpy,
+        blob = repr((self.sha256, self.geometry_hash(), self.scale, self.origin_xyz, self.origin_rpy,
                      self.sdf_resolution, self.sdf_margin, 1)).encode()
         return hashlib.sha256(blob).hexdigest()[:24]
 
@@ -217,6 +275,32 @@ def _resolve(uri: str, base_dir: Path | None) -> Path:
     return validate.path(FILE_KEY, uri, base_dir=base_dir)
 
 
+@contextlib.contextmanager
+def _stderr_held():
+    """Hold what C++ code writes to file descriptor 2 in the block: yields a list that receives
+    those bytes (if any) at the end. coal's BVH build of a mesh with NaN coordinates prints Eigen's
+    "too many iterations in Jacobi transform." six times before the file is refused in one line
+    naming scene.object.file; the caller shows the bytes only for a mesh it keeps."""
+    held: list[bytes] = []
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):             # no fd 2 (or a replaced sys.stderr): hold nothing
+        yield held
+        return
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield held
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            data = tmp.read()
+            if data:
+                held.append(data)
+
+
 def _scale_text(sc: np.ndarray) -> str:
     return f"{sc[0]:g}" if np.all(sc == sc[0]) else "[" + ", ".join(f"{v:g}" for v in sc) + "]"
 
@@ -227,8 +311,9 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
               base_dir: Path | None = None, sdf_resolution: float = 0.0025,
               sdf_margin: float = 0.06, sha256: str | None = None) -> Mesh:
     """Read, scale, place and check a mesh file (module doc). ``ConfigError(scene.object.file)``
-    on any problem; a mesh whose triangles all face inwards is turned outwards. ``sha256``: the
-    file's bytes must have this hash (a config recorded in result.json names the mesh it read)."""
+    on any problem; a part of the mesh whose triangles face inwards is turned outwards
+    (:func:`_orient_components`). ``sha256``: the file's bytes must have this hash (a config
+    recorded in result.json names the mesh it read)."""
     uri = validate.string(FILE_KEY, uri)
     path = _resolve(uri, base_dir)
     try:
@@ -242,12 +327,13 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
         raise ConfigError("scene.object.sha256", f"{path} has changed since this config was recorded: "
                           f"its sha256 is {digest}, not {sha256}")
     sc = np.broadcast_to(np.asarray(scale, dtype=float), (3,)).copy()
-    try:
-        bvh = coal.MeshLoader().load(str(path), sc)
-    except (ValueError, RuntimeError) as exc:
-        reason = str(exc).split("message:")[-1].strip().splitlines()
-        why = reason[1] if len(reason) > 1 else (reason[0] if reason else "unreadable")
-        raise ConfigError(FILE_KEY, f"not a readable mesh (OBJ/STL): {path}: {why}") from None
+    with _stderr_held() as held:      # coal's own output on a file refused below is not shown
+        try:
+            bvh = coal.MeshLoader().load(str(path), sc)
+        except (ValueError, RuntimeError) as exc:
+            reason = str(exc).split("message:")[-1].strip().splitlines()
+            why = reason[1] if len(reason) > 1 else (reason[0] if reason else "unreadable")
+            raise ConfigError(FILE_KEY, f"not a readable mesh (OBJ/STL): {path}: {why}") from None
     n = int(bvh.num_tris)
     if n == 0:
         raise ConfigError(FILE_KEY, f"mesh has no triangles: {path}")
@@ -257,6 +343,8 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
     ext = float(np.max(np.ptp(verts, axis=0)))
     if not np.all(np.isfinite(tris)) or ext <= 0.0:
         raise ConfigError(FILE_KEY, f"mesh has non-finite or zero-extent vertices: {path}")
+    if held:
+        os.write(2, held[0])          # a mesh that is kept: whatever coal said, as it said it
     size = np.ptp(verts, axis=0)
     if ext > MAX_OBJECT_SIZE:
         raise ConfigError("scene.object.scale", f"the mesh is {_dims(size)} (its file's units x scale "
@@ -273,12 +361,11 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
         raise ConfigError(FILE_KEY, f"mesh {problem}: {path}")
     R = pin.rpy.rpyToMatrix(*np.asarray(origin_rpy, dtype=float))
     vertices = vertices @ R.T + np.asarray(origin_xyz, dtype=float)
+    faces = _orient_components(vertices, faces)
     t = vertices[faces]
     vol = float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0)
-    if abs(vol) < 1e-12:
+    if vol < 1e-12:
         raise ConfigError(FILE_KEY, f"mesh encloses no volume: {path}")
-    if vol < 0:                                 # inward-facing: flip every triangle
-        faces = faces[:, [0, 2, 1]]
     _, nodes = grid_layout(vertices.min(axis=0), vertices.max(axis=0), sdf_resolution, sdf_margin)
     if int(np.prod(nodes)) > MAX_NODES:
         fit = finest_fitting(vertices.min(axis=0), vertices.max(axis=0), sdf_margin)

@@ -161,6 +161,31 @@ def test_sdf_disk_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None
     assert len(list((tmp_path / "cache" / "sdf").glob("*.npz"))) == 2
 
 
+def test_sdf_cache_is_keyed_by_the_triangles_read(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The same file read into different triangles (here: one part's faces turned, as the
+    loader before the per-part orientation left a mirrored part) gets another cache key, so a
+    grid cached from the older reading is never reused; the same reading keeps its key."""
+    import dataclasses
+
+    monkeypatch.setenv("OMPL_INFOGRASP_CACHE", str(tmp_path / "cache"))
+    a, fa = gen.box((0.05, 0.05, 0.16))
+    b, fb = gen.box((0.05, 0.05, 0.10))
+    v = np.concatenate([a + [0.0, -0.04, 0.0], b + [0.0, 0.04, -0.03]])
+    path = _write_obj(tmp_path / "pair.obj", v, np.concatenate([fa, fb + 8]))
+    m = load_mesh(str(path), sdf_resolution=0.004, sdf_margin=0.02)
+    inward = np.array(m.faces)
+    part = np.isin(inward, np.unique(inward[-12:])).all(axis=1)    # the second box's triangles
+    inward[part] = inward[part][:, [0, 2, 1]]
+    old = dataclasses.replace(m, faces=inward, _cache={})
+    assert old.sha256 == m.sha256 and old.cache_key() != m.cache_key()
+    assert load_mesh(str(path), sdf_resolution=0.004, sdf_margin=0.02).cache_key() == m.cache_key()
+    stale = old.sdf()                                     # cached under the old reading's key
+    assert stale.distance(np.array([0.0, 0.04, -0.03])) > 0      # that grid: the part is hollow
+    fresh = load_mesh(str(path), sdf_resolution=0.004, sdf_margin=0.02).sdf()
+    assert fresh.distance(np.array([0.0, 0.04, -0.03])) < -0.02
+    assert len(list((tmp_path / "cache" / "sdf").glob("*.npz"))) == 2
+
+
 def test_pregrasp_standoff_to_the_real_surface() -> None:
     """For a mesh, the palm centre of the pre-grasp is ``standoff`` from the real surface (coal),
     on the horizontal line through the centroid's vertical axis; a cylinder keeps radius +
@@ -191,7 +216,7 @@ def _plan(tmp_path: Path, obj: dict) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.parametrize("case", ["missing", "empty", "text", "open", "folder", "no_file", "bad_scale",
-                                  "millimetres"])
+                                  "millimetres", "nan"])
 def test_bad_mesh_exits_2_naming_the_key(tmp_path: Path, case: str) -> None:
     bv, bf = gen.box((0.05, 0.05, 0.05))
     obj: dict = {"shape": "mesh", "file": "m.obj"}
@@ -215,6 +240,10 @@ def test_bad_mesh_exits_2_naming_the_key(tmp_path: Path, case: str) -> None:
     elif case == "millimetres":   # a CAD file in mm without scale: 50 m, was "robot.start: in collision"
         _write_obj(tmp_path / "m.obj", bv * 1000.0, bf)
         key = "scene.object.scale"
+    elif case == "nan":           # coal's BVH build printed Eigen's Jacobi warning 6 times before the line
+        (tmp_path / "m.obj").write_text("\n".join([f"v {x} {y} {z}" for x, y, z in bv[:2]] + ["v -0.025 nan -0.025"]
+                                                  + [f"v {x} {y} {z}" for x, y, z in bv[3:]]
+                                                  + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in bf]) + "\n")
     proc = _plan(tmp_path, obj)
     assert proc.returncode == 2, proc.stderr
     lines = [l for l in proc.stderr.strip().splitlines() if "leaked" not in l]
@@ -279,6 +308,25 @@ def test_config_records_the_mesh(tmp_path: Path) -> None:
     d = cfg.to_dict()["scene"]["object"]
     assert d["shape"] == "mesh" and d["file"].endswith("objects/box.obj") and len(d["sha256"]) == 64
     json.dumps(d)
+
+
+def test_mesh_file_under_the_home_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``file: ~/parts/box.obj`` in a config file is the home folder's file: the config's folder
+    was put in front of it ("file not found: <config folder>/~/parts/box.obj")."""
+    from ompl_infograsp.run.config import load_config
+    import yaml
+
+    home = tmp_path / "home"
+    (home / "parts").mkdir(parents=True)
+    monkeypatch.setenv("HOME", str(home))
+    bv, bf = gen.box((0.05, 0.05, 0.1))
+    _write_obj(home / "parts" / "box.obj", bv, bf)
+    (tmp_path / "cfgs").mkdir()
+    cfg_path = tmp_path / "cfgs" / "c.yaml"
+    cfg_path.write_text(yaml.safe_dump({"scene": {"object": {"shape": "mesh", "file": "~/parts/box.obj"}}}))
+    cfg = load_config(cfg_path)
+    assert cfg.to_dict()["scene"]["object"]["file"] == str(home / "parts" / "box.obj")
+    assert cfg.scene.shape().volume == pytest.approx(0.05 * 0.05 * 0.1, rel=1e-6)
 
 
 def test_recorded_mesh_config_reads_back_with_its_grid(tmp_path: Path) -> None:
@@ -353,6 +401,41 @@ def test_a_surface_written_twice_reads_once(tmp_path: Path) -> None:
     with pytest.raises(ConfigError) as e:
         load_mesh(str(_write_obj(tmp_path / "both.obj", bv, np.concatenate([bf, bf[:, [0, 2, 1]]]))))
     assert e.value.key == "scene.object.file" and "watertight" in e.value.problem
+
+
+def test_an_inside_out_part_is_turned_outwards(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Two separate boxes, the second written inside out (a mirrored part of a CAD assembly): the
+    file's total volume is still positive, so only the whole mesh used to be checked and the part
+    stayed inward: volume 400 - 250 cm^3, the centroid 17 cm off (outside both boxes, where the
+    grasp aimed), and the grid read the inside of the second box as outside (+25 mm at its
+    centre). Each free-standing part is now turned outwards; a cavity (a part inside another,
+    written inwards, or the whole file inverted) stays a cavity."""
+    monkeypatch.setenv("OMPL_INFOGRASP_CACHE", str(tmp_path / "cache"))
+    a, fa = gen.box((0.05, 0.05, 0.16))
+    b, fb = gen.box((0.05, 0.05, 0.10))
+    ca, cb = np.array([0.0, -0.04, 0.0]), np.array([0.0, 0.04, -0.03])
+    v = np.concatenate([a + ca, b + cb])
+    path = tmp_path / "pair.obj"
+    path.write_text("\n".join([f"v {x} {y} {z}" for x, y, z in v]
+                              + [f"f {i + 1} {j + 1} {k + 1}" for i, j, k in np.concatenate([fa, (fb + 8)[:, [0, 2, 1]]])]) + "\n")
+    m = load_mesh(str(path), sdf_resolution=0.004, sdf_margin=0.02)
+    va, vb = 0.05 * 0.05 * 0.16, 0.05 * 0.05 * 0.10
+    assert m.volume == pytest.approx(va + vb, rel=1e-6)
+    assert np.allclose(m.centroid, (va * ca + vb * cb) / (va + vb), atol=1e-6)
+    assert m.sdf().distance(cb) < -0.02 and m.sdf().distance(ca) < -0.02   # -25 mm (the grid's kink there)
+    assert m.sdf().distance(cb + [0.0, 0.0, 0.045]) == pytest.approx(-0.005, abs=1e-3)   # 5 mm under its top
+    # a box with a box-shaped cavity: as written (inner part inwards) and with the whole file inverted
+    o, fo = gen.box((0.08, 0.08, 0.08))
+    i, fi = gen.box((0.06, 0.06, 0.06))
+    for name, faces in (("hollow", np.concatenate([fo, (fi + 8)[:, [0, 2, 1]]])),
+                        ("inverted", np.concatenate([fo[:, [0, 2, 1]], fi + 8]))):
+        p = tmp_path / f"{name}.obj"
+        p.write_text("\n".join([f"v {x} {y} {z}" for x, y, z in np.concatenate([o, i])]
+                               + [f"f {q + 1} {r + 1} {s + 1}" for q, r, s in faces]) + "\n")
+        h = load_mesh(str(p), sdf_resolution=0.004, sdf_margin=0.02)
+        assert h.volume == pytest.approx(0.08 ** 3 - 0.06 ** 3, rel=1e-6), name
+        assert h.sdf().distance(np.zeros(3)) > 0.025, name          # the cavity is empty (30 mm to its walls)
+        assert h.sdf().distance(np.array([0.035, 0.0, 0.0])) < -0.003, name   # in the 1 cm wall (-5 mm)
 
 
 @pytest.mark.parametrize("name", ["mug", "bracket"])
