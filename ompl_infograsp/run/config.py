@@ -352,23 +352,28 @@ def apply_overrides(
     the new planner has.
     """
     raw = {k: (dict(v) if isinstance(v, dict) else v) for k, v in (raw or {}).items()}
+
+    def section(name: str) -> dict[str, Any] | None:
+        """The section to merge a flag into; ``None`` if it is not a mapping (left as it is, for
+        :func:`parse_config` to refuse naming it: a list there was a TypeError traceback)."""
+        value = raw.get(name)
+        return dict(value or {}) if value is None or isinstance(value, dict) else None
+
     if seed is not None:
         raw["seed"] = seed
-    if planner is not None:
+    if planner is not None and section("planner") is not None:
         ptype = planner if planner.startswith("geometric::") else f"geometric::{planner}"
-        p = dict(raw.get("planner") or {})
+        p = section("planner") or {}
         p["type"] = ptype
         name = ptype.split("::", 1)[1]
         if name in PLANNER_TYPES:
             valid = set(planner_parameters(name)) | {"type", "time", "max_milestones", "simplify", "collision_step", "max_edge", "bounds_margin"}
             p = {k: v for k, v in p.items() if k in valid}
         raw["planner"] = p
-    if objective is not None:
-        raw["objective"] = {**(raw.get("objective") or {}), "name": objective}
-    if time is not None:
-        raw["planner"] = {**(raw.get("planner") or {}), "time": time}
-    if out is not None:
-        raw["output"] = {**(raw.get("output") or {}), "dir": out}
+    for name, key, value in (("objective", "name", objective), ("planner", "time", time), ("output", "dir", out)):
+        merged = section(name)
+        if value is not None and merged is not None:
+            raw[name] = {**merged, key: value}
     return raw
 
 

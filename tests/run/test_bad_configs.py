@@ -103,11 +103,20 @@ CORPUS: list[tuple[str, str]] = [
     ("config", "!!python/object/apply:os.system ['echo pwned']"),
 ]
 
+#: (key, config text, flags): a section that is not a mapping, with the flag that merges into it
+#: (was a TypeError traceback in apply_overrides, exit 1)
+OVERRIDDEN: list[tuple[str, str, tuple[str, ...]]] = [
+    ("output", "output: [a]", ()),                 # --out, given by _run
+    ("planner", "planner: [1]", ("--time", "3")),
+    ("planner", "planner: [1]", ("--planner", "PRM")),
+    ("objective", "objective: information", ("--objective", "nominal")),
+]
 
-def _run(tmp_path: Path, cfg: Path) -> subprocess.CompletedProcess:
+
+def _run(tmp_path: Path, cfg: Path, *flags: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run([sys.executable, "-m", "ompl_infograsp", "plan", str(cfg), "--out", str(tmp_path / "out")],
-                          capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
+    return subprocess.run([sys.executable, "-m", "ompl_infograsp", "plan", str(cfg), "--out", str(tmp_path / "out"),
+                           *flags], capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
 
 
 def _check(p: subprocess.CompletedProcess, key: str, tmp_path: Path, files_before: set[str]) -> None:
@@ -128,6 +137,15 @@ def test_bad_config_exits_2_with_one_line_naming_the_key(tmp_path, key, text):
     cfg = tmp_path / "bad.yaml"
     cfg.write_text(text.replace("MESH", str(ROOT / "objects" / "box.obj")))   # a valid mesh file
     _check(_run(tmp_path, cfg), key, tmp_path, {"bad.yaml"})
+
+
+@pytest.mark.parametrize("key,text,flags", OVERRIDDEN, ids=[f"{k}-{' '.join(f) or '--out'}" for k, _, f in OVERRIDDEN])
+def test_a_section_that_is_not_a_mapping_is_named_whatever_flag_overrides_it(tmp_path, key, text, flags):
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(text)
+    p = _run(tmp_path, cfg, *flags)
+    _check(p, key, tmp_path, {"bad.yaml"})
+    assert "must be a mapping" in p.stderr
 
 
 def test_garbage_bytes(tmp_path):
