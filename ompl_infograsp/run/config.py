@@ -377,6 +377,35 @@ def apply_overrides(
     return raw
 
 
+def _refuse_duplicate_keys(node: Any) -> None:
+    """A key written twice in one mapping is a ConfigError naming it (YAML loaders keep the last
+    silently: ``belief: {k: 32}`` further down a file undid an earlier ``belief:``). Each node is
+    visited once, so aliases cost nothing (no billion laughs)."""
+    seen: set[int] = set()
+    stack: list[tuple[Any, str]] = [(node, "")]
+    while stack:
+        n, where = stack.pop()
+        if n is None or id(n) in seen:
+            continue
+        seen.add(id(n))
+        if isinstance(n, yaml.MappingNode):
+            lines: dict[tuple[str, str], int] = {}
+            for k, v in n.value:
+                if k.tag == "tag:yaml.org,2002:merge":
+                    stack.append((v, where))
+                    continue
+                name = str(k.value) if isinstance(k, yaml.ScalarNode) else "?"
+                key = f"{where}.{name}" if where else name
+                ident = (k.tag, k.value) if isinstance(k, yaml.ScalarNode) else (k.tag, str(id(k)))
+                if ident in lines:
+                    raise ConfigError(key, f"given twice (lines {lines[ident]} and {k.start_mark.line + 1}); "
+                                           "YAML would keep only the last: remove one")
+                lines[ident] = k.start_mark.line + 1
+                stack.append((v, key))
+        elif isinstance(n, yaml.SequenceNode):
+            stack.extend((v, f"{where}[{i}]") for i, v in enumerate(n.value))
+
+
 def load_yaml(path: str | Path) -> dict[str, Any]:
     """Read a YAML config file; a missing file or bad YAML is a ConfigError naming it."""
     p = Path(path)
@@ -393,6 +422,7 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     if "\x00" in text:
         raise ConfigError("config", f"not a text file (NUL bytes): {p}")
     try:
+        _refuse_duplicate_keys(yaml.compose(text, Loader=yaml.SafeLoader))
         data = yaml.safe_load(text)
     except RecursionError:
         raise ConfigError("config", f"nested too deeply: {p}") from None

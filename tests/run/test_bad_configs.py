@@ -101,6 +101,10 @@ CORPUS: list[tuple[str, str]] = [
     ("config", "[1, 2, 3]"),
     ("config", "belief: {k: [unclosed"),
     ("config", "!!python/object/apply:os.system ['echo pwned']"),
+    # a key written twice: YAML keeps the last silently (the first belief was dropped)
+    ("belief", "belief: {k: 3}\nplanner: {max_milestones: 20}\nbelief: {k: 4}"),
+    ("belief.k", "belief: {k: 3, k: 4}"),
+    ("scene.object.radius", "scene:\n  object:\n    radius: 0.04\n    radius: 0.05"),
 ]
 
 #: (key, config text, flags): a section that is not a mapping, with the flag that merges into it
