@@ -68,6 +68,23 @@ def cache_dir() -> Path:
     return Path(base) / "ompl_infograsp"
 
 
+def _read_cached(path: Path, h: float) -> tuple[NDArray[np.float64], float, NDArray[np.float64]] | None:
+    """``(lo, h, values)`` of a cached grid, or ``None`` (a miss: rebuilt and replaced) if the
+    file is absent or not a whole grid of spacing ``h``: an empty or truncated file (copied, or
+    left by a full disk) raised EOFError / BadZipFile, a traceback, on every later run."""
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path) as f:
+            lo, step, values = np.asarray(f["lo"], float), float(f["h"]), np.asarray(f["values"], float)
+    except Exception:                 # whatever numpy / zipfile raise on a damaged file
+        return None
+    if lo.shape != (3,) or values.ndim != 3 or min(values.shape) < 2 or not np.isclose(step, h) \
+            or not (np.isfinite(lo).all() and np.isfinite(values).all()):
+        return None
+    return lo, step, values
+
+
 def coal_unsigned_distances(bvh: Any, points: NDArray[np.float64]) -> NDArray[np.float64]:
     """coal's distance from each point (N, 3) to the mesh surface (unsigned), one call each."""
     sph = coal.Sphere(0.0)
@@ -225,11 +242,9 @@ class MeshSDF:
     def for_mesh(cls, mesh: Any) -> "MeshSDF":
         """The grid of a :class:`~ompl_infograsp.model.shapes.Mesh`, from the disk cache if present."""
         path = cache_dir() / "sdf" / f"{mesh.cache_key()}.npz"
-        try:
-            with np.load(path) as f:
-                return cls(f["lo"], float(f["h"]), f["values"])
-        except (OSError, KeyError, ValueError):
-            pass
+        cached = _read_cached(path, mesh.sdf_resolution)
+        if cached is not None:
+            return cls(*cached)
         sdf = cls.build(mesh.triangles, mesh.to_coal(), mesh.sdf_resolution, mesh.sdf_margin)
         try:
             with atomic_file(path, "wb") as fh:

@@ -68,23 +68,42 @@ def convex_parts(mesh: Mesh, max_parts: int = 16, concavity: float = 0.08) -> li
                          "'coacd' package (pip install 'ompl_infograsp[sim]'), or set it to 0 "
                          "(MuJoCo's convex hull)") from None
     path = cache_dir() / f"parts-{_key(mesh, max_parts, concavity)}.npz"
+    cached = _read_parts(path)
+    if cached is not None:
+        return cached
+    # a miss, or a damaged file: computed again (the child replaces the file atomically)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    inp = path.with_name(f"{path.stem}.{os.getpid()}.in.npz")    # this process's (workers may race)
+    with atomic_file(inp, "wb") as f:
+        np.savez(f, vertices=np.asarray(mesh.vertices, dtype=float), faces=np.asarray(mesh.faces, dtype=np.int64))
+    try:
+        proc = subprocess.run([sys.executable, "-m", __name__, str(inp), str(path),
+                               str(int(max_parts)), repr(float(concavity))],
+                              capture_output=True, text=True)
+    finally:
+        inp.unlink(missing_ok=True)
+    if proc.returncode != 0 or not path.is_file():
+        last = (proc.stderr.strip().splitlines() or ["no output"])[-1]
+        raise ModelError(f"simulation.mesh_parts: CoACD failed on {mesh.file}: {last}")
+    parts = _read_parts(path)
+    if parts is None:
+        raise ModelError(f"simulation.mesh_parts: CoACD wrote no readable parts for {mesh.file} ({path})")
+    return parts
+
+
+def _read_parts(path: Path) -> list[Part] | None:
+    """The cached parts, or ``None`` if the file is absent or damaged (empty, truncated: numpy
+    raised EOFError / BadZipFile, a traceback on every later run)."""
     if not path.is_file():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        inp = path.with_name(f"{path.stem}.{os.getpid()}.in.npz")    # this process's (workers may race)
-        with atomic_file(inp, "wb") as f:
-            np.savez(f, vertices=np.asarray(mesh.vertices, dtype=float), faces=np.asarray(mesh.faces, dtype=np.int64))
-        try:
-            proc = subprocess.run([sys.executable, "-m", __name__, str(inp), str(path),
-                                   str(int(max_parts)), repr(float(concavity))],
-                                  capture_output=True, text=True)
-        finally:
-            inp.unlink(missing_ok=True)
-        if proc.returncode != 0 or not path.is_file():
-            last = (proc.stderr.strip().splitlines() or ["no output"])[-1]
-            raise ModelError(f"simulation.mesh_parts: CoACD failed on {mesh.file}: {last}")
-    with np.load(path) as z:
-        n = int(z["n"])
-        return [(z[f"v{i}"], z[f"f{i}"]) for i in range(n)]
+        return None
+    try:
+        with np.load(path) as z:
+            n = int(z["n"])
+            parts = [(np.asarray(z[f"v{i}"], float), np.asarray(z[f"f{i}"], np.int64)) for i in range(n)]
+    except Exception:                 # whatever numpy / zipfile raise on a damaged file
+        return None
+    ok = n >= 1 and all(v.ndim == 2 and v.shape[1] == 3 and f.ndim == 2 and f.shape[1] == 3 for v, f in parts)
+    return parts if ok else None
 
 
 def _run(inp: Path, out: Path, max_parts: int, concavity: float) -> None:

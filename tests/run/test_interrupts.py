@@ -166,3 +166,49 @@ def test_an_interrupted_bench_resumes_with_the_runs_it_had(tmp_path):
     jobs = json.loads((out / "jobs.json").read_text())
     assert len(jobs) == 4 and all(j["ok"] for j in jobs)
     assert (out / "benchmark.db").stat().st_size > 0
+
+
+# ------------------------------------------------------------------ damaged cache files
+def _box_mesh(tmp_path: Path, monkeypatch):
+    from ompl_infograsp.model.shapes import object_shape
+
+    monkeypatch.setenv("OMPL_INFOGRASP_CACHE", str(tmp_path / "cache"))
+    return object_shape({"shape": "mesh", "file": str(ROOT / "objects" / "box.obj"), "sdf_resolution": 0.01})
+
+
+def _damage(path: Path, how: str, whole: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes({"empty": b"", "truncated": whole[: len(whole) // 3], "garbage": b"\x93NUMPY" + bytes(range(256)) * 8}[how])
+
+
+@pytest.mark.parametrize("how", ["empty", "truncated", "garbage"])
+def test_a_damaged_sdf_cache_file_is_rebuilt_not_a_traceback(tmp_path, monkeypatch, how):
+    """A cache file cut short (killed copy, full disk) raised EOFError / BadZipFile from
+    np.load on every later run; it is a cache miss: rebuilt and replaced."""
+    import numpy as np
+
+    from ompl_infograsp.geometry.mesh_sdf import MeshSDF, cache_dir
+
+    mesh = _box_mesh(tmp_path, monkeypatch)
+    good = MeshSDF.for_mesh(mesh)
+    path = cache_dir() / "sdf" / f"{mesh.cache_key()}.npz"
+    _damage(path, how, path.read_bytes())
+    again = MeshSDF.for_mesh(mesh)
+    assert np.array_equal(again.values, good.values) and np.array_equal(again.lo, good.lo)
+    with np.load(path) as f:                       # replaced by a whole grid
+        assert np.array_equal(f["values"], good.values)
+
+
+@pytest.mark.parametrize("how", ["empty", "truncated"])
+def test_a_damaged_convex_parts_cache_file_is_recomputed(tmp_path, monkeypatch, how):
+    pytest.importorskip("coacd")
+    import numpy as np
+
+    from ompl_infograsp.sim import convex_parts as cp
+
+    mesh = _box_mesh(tmp_path, monkeypatch)
+    good = cp.convex_parts(mesh, max_parts=4)
+    path = next((tmp_path / "cache").glob("parts-*.npz"))
+    _damage(path, how, path.read_bytes())
+    again = cp.convex_parts(mesh, max_parts=4)
+    assert len(again) == len(good) and all(np.array_equal(a[0], b[0]) for a, b in zip(again, good))
