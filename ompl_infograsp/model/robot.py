@@ -19,6 +19,9 @@ shapes: ``capsule`` {radius, length} and ``cylinder`` {radius, length} (axis = l
 
 from __future__ import annotations
 
+import os
+import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -59,13 +62,23 @@ def frame_index(model: pin.Model, name: str, kind: "pin.FrameType | None" = None
     return None
 
 
+def read_text(path: Path) -> str:
+    """A description file's text; unreadable or not UTF-8 (binary garbage) is a ModelError naming it."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ModelError(f"{path}: not a text (UTF-8) file") from None
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read it: {exc.strerror}") from None
+
+
 def urdf_text(path: Path) -> str:
     """The URDF at ``path`` with every ``continuous`` joint made ``revolute`` within +-2 pi (as a
     UR arm's): pinocchio models a continuous joint by (cos, sin), two configuration values for
     one joint, where this package needs one angle per joint (the Kinova Jaco's joints 1, 4, 6)."""
     import xml.etree.ElementTree as ET
 
-    text = Path(path).read_text()
+    text = read_text(path)
     if "continuous" not in text:
         return text
     try:
@@ -83,6 +96,40 @@ def urdf_text(path: Path) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+def _pinocchio(what: str, key: str, path: Path, call: Any, *args: Any, **kwargs: Any) -> Any:
+    """``call(*args)``, a pinocchio parser; its ValueError / RuntimeError on a malformed file (a
+    traceback before) becomes a ModelError naming the file and the description ``key`` it came
+    from (``arm.urdf``, ``hand.urdf``, ``arm.srdf``, ``srdf``): ``what`` is ``URDF`` or ``SRDF``.
+    urdfdom prints its own two-line report to the process's stderr (file descriptor 2) before
+    pinocchio raises: that is caught and its first line goes into the message (one line); on
+    success whatever it printed is passed on."""
+    import tempfile
+
+    with tempfile.TemporaryFile(mode="w+b") as err:
+        sys.stderr.flush()
+        saved = os.dup(2)
+        os.dup2(err.fileno(), 2)
+        try:
+            result = call(*args, **kwargs)
+            failure = None
+        except (ValueError, RuntimeError) as exc:
+            result, failure = None, exc
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        err.seek(0)
+        printed = err.read().decode("utf-8", "replace")
+    if failure is None:
+        if printed:
+            sys.stderr.write(printed)
+        return result
+    said = [line.strip() for line in printed.splitlines() if line.strip()]
+    first = (said or str(failure).strip().splitlines() or [type(failure).__name__])[0]
+    first = " ".join(re.sub(r"^Error:\s*", "", first).split())
+    problem = f"{path}: not a valid {what} ({first})"
+    raise ModelError(problem, key=key, problem=problem) from None
+
+
 def urdf_mimics(paths: "list[Path]") -> dict[str, tuple[str, float, float]]:
     """``{joint: (leader, multiplier, offset)}`` of the URDFs' ``<mimic>`` joints (joint =
     multiplier * leader + offset), e.g. the Panda's second jaw, which follows the first."""
@@ -90,7 +137,7 @@ def urdf_mimics(paths: "list[Path]") -> dict[str, tuple[str, float, float]]:
 
     out: dict[str, tuple[str, float, float]] = {}
     for path in paths:
-        text = Path(path).read_text()
+        text = read_text(path)
         if "mimic" not in text:
             continue
         try:
@@ -157,7 +204,12 @@ def _placement(xyz: Any, rpy: Any) -> pin.SE3:
 
 def add_overlay_geometry(model: pin.Model, geom_model: pin.GeometryModel, overlay_path: Path) -> None:
     """Add the primitives of a collision overlay YAML to ``geom_model`` (named ``<link>_<i>``)."""
-    data = yaml.safe_load(overlay_path.read_text()) or {}
+    try:
+        data = yaml.safe_load(read_text(overlay_path)) or {}
+    except yaml.YAMLError:
+        raise ModelError(f"{overlay_path}: not valid YAML") from None
+    if not isinstance(data, dict):
+        raise ModelError(f"{overlay_path}: expected a mapping with a 'geometries' list")
     entries = data.get("geometries")
     if not isinstance(entries, list):
         raise ModelError(f"{overlay_path}: expected a 'geometries' list")
@@ -189,9 +241,14 @@ class RobotModel:
         geometry (the reference a fitted overlay is checked against)."""
         self.spec_path = spec_path
         try:
-            spec = yaml.safe_load(spec_path.read_text()) or {}
+            spec = yaml.safe_load(read_text(spec_path)) or {}
         except yaml.YAMLError as exc:
-            raise ModelError(f"{spec_path}: not valid YAML: {exc}") from None
+            mark = getattr(exc, "problem_mark", None)
+            where = f" at line {mark.line + 1}" if mark is not None else ""
+            raise ModelError(f"{spec_path}: not valid YAML{where}") from None
+        if not isinstance(spec, dict):
+            raise ModelError(f"{spec_path}: a robot description must be a mapping (arm, hand, sensors, ...), "
+                             f"got {type(spec).__name__}")
         self.spec: dict[str, Any] = spec
         self.name: str = str(spec.get("name", spec_path.stem))
         here = spec_path.parent
@@ -208,13 +265,13 @@ class RobotModel:
         hand = spec.get("hand") or {}
         arm_urdf = resolve(need(arm, "urdf", "arm."), here)
         share = str(_share())
-        arm_model = pin.buildModelFromXML(urdf_text(arm_urdf))
+        arm_model = _pinocchio("URDF", "arm.urdf", arm_urdf, pin.buildModelFromXML, urdf_text(arm_urdf))
         self.arm_urdf = arm_urdf
         if hand.get("urdf"):
             # An arm URDF plus a hand URDF mounted on an arm frame (pinocchio.appendModel).
             mount = need(spec, "mount", "")
             hand_urdf = resolve(hand["urdf"], here)
-            hand_model = pin.buildModelFromXML(urdf_text(hand_urdf))
+            hand_model = _pinocchio("URDF", "hand.urdf", hand_urdf, pin.buildModelFromXML, urdf_text(hand_urdf))
             mount_frame = str(need(mount, "frame", "mount."))
             mount_id = frame_index(arm_model, mount_frame)
             if mount_id is None:
@@ -300,8 +357,8 @@ class RobotModel:
             if overlay:
                 add_overlay_geometry(self.model, self.collision_model, resolve(overlay, here))
             else:
-                part = pin.buildGeomFromUrdfString(self.model, urdf_text(urdf), pin.GeometryType.COLLISION,
-                                                   package_dirs=[share])
+                part = _pinocchio("URDF", "hand.urdf" if urdf != arm_urdf else "arm.urdf", urdf, pin.buildGeomFromUrdfString, self.model, urdf_text(urdf),
+                                  pin.GeometryType.COLLISION, package_dirs=[share])
                 for g in part.geometryObjects:
                     self.collision_model.addGeometryObject(g)
         self.geometry_link: tuple[str, ...] = tuple(
@@ -316,11 +373,11 @@ class RobotModel:
                 if int(g.parentJoint) not in hand_jids))
         self.hand_links = tuple(dict.fromkeys(l for l in self.geometry_link if l not in self.arm_links))
         self.collision_model.addAllCollisionPairs()
-        srdfs = [resolve(arm["srdf"], here)] if arm.get("srdf") else []
+        srdfs = [("arm.srdf", resolve(arm["srdf"], here))] if arm.get("srdf") else []
         if spec.get("srdf"):
-            srdfs.append(resolve(spec["srdf"], here))
-        for srdf in srdfs:
-            pin.removeCollisionPairs(self.model, self.collision_model, str(srdf))
+            srdfs.append(("srdf", resolve(spec["srdf"], here)))
+        for srdf_key, srdf in srdfs:
+            _pinocchio("SRDF", srdf_key, srdf, pin.removeCollisionPairs, self.model, self.collision_model, str(srdf))
         # Pairs between geometries on the same link never move relative to each other.
         same = [i for i, cp in enumerate(self.collision_model.collisionPairs)
                 if self.geometry_link[cp.first] == self.geometry_link[cp.second]]

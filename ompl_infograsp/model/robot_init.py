@@ -593,7 +593,8 @@ def _load(path: Path, spec: dict[str, Any], lenient_start: bool = False):
 
 # ------------------------------------------------------------------------------ the typed entry point
 #: The ``robot init`` flag behind each description key a :class:`ModelError` can name.
-_FLAGS = {"mount.frame": "--mount-frame", "arm.joints": "--arm-joints", "hand.joints": "--hand-joints",
+_FLAGS = {"arm.urdf": "--arm-urdf", "hand.urdf": "--hand-urdf", "arm.srdf": "--arm-srdf",
+          "mount.frame": "--mount-frame", "arm.joints": "--arm-joints", "hand.joints": "--hand-joints",
           "hand_open": "--hand-open", "hand_closed": "--hand-closed", "held": "--hold", "start_arm": "--start",
           "palm_frame": "--palm-frame", "sensors": "--sensors", "frames": "--frame"}
 

@@ -206,3 +206,64 @@ def test_a_robot_without_sensors_exits_2_naming_the_description(tmp_path):
     p = _run(tmp_path, cfg)
     _check(p, "robot.description", tmp_path, {"bad.yaml", "nosens.yaml"})
     assert "sensors: the robot has no tactile sensor" in p.stderr
+
+
+def _panda_description(tmp_path: Path) -> dict:
+    import yaml
+    panda = ROOT / "robots" / "panda"
+    spec = yaml.safe_load((panda / "panda.yaml").read_text())
+    spec.update(collision=str(panda / "panda_collision.yaml"), srdf=str(panda / "panda.srdf"))
+    spec["arm"] = {**spec["arm"], "urdf": str((panda / spec["arm"]["urdf"]).resolve())
+                   if not str(spec["arm"]["urdf"]).startswith("package://") else spec["arm"]["urdf"]}
+    return spec
+
+
+#: (what is broken, file name, its bytes, the description key that points at it, the message)
+BROKEN_FILES = [
+    ("urdf-bad-xml", "bad.urdf", b"<robot name='x'><link name='a'>", ("arm", "urdf"), "not a valid URDF"),
+    ("urdf-empty", "empty.urdf", b"", ("arm", "urdf"), "not a valid URDF"),
+    ("urdf-binary", "bin.urdf", bytes(range(256)) * 8, ("arm", "urdf"), "not a text (UTF-8) file"),
+    ("srdf-bad-xml", "bad.srdf", b"<robot name='x'><disable_collisions", ("srdf",), "not a valid SRDF"),
+    ("description-list", None, b"[1, 2]\n", (), "must be a mapping"),
+    ("description-binary", None, bytes(range(256)) * 4, (), "not a text (UTF-8) file"),
+]
+
+
+@pytest.mark.parametrize("what,name,data,key,says", BROKEN_FILES, ids=[b[0] for b in BROKEN_FILES])
+def test_a_malformed_robot_file_exits_2_naming_the_description(tmp_path, what, name, data, key, says):
+    """A malformed URDF or SRDF behind robot.description was a pinocchio ValueError traceback
+    (urdfdom's own two lines first); a description that is not a mapping, an AttributeError."""
+    import yaml
+    desc = tmp_path / "desc.yaml"
+    if name is None:
+        desc.write_bytes(data)
+    else:
+        spec = _panda_description(tmp_path)
+        (tmp_path / name).write_bytes(data)
+        if len(key) == 2:
+            spec[key[0]][key[1]] = str(tmp_path / name)
+        else:
+            spec[key[0]] = str(tmp_path / name)
+        desc.write_text(yaml.safe_dump(spec))
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(f"robot: {{description: {desc}}}\nobjective: {{name: path_length}}\n")
+    p = _run(tmp_path, cfg)
+    _check(p, "robot.description", tmp_path, {p.name for p in tmp_path.iterdir()} - {"out"})
+    assert says in p.stderr
+
+
+@pytest.mark.parametrize("flag", ["--arm-urdf", "--hand-urdf", "--arm-srdf"])
+def test_robot_init_with_a_malformed_urdf_or_srdf_names_the_flag(tmp_path, flag):
+    from ompl_infograsp.model.resources import example_robot_data_share
+    ur5 = example_robot_data_share() / "example-robot-data" / "robots" / "ur_description" / "urdf" / "ur5_robot.urdf"
+    bad = tmp_path / ("bad.srdf" if flag == "--arm-srdf" else "bad.urdf")
+    bad.write_text("<robot name='x'><link name='a'>")
+    args = {"--arm-urdf": str(ur5), "--palm-frame": "tool0", "--sensors": "tool0:0.01", "--out": str(tmp_path / "r"),
+            flag: str(bad)}
+    if flag == "--hand-urdf":
+        args["--mount-frame"] = "tool0"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.run([sys.executable, "-m", "ompl_infograsp", "robot", "init", *(x for kv in args.items() for x in kv)],
+                       capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
+    _check(p, flag, tmp_path, {bad.name})
+    assert "not a valid" in p.stderr
