@@ -31,7 +31,8 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-from ..errors import ModelError
+from .. import validate
+from ..errors import ConfigError, ModelError
 from .resources import ROBOTS_DIR, resolve
 from .resources import example_robot_data_share as _share
 
@@ -182,16 +183,19 @@ def _shape_from_spec(spec: dict[str, Any], where: str, base_dir: Path | None = N
         if int(bvh.num_tris) == 0:
             raise ModelError(f"{where}: mesh entry {path}: no triangles")
         return bvh
+    def dim(key: str) -> float:       # a size: finite and > 0 (a NaN radius was accepted)
+        return validate.number(key, spec[key], lo=0.0, lo_open=True)
+
     try:
         if kind == "capsule":
-            return coal.Capsule(float(spec["radius"]), float(spec["length"]))
+            return coal.Capsule(dim("radius"), dim("length"))
         if kind == "cylinder":
-            return coal.Cylinder(float(spec["radius"]), float(spec["length"]))
+            return coal.Cylinder(dim("radius"), dim("length"))
         if kind == "box":
-            sx, sy, sz = (float(v) for v in spec["size"])
+            sx, sy, sz = validate.vector("size", spec["size"], 3, lo=0.0, lo_open=True)
             return coal.Box(sx, sy, sz)
         if kind == "sphere":
-            return coal.Sphere(float(spec["radius"]))
+            return coal.Sphere(dim("radius"))
     except (KeyError, TypeError, ValueError) as exc:
         raise ModelError(f"{where}: bad {kind} entry {spec}: {exc}") from None
     raise ModelError(f"{where}: unknown shape {kind!r} (capsule, cylinder, box, sphere, mesh)")
@@ -215,6 +219,8 @@ def add_overlay_geometry(model: pin.Model, geom_model: pin.GeometryModel, overla
         raise ModelError(f"{overlay_path}: expected a 'geometries' list")
     count: dict[str, int] = {}
     for entry in entries:
+        if not isinstance(entry, dict):
+            raise ModelError(f"{overlay_path}: each geometries entry must be a mapping {{link, shape, ...}}, got {entry!r}")
         link = entry.get("link")
         fid = frame_index(model, str(link))
         if fid is None:
@@ -255,6 +261,13 @@ class RobotModel:
 
         def fail(key: str, problem: str, item: str | None = None) -> ModelError:
             return ModelError(f"{spec_path}: {problem}", key=key, problem=problem, item=item)
+
+        def number(key: str, value: Any) -> float:
+            """A finite number (``validate``'s rule), else a ModelError naming ``key``."""
+            try:
+                return validate.number(key, value)
+            except ConfigError as e:
+                raise fail(key.split(".")[0].split("[")[0], f"{e.key}: {e.problem}") from None
 
         def need(d: dict, key: str, where: str) -> Any:
             if not isinstance(d, dict) or key not in d:
@@ -391,19 +404,22 @@ class RobotModel:
             for jn, v in hand_open.items():
                 if jn not in hand_joint_names:
                     raise fail("hand_open", f"hand_open: unknown hand joint {jn!r}")
-                q_open[hand_joint_names.index(jn)] = float(v)
+                q_open[hand_joint_names.index(jn)] = number(f"hand_open.{jn}", v)
         else:
-            if len(hand_open) != len(hand_joint_names):
+            if not isinstance(hand_open, list) or len(hand_open) != len(hand_joint_names):
                 raise fail("hand_open", f"hand_open needs {len(hand_joint_names)} values")
-            q_open = np.asarray(hand_open, dtype=float)
+            q_open = np.array([number(f"hand_open[{i}]", v) for i, v in enumerate(hand_open)])
         self.q_hand_open: np.ndarray = q_open
         #: the fully closed hand posture closing moves towards (``hand_closed``, by joint name;
         #: joints not named: their upper limit, i.e. fully flexed)
         q_closed = self.upper[self.hand_idx_q].copy()
-        for jn, v in (spec.get("hand_closed") or {}).items():
+        hand_closed = spec.get("hand_closed") or {}
+        if not isinstance(hand_closed, dict):
+            raise fail("hand_closed", "hand_closed: expected {joint: value, ...}")
+        for jn, v in hand_closed.items():
             if jn not in hand_joint_names:
                 raise fail("hand_closed", f"hand_closed: unknown hand joint {jn!r}")
-            q_closed[hand_joint_names.index(jn)] = float(v)
+            q_closed[hand_joint_names.index(jn)] = number(f"hand_closed.{jn}", v)
         self.q_hand_closed: np.ndarray = q_closed
         hand_lo, hand_hi = self.lower[self.hand_idx_q], self.upper[self.hand_idx_q]
         for key, posture in (("hand_open", q_open), ("hand_closed", q_closed)):
@@ -425,13 +441,14 @@ class RobotModel:
                        else "not a joint of the model")
                 raise fail("held", f"held: {jn!r} is {why} (held joints: {', '.join(self.held_joint_names) or 'none'})")
             iq = int(self.model.joints[self.model.getJointId(jn)].idx_q)
-            v = float(v)
+            v = number(f"held.{jn}", v)
             if not self.lower[iq] - 1e-9 <= v <= self.upper[iq] + 1e-9:
                 raise fail("held", f"held: {jn} = {v:g} is outside its limits [{self.lower[iq]:g}, {self.upper[iq]:g}]")
             self._q_held[iq] = v
-        start_arm = np.asarray(need(spec, "start_arm", ""), dtype=float)
-        if start_arm.shape != (len(arm_joint_names),):
+        start_raw = need(spec, "start_arm", "")
+        if not isinstance(start_raw, list) or len(start_raw) != len(arm_joint_names):
             raise fail("start_arm", f"start_arm needs {len(arm_joint_names)} values")
+        start_arm = np.array([number(f"start_arm[{i}]", v) for i, v in enumerate(start_raw)])
         self.q_start: np.ndarray = self.full_q(start_arm)
 
         # Frames and sensors.
@@ -440,11 +457,19 @@ class RobotModel:
             raise fail("palm_frame", f"palm_frame: unknown frame {self.palm_frame!r}")
         self.palm_frame_id: int = self.frame_id(self.palm_frame)
         sensors = []
-        for s in need(spec, "sensors", ""):
-            frame = str(s["frame"])
+        listed = need(spec, "sensors", "")
+        if not isinstance(listed, list):
+            raise fail("sensors", "sensors: expected a list of {name, frame, radius}")
+        for i, s in enumerate(listed):
+            if not isinstance(s, dict) or not all(isinstance(s.get(k), str) and s.get(k) for k in ("name", "frame")):
+                raise fail("sensors", f"sensors[{i}]: expected {{name, frame, radius}} (name and frame strings), got {s!r}")
+            frame = s["frame"]
             if frame_index(self.model, frame) is None:
                 raise fail("sensors", f"sensors: unknown frame {frame!r}")
-            sensors.append(TactileSensor(str(s["name"]), frame, self.frame_id(frame), float(s["radius"])))
+            radius = number(f"sensors[{i}].radius", s.get("radius"))
+            if radius <= 0:
+                raise fail("sensors", f"sensors[{i}].radius: must be > 0, got {radius:g}")
+            sensors.append(TactileSensor(s["name"], frame, self.frame_id(frame), radius))
         self.sensors: tuple[TactileSensor, ...] = tuple(sensors)
         self._sensor_frame_ids = np.array([s.frame_id for s in self.sensors], dtype=int)
         self._sensor_radii = np.array([s.radius for s in self.sensors], dtype=float)

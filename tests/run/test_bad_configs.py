@@ -267,3 +267,36 @@ def test_robot_init_with_a_malformed_urdf_or_srdf_names_the_flag(tmp_path, flag)
                        capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
     _check(p, flag, tmp_path, {bad.name})
     assert "not a valid" in p.stderr
+
+
+#: (id, a change to the Panda's description, what the message says). Each was a Python traceback
+#: (TypeError, ValueError, KeyError, AttributeError) or, for the NaN / negative radii, accepted.
+BAD_DESCRIPTION_VALUES = [
+    ("sensors-string", lambda s, d: s.update(sensors="abc"), "sensors: expected a list"),
+    ("sensor-radius-string", lambda s, d: s["sensors"][0].update(radius="big"), "sensors[0].radius: must be a number"),
+    ("sensor-radius-negative", lambda s, d: s["sensors"][0].update(radius=-1), "sensors[0].radius: must be > 0"),
+    ("sensor-without-frame", lambda s, d: s["sensors"][0].pop("frame"), "sensors[0]: expected {name, frame, radius}"),
+    ("start-string", lambda s, d: s.update(start_arm="abc"), "start_arm needs 7 values"),
+    ("start-nan", lambda s, d: s.update(start_arm=[float("nan")] * 7), "start_arm[0]: must be finite"),
+    ("hand-open-string", lambda s, d: s.update(hand_open={"panda_finger_joint1": "x"}), "hand_open.panda_finger_joint1"),
+    ("hand-closed-list", lambda s, d: s.update(hand_closed=[0.0, 0.0]), "hand_closed: expected {joint: value"),
+    ("overlay-entry-not-a-mapping", lambda s, d: (d / "o.yaml").write_text("geometries: [5]\n") and s.update(collision=str(d / "o.yaml")),
+     "each geometries entry must be a mapping"),
+    ("overlay-nan-radius", lambda s, d: (d / "o.yaml").write_text("geometries: [{link: panda_link0, shape: sphere, radius: .nan}]\n")
+     and s.update(collision=str(d / "o.yaml")), "radius: must be finite"),
+]
+
+
+@pytest.mark.parametrize("what,change,says", BAD_DESCRIPTION_VALUES, ids=[b[0] for b in BAD_DESCRIPTION_VALUES])
+def test_a_bad_value_in_a_robot_description_exits_2_naming_it(tmp_path, what, change, says):
+    import yaml
+    spec = _panda_description(tmp_path)
+    change(spec, tmp_path)
+    desc = tmp_path / "desc.yaml"
+    desc.write_text(yaml.safe_dump(spec))
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(f"robot: {{description: {desc}}}\nobjective: {{name: path_length}}\n")
+    before = {p.name for p in tmp_path.iterdir()}
+    p = _run(tmp_path, cfg)
+    _check(p, "robot.description", tmp_path, before)
+    assert says in p.stderr, p.stderr
