@@ -92,7 +92,10 @@ class Claim:
 
     def open(self) -> None:
         """Make a resumable folder (``trials``/``bench``) and write its marker."""
-        self.path.mkdir(parents=True, exist_ok=True)
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise _made(self.key, self.path, exc) from None
         write_marker(self.path, self.kind, self.fingerprint, ())
 
 
@@ -102,8 +105,7 @@ def claim(path: str | os.PathLike[str], kind: str, key: str, fp: str = "") -> Cl
     if p.is_symlink():
         raise ConfigError(key, f"{p} is a symbolic link; give the real folder")
     if not p.exists():
-        if p.parent.exists() and not p.parent.is_dir():
-            raise ConfigError(key, f"{p.parent} is not a folder")
+        _check_creatable(p, key)
         return Claim(p, kind, key, fp, False)
     if not p.is_dir():
         raise ConfigError(key, f"{p} exists and is not a folder; nothing was written")
@@ -137,6 +139,27 @@ def claim(path: str | os.PathLike[str], kind: str, key: str, fp: str = "") -> Cl
     return Claim(p, kind, key, fp, True)
 
 
+def _check_creatable(p: Path, key: str) -> None:
+    """``p`` (absent) can be made: its nearest existing ancestor is a folder this process may
+    write into. Checked before any work: a path under a file or in a read-only place (``/proc``,
+    a read-only mount, a folder without write permission) failed only when the results were
+    written, with an OSError traceback, the work lost."""
+    ancestor = p.absolute().parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        if ancestor.is_symlink():          # a dangling link: its target does not exist
+            raise ConfigError(key, f"{ancestor} is a broken symbolic link; nothing was written")
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ConfigError(key, f"{ancestor} is not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise ConfigError(key, f"cannot create {p}: {ancestor} is not writable")
+
+
+def _made(key: str, what: Path, exc: OSError) -> ConfigError:
+    """A folder that could not be made after all (the place changed, a full disk): the key's error."""
+    return ConfigError(key, f"cannot write {what}: {exc.strerror or exc}")
+
+
 def write_marker(folder: Path, kind: str, fp: str, files: Iterable[str]) -> None:
     """The marker that lets a later run recognise (and only then replace or resume) the folder."""
     data = {"made_by": "ompl-infograsp", "kind": kind, "fingerprint": fp, "files": sorted(files)}
@@ -151,8 +174,11 @@ def staging(target: Claim) -> Iterator[Path]:
     Removed again (it is ours) if the block raises, an interrupt included; on success the caller
     :func:`publish` es it.
     """
-    target.path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.path.name}.", suffix=".partial", dir=target.path.parent))
+    try:
+        target.path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.path.name}.", suffix=".partial", dir=target.path.parent))
+    except OSError as exc:
+        raise _made(target.key, target.path, exc) from None
     try:
         yield tmp
     except BaseException:

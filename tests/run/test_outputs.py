@@ -186,3 +186,24 @@ def test_trials_and_bench_refuse_a_users_folder_before_any_work(tmp_path):
         p = cli(*args, "--out", str(user))
         assert p.returncode == 2 and "--out" in p.stderr and "Traceback" not in p.stderr, p.stderr
         assert snapshot(user) == {"x.txt": b"x"}
+
+
+@pytest.mark.parametrize("where", ["under-a-file", "broken-link", "proc"])
+def test_an_out_that_cannot_be_made_is_refused_before_any_work(tmp_path, where):
+    """``--out`` under a file two levels up, through a dangling symbolic link, or in a place no
+    one may write (/proc): exit 2 naming --out (plan: was an OSError traceback after the whole
+    plan, at the write; trials: at the folder's creation)."""
+    if where == "proc" and not Path("/proc/self").is_dir():
+        pytest.skip("no /proc")
+    cfg = tiny_config(tmp_path / "c.yaml")
+    (tmp_path / "afile").write_text("mine")
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere")
+    out = {"under-a-file": tmp_path / "afile" / "b" / "c", "broken-link": tmp_path / "dangling" / "x",
+           "proc": Path("/proc/self/ompl-infograsp-out")}[where]
+    before = snapshot(tmp_path)
+    for args in (("plan", str(cfg)), ("trials", str(cfg), "--trials", "1")):
+        p = cli(*args, "--out", str(out))
+        lines = error_lines(p)
+        assert p.returncode == 2 and len(lines) == 1 and "--out" in lines[0] and "Traceback" not in p.stderr, p.stderr
+        assert p.stdout == ""
+    assert snapshot(tmp_path) == before and sorted(q.name for q in tmp_path.iterdir()) == ["afile", "c.yaml", "dangling"]
