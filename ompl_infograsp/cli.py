@@ -92,14 +92,17 @@ def _bench(args: argparse.Namespace) -> int:
     from .errors import ConfigError
     from .experiments.sweep import SweepOptions
 
+    from . import validate
+
     bench = load_bench(args.config)
     backend = args.backend or ("dask" if args.address else bench.backend)
     address = args.address or bench.address
     if backend not in BACKENDS:
         raise ConfigError("--backend", f"must be one of {', '.join(BACKENDS)}, got {backend!r}")
     if backend == "dask" and not address:
-        raise ConfigError("--address", "the dask backend needs a scheduler address (--address or address:)")
-    workers = bench.workers if args.workers is None else args.workers
+        raise ConfigError("--address" if args.backend or args.address else "address",
+                          "the dask backend needs a scheduler address (--address or address:)")
+    workers = bench.workers if args.workers is None else validate.integer("--workers", args.workers, lo=1)
     options = SweepOptions(backend=backend, workers=workers, address=address if backend == "dask" else None)
     res = run_bench(bench, args.out, options)
     solved = sum(1 for r in res.records if r.ok and r.value.get("solved"))

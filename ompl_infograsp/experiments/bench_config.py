@@ -109,6 +109,14 @@ class BenchConfig:
         for k in self.overrides:
             if k not in SECTIONS or k in ("seed", "name"):
                 raise ConfigError(f"overrides.{k}", f"unknown section; valid: {', '.join(s for s in SECTIONS if s not in ('seed', 'name'))}")
+        # the bench file's own keys (SweepOptions' checks named sweep.workers / sweep.backend /
+        # sweep.address, keys no file has, and let workers: 1000 past the --workers limit)
+        from .sweep import BACKENDS
+        validate.choice("backend", self.backend, BACKENDS)
+        object.__setattr__(self, "workers", validate.integer("workers", self.workers, lo=1,
+                                                             hi=validate.LIMITS["--workers"]))
+        if self.address is not None:
+            validate.string("address", self.address)
         SweepOptions(backend=self.backend, workers=self.workers, address=self.address)  # validates
 
     @property

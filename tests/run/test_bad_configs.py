@@ -300,3 +300,26 @@ def test_a_bad_value_in_a_robot_description_exits_2_naming_it(tmp_path, what, ch
     p = _run(tmp_path, cfg)
     _check(p, "robot.description", tmp_path, before)
     assert says in p.stderr, p.stderr
+
+
+#: (key, extra bench YAML, flags): the bench file's keys and bench's flags are named as written
+#: (were sweep.workers / sweep.backend / sweep.address; workers: 1000 ran past the --workers limit)
+BAD_BENCH = [
+    ("workers", "workers: 0", ()),
+    ("workers", "workers: 1000", ()),
+    ("backend", "backend: foo", ()),
+    ("address", "address: 5", ()),
+    ("--workers", "", ("--workers", "0")),
+    ("--workers", "", ("--workers", "-3")),
+]
+
+
+@pytest.mark.parametrize("key,extra,flags", BAD_BENCH, ids=[f"{k}-{e or ' '.join(f)}" for k, e, f in BAD_BENCH])
+def test_a_bad_bench_setting_names_its_own_key(tmp_path, key, extra, flags):
+    bench = tmp_path / "b.yaml"
+    bench.write_text("name: b\nobjectives: [path_length]\nplanners: [PRM]\n"
+                     f"scenarios: [{{name: s, config: {{planner: {{max_milestones: 20}}}}}}]\n{extra}\n")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.run([sys.executable, "-m", "ompl_infograsp", "bench", str(bench), "--out", str(tmp_path / "o"), *flags],
+                       capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
+    _check(p, key, tmp_path, {"b.yaml"})
