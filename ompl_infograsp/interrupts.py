@@ -31,10 +31,18 @@ def _raise(signum: int, frame: FrameType | None) -> None:
     raise Interrupted(signum)
 
 
-def install() -> None:
-    """SIGINT and SIGTERM raise :class:`Interrupted` in this process (the command line's rule)."""
+def _raise_once(signum: int, frame: FrameType | None) -> None:
+    for sig in SIGNALS:                 # a second signal must not cut the unwinding short
+        signal.signal(sig, signal.SIG_IGN)
+    raise Interrupted(signum)
+
+
+def install(once: bool = False) -> None:
+    """SIGINT and SIGTERM raise :class:`Interrupted` in this process (the command line's rule).
+    ``once``: after the first, both are ignored (a job process: a terminal's Ctrl-C reaches it
+    and its parent's SIGTERM follows; the second must not interrupt the first's clean-up)."""
     for sig in SIGNALS:
-        signal.signal(sig, _raise)
+        signal.signal(sig, _raise_once if once else _raise)
 
 
 def exit_code(exc: KeyboardInterrupt) -> int:

@@ -144,7 +144,7 @@ def _child_main(in_path: str, out_path: str) -> int:
     """
     from ..interrupts import install
 
-    install()
+    install(once=True)   # Ctrl-C reaches the group and the parent's SIGTERM follows: unwind once
     try:
         with open(in_path, "rb") as f:
             fn, args = pickle.load(f)
@@ -182,16 +182,36 @@ _LIVE: set[subprocess.Popen] = set()
 _LIVE_LOCK = threading.Lock()
 
 
-def _stop_live_jobs() -> None:
-    """Kill every job process this sweep started that is still running (after an interrupt)."""
-    with _LIVE_LOCK:
-        procs = list(_LIVE)
+#: How long [s] an interrupted job process has to unwind (SIGTERM) before it is killed.
+STOP_GRACE = 1.0
+
+
+def _stop(procs: list[subprocess.Popen]) -> None:
+    """Stop job processes: SIGTERM first, which a job turns into an unwinding interrupt (its
+    ``finally`` blocks remove its temporary files and stop its own children, e.g. the CoACD
+    process of a mesh's convex parts), then SIGKILL whatever still runs after
+    :data:`STOP_GRACE`. A plain SIGKILL orphaned those grandchildren (CoACD kept a core busy
+    for up to a minute) and left their temporary files in the cache."""
     for proc in procs:
         with contextlib.suppress(OSError):
-            proc.kill()
+            proc.terminate()
+    deadline = time.monotonic() + STOP_GRACE
+    for proc in procs:
+        try:
+            proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            with contextlib.suppress(OSError):
+                proc.kill()
     for proc in procs:
         with contextlib.suppress(Exception):
             proc.wait(timeout=5)
+
+
+def _stop_live_jobs() -> None:
+    """Stop every job process this sweep started that is still running (after an interrupt)."""
+    with _LIVE_LOCK:
+        procs = list(_LIVE)
+    _stop(procs)
 
 
 def _call_isolated(fn: Callable[..., Any], args: Mapping[str, Any]) -> dict[str, Any]:
@@ -220,8 +240,7 @@ def _call_isolated(fn: Callable[..., Any], args: Mapping[str, Any]) -> dict[str,
         try:
             returncode = proc.wait()
         except BaseException:
-            proc.kill()
-            proc.wait()
+            _stop([proc])
             raise
         finally:
             with _LIVE_LOCK:

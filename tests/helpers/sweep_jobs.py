@@ -30,3 +30,21 @@ def crash_probe(seed: int, mode: str = "ok") -> int:
     if mode == "abort":
         os.abort()
     return int(seed)
+
+
+def grandchild_probe(folder: str) -> int:
+    """Like a mesh's convex parts: a temporary file, a child process run to completion
+    (``subprocess.run``), the file removed in ``finally``. The grandchild writes its pid to
+    ``folder/grandchild.pid`` and sleeps a minute."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    tmp = Path(folder) / f"job-{os.getpid()}.tmp"
+    tmp.write_text("in flight")
+    try:
+        code = ("import os, sys, time; open(sys.argv[1], 'w').write(str(os.getpid())); time.sleep(60)")
+        subprocess.run([sys.executable, "-c", code, str(Path(folder) / "grandchild.pid")], check=True)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return 0

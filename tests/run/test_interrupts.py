@@ -212,3 +212,33 @@ def test_a_damaged_convex_parts_cache_file_is_recomputed(tmp_path, monkeypatch, 
     _damage(path, how, path.read_bytes())
     again = cp.convex_parts(mesh, max_parts=4)
     assert len(again) == len(good) and all(np.array_equal(a[0], b[0]) for a, b in zip(again, good))
+
+
+@pytest.mark.parametrize("backend", ["processes", "sequential"])
+def test_an_interrupted_sweep_stops_its_jobs_children_and_their_temporaries(tmp_path, backend):
+    """``kill -INT`` of the parent alone: the job process was SIGKILLed at once, which orphaned
+    its own child (a mesh's CoACD run kept a core busy for up to a minute) and left the job's
+    temporary file (the CoACD input in the cache). Now the job unwinds first (SIGTERM)."""
+    driver = ("import sys; sys.path.insert(0, sys.argv[3]); from ompl_infograsp import interrupts; interrupts.install(); "
+              "from ompl_infograsp.experiments.sweep import SweepOptions, run_sweep; from sweep_jobs import grandchild_probe; "
+              "run_sweep(grandchild_probe, [dict(folder=sys.argv[1])], SweepOptions(backend=sys.argv[2], workers=1, "
+              "isolate=True, progress=False, seed_key=None))")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-c", driver, str(tmp_path), backend, str(ROOT / "tests" / "helpers")],
+                            env=env, stderr=subprocess.PIPE, text=True)
+    pid_file = tmp_path / "grandchild.pid"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (pid_file.is_file() and pid_file.read_text()) and proc.poll() is None:
+        time.sleep(0.1)
+    assert pid_file.is_file() and proc.poll() is None, proc.communicate(timeout=30)
+    grandchild = int(pid_file.read_text())
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=30)
+    assert time.monotonic() - t0 < 3.0
+    time.sleep(0.5)
+    alive = os.path.exists(f"/proc/{grandchild}") and "Z" not in Path(f"/proc/{grandchild}/stat").read_text().split()[2]
+    if alive:
+        os.kill(grandchild, signal.SIGKILL)
+    assert not alive, "the job's own child outlived the interrupted sweep"
+    assert not list(tmp_path.glob("job-*.tmp")), "the job's temporary file was left"
