@@ -141,7 +141,11 @@ def run_bench(
         if record.ok:
             jsonlog.append(runs_log, _record_line(record))
 
-    new = run_sweep(bench_job, [jobs[i] for i in todo], opts, client=client, on_record=log)
+    try:
+        new = run_sweep(bench_job, [jobs[i] for i in todo], opts, client=client, on_record=log)
+    except BaseException:              # Ctrl-C before the first run ended: no folder left
+        target.discard_if_unused(("runs.jsonl",))
+        raise
     seconds = time.perf_counter() - t0
     by_index = dict(zip(todo, new))
     records = []

@@ -454,8 +454,12 @@ def run_trials(config: str | Path, trials: int, out: str | Path, objectives: tup
 
     failed = []
     if jobs:
-        records = run_sweep(run_trial_job, jobs, SweepOptions(backend="processes", workers=workers,
-                                                              description="trials"), on_record=log)
+        try:
+            records = run_sweep(run_trial_job, jobs, SweepOptions(backend="processes", workers=workers,
+                                                                  description="trials"), on_record=log)
+        except BaseException:          # Ctrl-C before the first trial ended: no folder left
+            target.discard_if_unused(("trials.jsonl",))
+            raise
         failed = [r for r in records if not r.ok]
         for r in failed:
             print(f"trial {r.args['index']} failed: {r.error}")

@@ -90,6 +90,23 @@ class Claim:
         """Check again just before writing (the folder may have changed while the run worked)."""
         claim(self.path, self.kind, self.key, self.fingerprint)
 
+    def discard_if_unused(self, logs: Iterable[str]) -> None:
+        """Remove the folder again if this run made it (it did not exist, or was empty, when
+        claimed) and it still holds nothing but the marker and empty ``logs``: an interrupt or a
+        failure before the first finished job left such a folder, and a later run of an edited
+        config was then refused ("holds trials of another configuration"). Anything else in it
+        stays (only those files are removed, and the folder only if it is then empty)."""
+        if self.existing or not self.path.is_dir():
+            return
+        names = {c.name for c in self.path.iterdir()}
+        ours = {MARKER} | {n for n in logs if (self.path / n).is_file() and (self.path / n).stat().st_size == 0}
+        if not names <= ours:
+            return
+        for n in names:
+            (self.path / n).unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            self.path.rmdir()
+
     def open(self) -> None:
         """Make a resumable folder (``trials``/``bench``) and write its marker."""
         try:

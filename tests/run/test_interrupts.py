@@ -242,3 +242,38 @@ def test_an_interrupted_sweep_stops_its_jobs_children_and_their_temporaries(tmp_
         os.kill(grandchild, signal.SIGKILL)
     assert not alive, "the job's own child outlived the interrupted sweep"
     assert not list(tmp_path.glob("job-*.tmp")), "the job's temporary file was left"
+
+
+def test_trials_interrupted_before_the_first_trial_leave_no_folder(tmp_path):
+    """The folder (marker only) was left, and the same --out with an edited config was then
+    refused as "trials of another configuration"."""
+    cfg = _trial_config(tmp_path)
+    out = tmp_path / "t"
+    proc = start("trials", str(cfg), "--trials", "2", "--out", str(out), "--objectives", "path_length", cwd=tmp_path)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (out / ".ompl-infograsp.json").is_file():
+        time.sleep(0.05)
+    assert (out / ".ompl-infograsp.json").is_file(), proc.communicate()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err, err[-2000:]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["trials.yaml"]
+
+
+def test_an_unused_resumable_folder_is_discarded_but_never_what_is_in_it(tmp_path):
+    from ompl_infograsp.storage.folders import claim
+
+    t = claim(tmp_path / "new", "trials", "--out", "fp")
+    t.open()
+    (tmp_path / "new" / "trials.jsonl").write_text("")
+    t.discard_if_unused(("trials.jsonl",))
+    assert not (tmp_path / "new").exists()
+    t = claim(tmp_path / "new", "trials", "--out", "fp")
+    t.open()
+    (tmp_path / "new" / "trials.jsonl").write_text('{"trial": 0}\n')      # a finished trial: kept
+    t.discard_if_unused(("trials.jsonl",))
+    assert (tmp_path / "new" / "trials.jsonl").read_text() == '{"trial": 0}\n'
+    resumed = claim(tmp_path / "new", "trials", "--out", "fp")            # an earlier run's folder
+    (tmp_path / "new" / "trials.jsonl").write_text("")
+    resumed.discard_if_unused(("trials.jsonl",))
+    assert (tmp_path / "new").is_dir(), "a folder this run did not make stays"
