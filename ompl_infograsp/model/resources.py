@@ -1,7 +1,13 @@
-"""Where robot descriptions and bundled configs live, and ``package://`` resolution."""
+"""Where robot descriptions and bundled configs live, ``package://`` resolution, and the native
+libraries' console output while they read those files."""
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 from ..errors import ModelError
@@ -48,3 +54,24 @@ def resolve(uri: str, relative_to: Path | None = None) -> Path:
     if not path.exists():
         raise ModelError(f"robot file not found: {uri} (looked at {path})")
     return path
+
+
+@contextlib.contextmanager
+def captured_stderr() -> Iterator[list[str]]:
+    """What native code (urdfdom, Eigen inside coal) prints to file descriptor 2 in the block,
+    appended to the yielded list when it ends; the caller shows it only if the file was good.
+    A bad URDF or a mesh with NaN vertices printed several lines ahead of the command's one-line
+    error ("Error: ... at line 103 in model.cpp", "eigen: too many iterations in Jacobi
+    transform.")."""
+    printed: list[str] = []
+    with tempfile.TemporaryFile(mode="w+b") as err:
+        sys.stderr.flush()
+        saved = os.dup(2)
+        os.dup2(err.fileno(), 2)
+        try:
+            yield printed
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            err.seek(0)
+            printed.append(err.read().decode("utf-8", "replace"))

@@ -19,7 +19,6 @@ shapes: ``capsule`` {radius, length} and ``cylinder`` {radius, length} (axis = l
 
 from __future__ import annotations
 
-import os
 import re
 import sys
 from dataclasses import dataclass
@@ -33,7 +32,7 @@ import yaml
 
 from .. import validate
 from ..errors import ConfigError, ModelError
-from .resources import ROBOTS_DIR, resolve
+from .resources import ROBOTS_DIR, captured_stderr, resolve
 from .resources import example_robot_data_share as _share
 
 
@@ -104,22 +103,13 @@ def _pinocchio(what: str, key: str, path: Path, call: Any, *args: Any, **kwargs:
     urdfdom prints its own two-line report to the process's stderr (file descriptor 2) before
     pinocchio raises: that is caught and its first line goes into the message (one line); on
     success whatever it printed is passed on."""
-    import tempfile
-
-    with tempfile.TemporaryFile(mode="w+b") as err:
-        sys.stderr.flush()
-        saved = os.dup(2)
-        os.dup2(err.fileno(), 2)
+    failure: Exception | None = None
+    with captured_stderr() as native:
         try:
             result = call(*args, **kwargs)
-            failure = None
         except (ValueError, RuntimeError) as exc:
             result, failure = None, exc
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-        err.seek(0)
-        printed = err.read().decode("utf-8", "replace")
+    printed = native[0]
     if failure is None:
         if printed:
             sys.stderr.write(printed)

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
@@ -35,6 +36,7 @@ import pinocchio as pin
 
 from .. import validate
 from ..errors import ConfigError, ModelError
+from .resources import captured_stderr
 from ..geometry.mesh_sdf import MAX_NODES, finest_fitting, grid_layout
 
 __all__ = ["Capsule", "Mesh", "load_mesh", "mesh_edges_ok", "object_shape", "OBJECT_SHAPES",
@@ -243,7 +245,8 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
                           f"its sha256 is {digest}, not {sha256}")
     sc = np.broadcast_to(np.asarray(scale, dtype=float), (3,)).copy()
     try:
-        bvh = coal.MeshLoader().load(str(path), sc)
+        with captured_stderr() as native:       # Eigen's warnings on NaN vertices: shown if the mesh is good
+            bvh = coal.MeshLoader().load(str(path), sc)
     except (ValueError, RuntimeError) as exc:
         reason = str(exc).split("message:")[-1].strip().splitlines()
         why = reason[1] if len(reason) > 1 else (reason[0] if reason else "unreadable")
@@ -266,6 +269,8 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
         raise ConfigError("scene.object.scale", f"the mesh is {_dims(size)} (its file's units x scale "
                           f"{_scale_text(sc)}), smaller than any graspable object ({MIN_OBJECT_SIZE * 1e3:g} "
                           f"mm); scale is the factor from the file's units to metres: {path}")
+    if native[0]:
+        sys.stderr.write(native[0])
     vertices, faces = _merge_vertices(tris, tol=max(1e-9, 1e-7 * ext))
     faces = _drop_repeated_triangles(faces)
     ok, problem = mesh_edges_ok(faces)

@@ -323,3 +323,14 @@ def test_a_bad_bench_setting_names_its_own_key(tmp_path, key, extra, flags):
     p = subprocess.run([sys.executable, "-m", "ompl_infograsp", "bench", str(bench), "--out", str(tmp_path / "o"), *flags],
                        capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
     _check(p, key, tmp_path, {"b.yaml"})
+
+
+def test_a_mesh_with_nan_vertices_is_one_line(tmp_path):
+    """coal's BVH fit printed six "eigen: too many iterations in Jacobi transform." lines ahead
+    of the error naming scene.object.file."""
+    (tmp_path / "nan.obj").write_text("v nan 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text("scene: {object: {shape: mesh, file: nan.obj}}\n")
+    p = _run(tmp_path, cfg)
+    _check(p, "scene.object.file", tmp_path, {"bad.yaml", "nan.obj"})
+    assert "non-finite" in p.stderr
