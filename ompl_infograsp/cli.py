@@ -38,6 +38,8 @@ def _plan(args: argparse.Namespace) -> int:
     from .run.results import write_outputs
     from .seeding import quiet_ompl, seed_ompl
 
+    if args.out is not None and not args.out.strip():   # else named output.dir, a key the user did not write
+        raise ConfigError("--out", "must be a folder path, got an empty string")
     cfg = load_config(args.config, seed=args.seed, planner=args.planner, objective=args.objective, time=args.time, out=args.out)
     target = claim(cfg.output.dir, "plan", "--out" if args.out is not None else "output.dir")
     quiet_ompl()

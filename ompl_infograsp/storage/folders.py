@@ -118,6 +118,8 @@ class Claim:
 
 def claim(path: str | os.PathLike[str], kind: str, key: str, fp: str = "") -> Claim:
     """Check that ``path`` may receive the output of command ``kind`` (module docstring)."""
+    if not str(path).strip():            # Path("") is ".": the working folder was claimed
+        raise ConfigError(key, "must be a folder path, got an empty string")
     p = Path(path)
     if p.is_symlink():
         raise ConfigError(key, f"{p} is a symbolic link; give the real folder")

@@ -207,3 +207,19 @@ def test_an_out_that_cannot_be_made_is_refused_before_any_work(tmp_path, where):
         assert p.returncode == 2 and len(lines) == 1 and "--out" in lines[0] and "Traceback" not in p.stderr, p.stderr
         assert p.stdout == ""
     assert snapshot(tmp_path) == before and sorted(q.name for q in tmp_path.iterdir()) == ["afile", "c.yaml", "dangling"]
+
+
+def test_an_empty_out_is_named_as_the_flag(tmp_path):
+    """``--out ''``: plan named output.dir (a key the user did not write); trials and bench
+    took it as "." and called the working folder a non-empty folder ompl-infograsp did not make."""
+    cfg = tiny_config(tmp_path / "c.yaml")
+    bench = tmp_path / "b.yaml"
+    bench.write_text(yaml.safe_dump({"name": "b", "objectives": ["path_length"], "planners": ["PRM"],
+                                     "scenarios": [{"name": "s", "config": {"planner": {"max_milestones": 20}}}]}))
+    before = snapshot(tmp_path)
+    for args in (("plan", str(cfg)), ("trials", str(cfg), "--trials", "1"), ("bench", str(bench))):
+        p = cli(*args, "--out", "", cwd=tmp_path)
+        lines = error_lines(p)
+        assert p.returncode == 2 and len(lines) == 1, p.stderr
+        assert "error: --out: must be a folder path, got an empty string" in lines[0]
+    assert snapshot(tmp_path) == before
