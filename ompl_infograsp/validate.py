@@ -17,6 +17,7 @@ at the call site, so the rule for the value itself is still this module's.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from numbers import Integral, Real
 from pathlib import Path
@@ -48,11 +49,28 @@ def _describe(value: Any) -> str:
     return repr(value) if not isinstance(value, str) else f"the string {value!r}"
 
 
+def _numeric_text(value: Any, integer: bool = False) -> str:
+    """A hint when a string looks like a number: YAML 1.1 (PyYAML) reads ``1e3`` (an exponent
+    without a decimal point) as text, and a quoted number is text too."""
+    if not isinstance(value, str):
+        return ""
+    if re.fullmatch(r"\s*[-+]?\d+[eE][-+]?\d+\s*", value):
+        mantissa, _, exponent = value.strip().lower().partition("e")
+        x = float(value)
+        fix = (f"{int(x)}" if integer and x.is_integer() and abs(x) < 1e18 else f"{mantissa}.0e{exponent}")
+        return f" (YAML reads {value.strip()} as text: write {fix})"
+    try:
+        float(value)
+    except ValueError:
+        return ""
+    return " (a number is written without quotes)"
+
+
 def number(key: str, value: Any, *, lo: float | None = None, hi: float | None = None,
            lo_open: bool = False, hi_open: bool = False) -> float:
     """A finite real number within the bounds, as ``float``."""
     if isinstance(value, bool) or not isinstance(value, Real):
-        raise ConfigError(key, f"must be a number, got {_describe(value)}")
+        raise ConfigError(key, f"must be a number, got {_describe(value)}{_numeric_text(value)}")
     x = float(value)
     if not math.isfinite(x):
         raise ConfigError(key, f"must be finite, got {value!r}")
@@ -66,7 +84,7 @@ def number(key: str, value: Any, *, lo: float | None = None, hi: float | None = 
 def integer(key: str, value: Any, *, lo: int | None = None, hi: int | None = None) -> int:
     """An integer within ``[lo, hi]`` (``hi`` defaults to the key's entry in :data:`LIMITS`)."""
     if isinstance(value, bool) or not isinstance(value, Integral):
-        raise ConfigError(key, f"must be an integer, got {_describe(value)}")
+        raise ConfigError(key, f"must be an integer, got {_describe(value)}{_numeric_text(value, integer=True)}")
     n = int(value)
     hi = LIMITS.get(key) if hi is None else hi
     if lo is not None and n < lo:

@@ -334,3 +334,18 @@ def test_a_mesh_with_nan_vertices_is_one_line(tmp_path):
     p = _run(tmp_path, cfg)
     _check(p, "scene.object.file", tmp_path, {"bad.yaml", "nan.obj"})
     assert "non-finite" in p.stderr
+
+
+@pytest.mark.parametrize("text,says", [
+    ("planner: {time: 1e3}", "planner.time: must be a number, got the string '1e3' (YAML reads 1e3 as text: write 1.0e3)"),
+    ("planner: {max_milestones: 1e4}", "(YAML reads 1e4 as text: write 10000)"),
+    ("belief: {k: '32'}", "belief.k: must be an integer, got the string '32' (a number is written without quotes)"),
+])
+def test_a_number_yaml_reads_as_text_says_how_to_write_it(tmp_path, text, says):
+    """PyYAML (YAML 1.1) reads ``1e3`` as the string '1e3': "must be a number, got the string
+    '1e3'" left the user puzzled; the message now says what to write."""
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(text)
+    p = _run(tmp_path, cfg)
+    _check(p, text.split(":")[0], tmp_path, {"bad.yaml"})
+    assert says in p.stderr, p.stderr
