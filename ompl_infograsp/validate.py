@@ -42,6 +42,7 @@ LIMITS: dict[str, int] = {
     "--trials": 100_000,
     "--replans": 1_000,
     "--workers": 256,
+    "--samples": 1_000_000,
 }
 
 

@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from .. import validate
 from ..errors import ConfigError, ModelError
 from .resources import example_robot_data_share
 from .robot import frame_index
@@ -357,6 +358,8 @@ class InitOptions:
             raise ConfigError("--sensors", "need at least one 'regex:radius'")
         if self.samples < 100:
             raise ConfigError("--samples", f"must be >= 100, got {self.samples}")
+        validate.integer("--samples", self.samples, lo=100)     # the documented limit
+        validate.integer("--seed", self.seed, lo=0, hi=2**32 - 1)   # -1 was numpy's ValueError traceback
 
 
 def _link_pattern(flag: str, pattern: str | None, links: set[str], what: str,

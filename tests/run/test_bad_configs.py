@@ -349,3 +349,25 @@ def test_a_number_yaml_reads_as_text_says_how_to_write_it(tmp_path, text, says):
     p = _run(tmp_path, cfg)
     _check(p, text.split(":")[0], tmp_path, {"bad.yaml"})
     assert says in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("flag,value,says", [("--seed", "-1", "must be >= 0"),
+                                             ("--samples", "100000000000", "the documented limit")])
+def test_robot_init_seed_and_samples_are_checked_before_any_work(tmp_path, flag, value, says):
+    """--seed -1 reached numpy's default_rng (a ValueError traceback after the robot was built);
+    --samples had no upper limit (10^11 random configurations: a day of work)."""
+    from ompl_infograsp.model.resources import example_robot_data_share
+    erd = example_robot_data_share() / "example-robot-data" / "robots"
+    args = ["--arm-urdf", str(erd / "ur_description" / "urdf" / "ur5_robot.urdf"),
+            "--hand-urdf", str(erd / "allegro_hand_description" / "urdf" / "allegro_right_hand.urdf"),
+            "--mount-frame", "tool0", "--palm-frame", "palm_link", "--sensors", r"link_(3|7|11|15)\.0_tip:0.012",
+            "--hand-open", "joint_12.0=0.263", "--start=-1.0779,-2.2587,2.524,-0.2653,1.2782,0.0", "--samples", "100", "--out", str(tmp_path / "r")]
+    if flag in args:
+        args[args.index(flag) + 1] = value
+    else:
+        args += [flag, value]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.run([sys.executable, "-m", "ompl_infograsp", "robot", "init", *args],
+                       capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
+    _check(p, flag, tmp_path, set())
+    assert says in p.stderr
