@@ -292,11 +292,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
         func: Callable[[argparse.Namespace], int] = args.func
-        return func(args)
+        code = func(args)
+        interrupts.check()      # a signal whose exception Python swallowed still stops with 130 / 143
+        return code
     except InfograspError as exc:
         sys.stderr.write(f"ompl-infograsp: error: {exc}\n")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt as exc:
+        interrupts.clear()
         sys.stderr.write(f"ompl-infograsp: interrupted ({exc}); nothing half-written was left\n")
         return interrupts.exit_code(exc)
 

@@ -14,6 +14,7 @@ output folders are removed on the way out, worker processes are stopped, logs st
 from __future__ import annotations
 
 import signal
+import sys
 from types import FrameType
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -27,14 +28,45 @@ class Interrupted(KeyboardInterrupt):
         self.signum = int(signum)
 
 
+#: The signal raised as :class:`Interrupted` and not yet acted on (:func:`clear`): a handler can
+#: run inside a weakref callback or a ``__del__`` (garbage collection), where Python swallows the
+#: exception ("Exception ignored in ...") and the command went on; :func:`check` raises it again.
+_pending: int | None = None
+
+
 def _raise(signum: int, frame: FrameType | None) -> None:
+    global _pending
+    _pending = int(signum)
     raise Interrupted(signum)
 
 
 def _raise_once(signum: int, frame: FrameType | None) -> None:
     for sig in SIGNALS:                 # a second signal must not cut the unwinding short
         signal.signal(sig, signal.SIG_IGN)
-    raise Interrupted(signum)
+    _raise(signum, frame)
+
+
+def check() -> None:
+    """Raise :class:`Interrupted` if a signal arrived whose exception was swallowed (module
+    ``_pending``). Called before anything is published: a Ctrl-C during a garbage collection in
+    the result writing let ``plan`` publish and exit 0."""
+    if _pending is not None:
+        raise Interrupted(_pending)
+
+
+def clear() -> None:
+    """The pending signal was acted on (the command is stopping)."""
+    global _pending
+    _pending = None
+
+
+def _unraisable(hook):  # type: ignore[no-untyped-def]
+    def quiet(info):  # type: ignore[no-untyped-def]
+        if isinstance(info.exc_value, Interrupted):
+            return                      # swallowed by Python: check() raises it again
+        hook(info)
+    quiet.ompl_infograsp = True
+    return quiet
 
 
 def install(once: bool = False) -> None:
@@ -43,6 +75,8 @@ def install(once: bool = False) -> None:
     and its parent's SIGTERM follows; the second must not interrupt the first's clean-up)."""
     for sig in SIGNALS:
         signal.signal(sig, _raise_once if once else _raise)
+    if not getattr(sys.unraisablehook, "ompl_infograsp", False):
+        sys.unraisablehook = _unraisable(sys.unraisablehook)
 
 
 def exit_code(exc: KeyboardInterrupt) -> int:

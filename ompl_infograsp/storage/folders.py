@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+from .. import interrupts
 from ..errors import ConfigError
 
 MARKER = ".ompl-infograsp.json"
@@ -207,11 +208,12 @@ def staging(target: Claim) -> Iterator[Path]:
 
 def publish(tmp: Path, target: Claim) -> None:
     """Rename the finished folder ``tmp`` into place (replacing only our own earlier result)."""
-    write_marker(tmp, target.kind, target.fingerprint, (c.name for c in tmp.iterdir() if c.name != MARKER))
-    os.chmod(tmp, 0o755)
     try:
+        write_marker(tmp, target.kind, target.fingerprint, (c.name for c in tmp.iterdir() if c.name != MARKER))
+        os.chmod(tmp, 0o755)
         target.recheck()
         with _signals_held():  # the two renames happen together or not at all
+            interrupts.check()  # a Ctrl-C whose exception was swallowed: nothing is published
             if target.path.exists():
                 old = Path(tempfile.mkdtemp(prefix=f".{target.path.name}.", suffix=".old", dir=target.path.parent))
                 os.replace(target.path, old / "previous")

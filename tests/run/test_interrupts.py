@@ -277,3 +277,44 @@ def test_an_unused_resumable_folder_is_discarded_but_never_what_is_in_it(tmp_pat
     (tmp_path / "new" / "trials.jsonl").write_text("")
     resumed.discard_if_unused(("trials.jsonl",))
     assert (tmp_path / "new").is_dir(), "a folder this run did not make stays"
+
+
+SWALLOWED = r"""
+import gc, os, signal, sys
+from pathlib import Path
+from ompl_infograsp import interrupts
+from ompl_infograsp.storage.folders import claim, publish, staging
+
+interrupts.install()
+
+class Collected:
+    def __del__(self):                  # as a weakref callback during GC: Python swallows what this raises
+        os.kill(os.getpid(), signal.SIGINT)
+        sum(range(1000))                # the handler runs here, inside __del__
+
+target = claim(Path(sys.argv[1]) / "res", "plan", "--out")
+try:
+    with staging(target) as tmp:
+        (tmp / "result.json").write_text("{}")
+        Collected()
+        gc.collect()
+        print("went on after the signal", flush=True)
+        publish(tmp, target)
+    print("published")
+except KeyboardInterrupt as exc:
+    print("interrupted", type(exc).__name__, exc)
+"""
+
+
+def test_a_signal_swallowed_in_a_destructor_still_stops_before_publishing(tmp_path):
+    """Ctrl-C during the result writing of ``plan`` sometimes landed in a weakref callback of a
+    garbage collection: Python printed "Exception ignored in ... Interrupted: SIGINT", the run went
+    on, published its folder and exited 0. The pending signal is now raised again before publish."""
+    script = tmp_path / "swallow.py"
+    script.write_text(SWALLOWED)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True, text=True, timeout=120, env=env)
+    assert "went on after the signal" in p.stdout          # the swallowed case was reproduced
+    assert "interrupted Interrupted SIGINT" in p.stdout and "published" not in p.stdout, p.stdout + p.stderr
+    assert "Exception ignored" not in p.stderr and "Traceback" not in p.stderr, p.stderr
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["swallow.py"], "no result folder, no staging folder"
