@@ -20,7 +20,9 @@ def seed_ompl(seed: int) -> int:
     global _ompl_seed
     seed = int(seed)
     if _ompl_seed is None:
-        ou.RNG.setSeed(seed)
+        # OMPL takes 0 as 1, printing a two-line "seed cannot be 0" warning: give it the 1 it uses
+        # (the same streams, bit for bit; numpy's Generators still get 0)
+        ou.RNG.setSeed(seed if seed != 0 else 1)
         _ompl_seed = seed
     elif _ompl_seed != seed:
         raise RuntimeError(

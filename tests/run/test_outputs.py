@@ -223,3 +223,16 @@ def test_an_empty_out_is_named_as_the_flag(tmp_path):
         assert p.returncode == 2 and len(lines) == 1, p.stderr
         assert "error: --out: must be a folder path, got an empty string" in lines[0]
     assert snapshot(tmp_path) == before
+
+
+def test_seed_0_plans_quietly_and_repeatably(tmp_path):
+    """``seed: 0`` is valid (>= 0), but OMPL printed "Warning: Random generator seed cannot be 0.
+    Using 1 instead." (two lines on stderr) on every such run; the run is unchanged."""
+    cfg = tiny_config(tmp_path / "c.yaml", seed=0)
+    runs = []
+    for out in ("a", "b"):
+        p = cli("plan", str(cfg), "--out", str(tmp_path / out))
+        assert p.returncode == 0 and p.stderr == "", p.stderr
+        res = json.loads((tmp_path / out / "result.json").read_text())
+        runs.append((res["config"]["seed"], res["path"]))
+    assert runs[0] == runs[1] and runs[0][0] == 0
