@@ -49,7 +49,9 @@ def _mapping(raw: Any, key: str, allowed: tuple[str, ...]) -> dict[str, Any]:
         raise ConfigError(key, f"must be a mapping, got {type(raw).__name__}")
     for k in raw:
         if k not in allowed:
-            raise ConfigError(f"{key}.{k}" if key else str(k), f"unknown key; valid: {', '.join(allowed)}")
+            # as the file spells it: a YAML `null:` / `yes:` key was named None / True
+            name = "null" if k is None else "true" if k is True else "false" if k is False else k
+            raise ConfigError(f"{key}.{name}" if key else str(name), f"unknown key; valid: {', '.join(allowed)}")
     return raw
 
 

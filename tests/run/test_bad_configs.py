@@ -96,6 +96,8 @@ CORPUS: list[tuple[str, str]] = [
     ("name", "name: \"two\\nlines\""),
     ("belief", "belief: [1, 2]"),
     ("bogus", "bogus: 1"),
+    ("null", "null: 1"),                       # was named None
+    ("belief.true", "belief: {yes: 1}"),       # YAML 1.1 reads the key yes as true; was named True
     ("config", ""),  # empty file
     ("config", "# only a comment\n\n"),
     ("config", "[1, 2, 3]"),
