@@ -19,6 +19,7 @@ import hashlib
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -72,7 +73,19 @@ def convex_parts(mesh: Mesh, max_parts: int = 16, concavity: float = 0.08) -> li
     if cached is not None:
         return cached
     # a miss, or a damaged file: computed again (the child replaces the file atomically)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        writable = os.access(path.parent, os.W_OK | os.X_OK)
+    except OSError:
+        writable = False
+    if not writable:   # a read-only cache (as the SDF grids: kept in memory), was a FileNotFoundError
+        with tempfile.TemporaryDirectory(prefix="ompl_infograsp-parts-") as d:
+            return _compute(mesh, Path(d) / path.name, max_parts, concavity)
+    return _compute(mesh, path, max_parts, concavity)
+
+
+def _compute(mesh: Mesh, path: Path, max_parts: int, concavity: float) -> list[Part]:
+    """CoACD in a child process (Ctrl-C stops it), its parts written to ``path`` and read back."""
     inp = path.with_name(f"{path.stem}.{os.getpid()}.in.npz")    # this process's (workers may race)
     with atomic_file(inp, "wb") as f:
         np.savez(f, vertices=np.asarray(mesh.vertices, dtype=float), faces=np.asarray(mesh.faces, dtype=np.int64))

@@ -318,3 +318,19 @@ def test_a_signal_swallowed_in_a_destructor_still_stops_before_publishing(tmp_pa
     assert "interrupted Interrupted SIGINT" in p.stdout and "published" not in p.stdout, p.stdout + p.stderr
     assert "Exception ignored" not in p.stderr and "Traceback" not in p.stderr, p.stderr
     assert sorted(q.name for q in tmp_path.iterdir()) == ["swallow.py"], "no result folder, no staging folder"
+
+
+def test_convex_parts_with_a_cache_folder_that_cannot_be_made(tmp_path, monkeypatch):
+    """The SDF grids are kept in memory when the cache cannot be written; the convex parts
+    raised FileNotFoundError from mkdir (each MuJoCo trial of a mesh failed). Now they are
+    computed in a temporary folder, removed afterwards."""
+    pytest.importorskip("coacd")
+    if not Path("/proc/self").is_dir():
+        pytest.skip("no /proc")
+    from ompl_infograsp.model.shapes import object_shape
+    from ompl_infograsp.sim import convex_parts as cp
+
+    monkeypatch.setenv("OMPL_INFOGRASP_CACHE", "/proc/self/ompl-infograsp-cache")
+    mesh = object_shape({"shape": "mesh", "file": str(ROOT / "objects" / "box.obj"), "sdf_resolution": 0.01})
+    parts = cp.convex_parts(mesh, max_parts=4)
+    assert len(parts) >= 1 and all(v.shape[1] == 3 for v, _ in parts)
