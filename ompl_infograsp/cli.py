@@ -38,6 +38,8 @@ def _plan(args: argparse.Namespace) -> int:
     from .run.results import write_outputs
     from .seeding import quiet_ompl, seed_ompl
 
+    if args.out is not None and not args.out.strip():   # else named output.dir, a key the user did not write
+        raise ConfigError("--out", "must be a folder path, got an empty string")
     cfg = load_config(args.config, seed=args.seed, planner=args.planner, objective=args.objective, time=args.time, out=args.out)
     target = claim(cfg.output.dir, "plan", "--out" if args.out is not None else "output.dir")
     quiet_ompl()
@@ -92,14 +94,17 @@ def _bench(args: argparse.Namespace) -> int:
     from .errors import ConfigError
     from .experiments.sweep import SweepOptions
 
+    from . import validate
+
     bench = load_bench(args.config)
     backend = args.backend or ("dask" if args.address else bench.backend)
     address = args.address or bench.address
     if backend not in BACKENDS:
         raise ConfigError("--backend", f"must be one of {', '.join(BACKENDS)}, got {backend!r}")
     if backend == "dask" and not address:
-        raise ConfigError("--address", "the dask backend needs a scheduler address (--address or address:)")
-    workers = bench.workers if args.workers is None else args.workers
+        raise ConfigError("--address" if args.backend or args.address else "address",
+                          "the dask backend needs a scheduler address (--address or address:)")
+    workers = bench.workers if args.workers is None else validate.integer("--workers", args.workers, lo=1)
     options = SweepOptions(backend=backend, workers=workers, address=address if backend == "dask" else None)
     res = run_bench(bench, args.out, options)
     solved = sum(1 for r in res.records if r.ok and r.value.get("solved"))
@@ -287,11 +292,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
         func: Callable[[argparse.Namespace], int] = args.func
-        return func(args)
+        code = func(args)
+        interrupts.check()      # a signal whose exception Python swallowed still stops with 130 / 143
+        return code
     except InfograspError as exc:
         sys.stderr.write(f"ompl-infograsp: error: {exc}\n")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt as exc:
+        interrupts.clear()
         sys.stderr.write(f"ompl-infograsp: interrupted ({exc}); nothing half-written was left\n")
         return interrupts.exit_code(exc)
 

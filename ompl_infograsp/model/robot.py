@@ -19,6 +19,8 @@ shapes: ``capsule`` {radius, length} and ``cylinder`` {radius, length} (axis = l
 
 from __future__ import annotations
 
+import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,8 +30,9 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-from ..errors import ModelError
-from .resources import ROBOTS_DIR, resolve
+from .. import validate
+from ..errors import ConfigError, ModelError
+from .resources import ROBOTS_DIR, captured_stderr, resolve
 from .resources import example_robot_data_share as _share
 
 
@@ -59,13 +62,23 @@ def frame_index(model: pin.Model, name: str, kind: "pin.FrameType | None" = None
     return None
 
 
+def read_text(path: Path) -> str:
+    """A description file's text; unreadable or not UTF-8 (binary garbage) is a ModelError naming it."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ModelError(f"{path}: not a text (UTF-8) file") from None
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read it: {exc.strerror}") from None
+
+
 def urdf_text(path: Path) -> str:
     """The URDF at ``path`` with every ``continuous`` joint made ``revolute`` within +-2 pi (as a
     UR arm's): pinocchio models a continuous joint by (cos, sin), two configuration values for
     one joint, where this package needs one angle per joint (the Kinova Jaco's joints 1, 4, 6)."""
     import xml.etree.ElementTree as ET
 
-    text = Path(path).read_text()
+    text = read_text(path)
     if "continuous" not in text:
         return text
     try:
@@ -83,6 +96,31 @@ def urdf_text(path: Path) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+def _pinocchio(what: str, key: str, path: Path, call: Any, *args: Any, **kwargs: Any) -> Any:
+    """``call(*args)``, a pinocchio parser; its ValueError / RuntimeError on a malformed file (a
+    traceback before) becomes a ModelError naming the file and the description ``key`` it came
+    from (``arm.urdf``, ``hand.urdf``, ``arm.srdf``, ``srdf``): ``what`` is ``URDF`` or ``SRDF``.
+    urdfdom prints its own two-line report to the process's stderr (file descriptor 2) before
+    pinocchio raises: that is caught and its first line goes into the message (one line); on
+    success whatever it printed is passed on."""
+    failure: Exception | None = None
+    with captured_stderr() as native:
+        try:
+            result = call(*args, **kwargs)
+        except (ValueError, RuntimeError) as exc:
+            result, failure = None, exc
+    printed = native[0]
+    if failure is None:
+        if printed:
+            sys.stderr.write(printed)
+        return result
+    said = [line.strip() for line in printed.splitlines() if line.strip()]
+    first = (said or str(failure).strip().splitlines() or [type(failure).__name__])[0]
+    first = " ".join(re.sub(r"^Error:\s*", "", first).split())
+    problem = f"{path}: not a valid {what} ({first})"
+    raise ModelError(problem, key=key, problem=problem) from None
+
+
 def urdf_mimics(paths: "list[Path]") -> dict[str, tuple[str, float, float]]:
     """``{joint: (leader, multiplier, offset)}`` of the URDFs' ``<mimic>`` joints (joint =
     multiplier * leader + offset), e.g. the Panda's second jaw, which follows the first."""
@@ -90,7 +128,7 @@ def urdf_mimics(paths: "list[Path]") -> dict[str, tuple[str, float, float]]:
 
     out: dict[str, tuple[str, float, float]] = {}
     for path in paths:
-        text = Path(path).read_text()
+        text = read_text(path)
         if "mimic" not in text:
             continue
         try:
@@ -135,16 +173,19 @@ def _shape_from_spec(spec: dict[str, Any], where: str, base_dir: Path | None = N
         if int(bvh.num_tris) == 0:
             raise ModelError(f"{where}: mesh entry {path}: no triangles")
         return bvh
+    def dim(key: str) -> float:       # a size: finite and > 0 (a NaN radius was accepted)
+        return validate.number(key, spec[key], lo=0.0, lo_open=True)
+
     try:
         if kind == "capsule":
-            return coal.Capsule(float(spec["radius"]), float(spec["length"]))
+            return coal.Capsule(dim("radius"), dim("length"))
         if kind == "cylinder":
-            return coal.Cylinder(float(spec["radius"]), float(spec["length"]))
+            return coal.Cylinder(dim("radius"), dim("length"))
         if kind == "box":
-            sx, sy, sz = (float(v) for v in spec["size"])
+            sx, sy, sz = validate.vector("size", spec["size"], 3, lo=0.0, lo_open=True)
             return coal.Box(sx, sy, sz)
         if kind == "sphere":
-            return coal.Sphere(float(spec["radius"]))
+            return coal.Sphere(dim("radius"))
     except (KeyError, TypeError, ValueError) as exc:
         raise ModelError(f"{where}: bad {kind} entry {spec}: {exc}") from None
     raise ModelError(f"{where}: unknown shape {kind!r} (capsule, cylinder, box, sphere, mesh)")
@@ -157,12 +198,19 @@ def _placement(xyz: Any, rpy: Any) -> pin.SE3:
 
 def add_overlay_geometry(model: pin.Model, geom_model: pin.GeometryModel, overlay_path: Path) -> None:
     """Add the primitives of a collision overlay YAML to ``geom_model`` (named ``<link>_<i>``)."""
-    data = yaml.safe_load(overlay_path.read_text()) or {}
+    try:
+        data = yaml.safe_load(read_text(overlay_path)) or {}
+    except yaml.YAMLError:
+        raise ModelError(f"{overlay_path}: not valid YAML") from None
+    if not isinstance(data, dict):
+        raise ModelError(f"{overlay_path}: expected a mapping with a 'geometries' list")
     entries = data.get("geometries")
     if not isinstance(entries, list):
         raise ModelError(f"{overlay_path}: expected a 'geometries' list")
     count: dict[str, int] = {}
     for entry in entries:
+        if not isinstance(entry, dict):
+            raise ModelError(f"{overlay_path}: each geometries entry must be a mapping {{link, shape, ...}}, got {entry!r}")
         link = entry.get("link")
         fid = frame_index(model, str(link))
         if fid is None:
@@ -189,15 +237,27 @@ class RobotModel:
         geometry (the reference a fitted overlay is checked against)."""
         self.spec_path = spec_path
         try:
-            spec = yaml.safe_load(spec_path.read_text()) or {}
+            spec = yaml.safe_load(read_text(spec_path)) or {}
         except yaml.YAMLError as exc:
-            raise ModelError(f"{spec_path}: not valid YAML: {exc}") from None
+            mark = getattr(exc, "problem_mark", None)
+            where = f" at line {mark.line + 1}" if mark is not None else ""
+            raise ModelError(f"{spec_path}: not valid YAML{where}") from None
+        if not isinstance(spec, dict):
+            raise ModelError(f"{spec_path}: a robot description must be a mapping (arm, hand, sensors, ...), "
+                             f"got {type(spec).__name__}")
         self.spec: dict[str, Any] = spec
         self.name: str = str(spec.get("name", spec_path.stem))
         here = spec_path.parent
 
         def fail(key: str, problem: str, item: str | None = None) -> ModelError:
             return ModelError(f"{spec_path}: {problem}", key=key, problem=problem, item=item)
+
+        def number(key: str, value: Any) -> float:
+            """A finite number (``validate``'s rule), else a ModelError naming ``key``."""
+            try:
+                return validate.number(key, value)
+            except ConfigError as e:
+                raise fail(key.split(".")[0].split("[")[0], f"{e.key}: {e.problem}") from None
 
         def need(d: dict, key: str, where: str) -> Any:
             if not isinstance(d, dict) or key not in d:
@@ -208,13 +268,13 @@ class RobotModel:
         hand = spec.get("hand") or {}
         arm_urdf = resolve(need(arm, "urdf", "arm."), here)
         share = str(_share())
-        arm_model = pin.buildModelFromXML(urdf_text(arm_urdf))
+        arm_model = _pinocchio("URDF", "arm.urdf", arm_urdf, pin.buildModelFromXML, urdf_text(arm_urdf))
         self.arm_urdf = arm_urdf
         if hand.get("urdf"):
             # An arm URDF plus a hand URDF mounted on an arm frame (pinocchio.appendModel).
             mount = need(spec, "mount", "")
             hand_urdf = resolve(hand["urdf"], here)
-            hand_model = pin.buildModelFromXML(urdf_text(hand_urdf))
+            hand_model = _pinocchio("URDF", "hand.urdf", hand_urdf, pin.buildModelFromXML, urdf_text(hand_urdf))
             mount_frame = str(need(mount, "frame", "mount."))
             mount_id = frame_index(arm_model, mount_frame)
             if mount_id is None:
@@ -300,8 +360,8 @@ class RobotModel:
             if overlay:
                 add_overlay_geometry(self.model, self.collision_model, resolve(overlay, here))
             else:
-                part = pin.buildGeomFromUrdfString(self.model, urdf_text(urdf), pin.GeometryType.COLLISION,
-                                                   package_dirs=[share])
+                part = _pinocchio("URDF", "hand.urdf" if urdf != arm_urdf else "arm.urdf", urdf, pin.buildGeomFromUrdfString, self.model, urdf_text(urdf),
+                                  pin.GeometryType.COLLISION, package_dirs=[share])
                 for g in part.geometryObjects:
                     self.collision_model.addGeometryObject(g)
         self.geometry_link: tuple[str, ...] = tuple(
@@ -316,11 +376,11 @@ class RobotModel:
                 if int(g.parentJoint) not in hand_jids))
         self.hand_links = tuple(dict.fromkeys(l for l in self.geometry_link if l not in self.arm_links))
         self.collision_model.addAllCollisionPairs()
-        srdfs = [resolve(arm["srdf"], here)] if arm.get("srdf") else []
+        srdfs = [("arm.srdf", resolve(arm["srdf"], here))] if arm.get("srdf") else []
         if spec.get("srdf"):
-            srdfs.append(resolve(spec["srdf"], here))
-        for srdf in srdfs:
-            pin.removeCollisionPairs(self.model, self.collision_model, str(srdf))
+            srdfs.append(("srdf", resolve(spec["srdf"], here)))
+        for srdf_key, srdf in srdfs:
+            _pinocchio("SRDF", srdf_key, srdf, pin.removeCollisionPairs, self.model, self.collision_model, str(srdf))
         # Pairs between geometries on the same link never move relative to each other.
         same = [i for i, cp in enumerate(self.collision_model.collisionPairs)
                 if self.geometry_link[cp.first] == self.geometry_link[cp.second]]
@@ -334,19 +394,22 @@ class RobotModel:
             for jn, v in hand_open.items():
                 if jn not in hand_joint_names:
                     raise fail("hand_open", f"hand_open: unknown hand joint {jn!r}")
-                q_open[hand_joint_names.index(jn)] = float(v)
+                q_open[hand_joint_names.index(jn)] = number(f"hand_open.{jn}", v)
         else:
-            if len(hand_open) != len(hand_joint_names):
+            if not isinstance(hand_open, list) or len(hand_open) != len(hand_joint_names):
                 raise fail("hand_open", f"hand_open needs {len(hand_joint_names)} values")
-            q_open = np.asarray(hand_open, dtype=float)
+            q_open = np.array([number(f"hand_open[{i}]", v) for i, v in enumerate(hand_open)])
         self.q_hand_open: np.ndarray = q_open
         #: the fully closed hand posture closing moves towards (``hand_closed``, by joint name;
         #: joints not named: their upper limit, i.e. fully flexed)
         q_closed = self.upper[self.hand_idx_q].copy()
-        for jn, v in (spec.get("hand_closed") or {}).items():
+        hand_closed = spec.get("hand_closed") or {}
+        if not isinstance(hand_closed, dict):
+            raise fail("hand_closed", "hand_closed: expected {joint: value, ...}")
+        for jn, v in hand_closed.items():
             if jn not in hand_joint_names:
                 raise fail("hand_closed", f"hand_closed: unknown hand joint {jn!r}")
-            q_closed[hand_joint_names.index(jn)] = float(v)
+            q_closed[hand_joint_names.index(jn)] = number(f"hand_closed.{jn}", v)
         self.q_hand_closed: np.ndarray = q_closed
         hand_lo, hand_hi = self.lower[self.hand_idx_q], self.upper[self.hand_idx_q]
         for key, posture in (("hand_open", q_open), ("hand_closed", q_closed)):
@@ -368,13 +431,14 @@ class RobotModel:
                        else "not a joint of the model")
                 raise fail("held", f"held: {jn!r} is {why} (held joints: {', '.join(self.held_joint_names) or 'none'})")
             iq = int(self.model.joints[self.model.getJointId(jn)].idx_q)
-            v = float(v)
+            v = number(f"held.{jn}", v)
             if not self.lower[iq] - 1e-9 <= v <= self.upper[iq] + 1e-9:
                 raise fail("held", f"held: {jn} = {v:g} is outside its limits [{self.lower[iq]:g}, {self.upper[iq]:g}]")
             self._q_held[iq] = v
-        start_arm = np.asarray(need(spec, "start_arm", ""), dtype=float)
-        if start_arm.shape != (len(arm_joint_names),):
+        start_raw = need(spec, "start_arm", "")
+        if not isinstance(start_raw, list) or len(start_raw) != len(arm_joint_names):
             raise fail("start_arm", f"start_arm needs {len(arm_joint_names)} values")
+        start_arm = np.array([number(f"start_arm[{i}]", v) for i, v in enumerate(start_raw)])
         self.q_start: np.ndarray = self.full_q(start_arm)
 
         # Frames and sensors.
@@ -383,11 +447,19 @@ class RobotModel:
             raise fail("palm_frame", f"palm_frame: unknown frame {self.palm_frame!r}")
         self.palm_frame_id: int = self.frame_id(self.palm_frame)
         sensors = []
-        for s in need(spec, "sensors", ""):
-            frame = str(s["frame"])
+        listed = need(spec, "sensors", "")
+        if not isinstance(listed, list):
+            raise fail("sensors", "sensors: expected a list of {name, frame, radius}")
+        for i, s in enumerate(listed):
+            if not isinstance(s, dict) or not all(isinstance(s.get(k), str) and s.get(k) for k in ("name", "frame")):
+                raise fail("sensors", f"sensors[{i}]: expected {{name, frame, radius}} (name and frame strings), got {s!r}")
+            frame = s["frame"]
             if frame_index(self.model, frame) is None:
                 raise fail("sensors", f"sensors: unknown frame {frame!r}")
-            sensors.append(TactileSensor(str(s["name"]), frame, self.frame_id(frame), float(s["radius"])))
+            radius = number(f"sensors[{i}].radius", s.get("radius"))
+            if radius <= 0:
+                raise fail("sensors", f"sensors[{i}].radius: must be > 0, got {radius:g}")
+            sensors.append(TactileSensor(s["name"], frame, self.frame_id(frame), radius))
         self.sensors: tuple[TactileSensor, ...] = tuple(sensors)
         self._sensor_frame_ids = np.array([s.frame_id for s in self.sensors], dtype=int)
         self._sensor_radii = np.array([s.radius for s in self.sensors], dtype=float)

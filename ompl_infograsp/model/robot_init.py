@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from .. import validate
 from ..errors import ConfigError, ModelError
 from .resources import example_robot_data_share
 from .robot import frame_index
@@ -358,6 +359,8 @@ class InitOptions:
             raise ConfigError("--sensors", "need at least one 'regex:radius'")
         if self.samples < 100:
             raise ConfigError("--samples", f"must be >= 100, got {self.samples}")
+        validate.integer("--samples", self.samples, lo=100)     # the documented limit
+        validate.integer("--seed", self.seed, lo=0, hi=2**32 - 1)   # -1 was numpy's ValueError traceback
 
 
 def _link_pattern(flag: str, pattern: str | None, links: set[str], what: str,
@@ -594,7 +597,8 @@ def _load(path: Path, spec: dict[str, Any], lenient_start: bool = False):
 
 # ------------------------------------------------------------------------------ the typed entry point
 #: The ``robot init`` flag behind each description key a :class:`ModelError` can name.
-_FLAGS = {"mount.frame": "--mount-frame", "arm.joints": "--arm-joints", "hand.joints": "--hand-joints",
+_FLAGS = {"arm.urdf": "--arm-urdf", "hand.urdf": "--hand-urdf", "arm.srdf": "--arm-srdf",
+          "mount.frame": "--mount-frame", "arm.joints": "--arm-joints", "hand.joints": "--hand-joints",
           "hand_open": "--hand-open", "hand_closed": "--hand-closed", "held": "--hold", "start_arm": "--start",
           "palm_frame": "--palm-frame", "sensors": "--sensors", "frames": "--frame"}
 

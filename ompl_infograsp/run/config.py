@@ -49,7 +49,9 @@ def _mapping(raw: Any, key: str, allowed: tuple[str, ...]) -> dict[str, Any]:
         raise ConfigError(key, f"must be a mapping, got {type(raw).__name__}")
     for k in raw:
         if k not in allowed:
-            raise ConfigError(f"{key}.{k}" if key else str(k), f"unknown key; valid: {', '.join(allowed)}")
+            # as the file spells it: a YAML `null:` / `yes:` key was named None / True
+            name = "null" if k is None else "true" if k is True else "false" if k is False else k
+            raise ConfigError(f"{key}.{name}" if key else str(name), f"unknown key; valid: {', '.join(allowed)}")
     return raw
 
 
@@ -350,24 +352,58 @@ def apply_overrides(
     the new planner has.
     """
     raw = {k: (dict(v) if isinstance(v, dict) else v) for k, v in (raw or {}).items()}
+
+    def section(name: str) -> dict[str, Any] | None:
+        """The section to merge a flag into; ``None`` if it is not a mapping (left as it is, for
+        :func:`parse_config` to refuse naming it: a list there was a TypeError traceback)."""
+        value = raw.get(name)
+        return dict(value or {}) if value is None or isinstance(value, dict) else None
+
     if seed is not None:
         raw["seed"] = seed
-    if planner is not None:
+    if planner is not None and section("planner") is not None:
         ptype = planner if planner.startswith("geometric::") else f"geometric::{planner}"
-        p = dict(raw.get("planner") or {})
+        p = section("planner") or {}
         p["type"] = ptype
         name = ptype.split("::", 1)[1]
         if name in PLANNER_TYPES:
             valid = set(planner_parameters(name)) | {"type", "time", "max_milestones", "simplify", "collision_step", "max_edge", "bounds_margin"}
             p = {k: v for k, v in p.items() if k in valid}
         raw["planner"] = p
-    if objective is not None:
-        raw["objective"] = {**(raw.get("objective") or {}), "name": objective}
-    if time is not None:
-        raw["planner"] = {**(raw.get("planner") or {}), "time": time}
-    if out is not None:
-        raw["output"] = {**(raw.get("output") or {}), "dir": out}
+    for name, key, value in (("objective", "name", objective), ("planner", "time", time), ("output", "dir", out)):
+        merged = section(name)
+        if value is not None and merged is not None:
+            raw[name] = {**merged, key: value}
     return raw
+
+
+def _refuse_duplicate_keys(node: Any) -> None:
+    """A key written twice in one mapping is a ConfigError naming it (YAML loaders keep the last
+    silently: ``belief: {k: 32}`` further down a file undid an earlier ``belief:``). Each node is
+    visited once, so aliases cost nothing (no billion laughs)."""
+    seen: set[int] = set()
+    stack: list[tuple[Any, str]] = [(node, "")]
+    while stack:
+        n, where = stack.pop()
+        if n is None or id(n) in seen:
+            continue
+        seen.add(id(n))
+        if isinstance(n, yaml.MappingNode):
+            lines: dict[tuple[str, str], int] = {}
+            for k, v in n.value:
+                if k.tag == "tag:yaml.org,2002:merge":
+                    stack.append((v, where))
+                    continue
+                name = str(k.value) if isinstance(k, yaml.ScalarNode) else "?"
+                key = f"{where}.{name}" if where else name
+                ident = (k.tag, k.value) if isinstance(k, yaml.ScalarNode) else (k.tag, str(id(k)))
+                if ident in lines:
+                    raise ConfigError(key, f"given twice (lines {lines[ident]} and {k.start_mark.line + 1}); "
+                                           "YAML would keep only the last: remove one")
+                lines[ident] = k.start_mark.line + 1
+                stack.append((v, key))
+        elif isinstance(n, yaml.SequenceNode):
+            stack.extend((v, f"{where}[{i}]") for i, v in enumerate(n.value))
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
@@ -386,6 +422,7 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     if "\x00" in text:
         raise ConfigError("config", f"not a text file (NUL bytes): {p}")
     try:
+        _refuse_duplicate_keys(yaml.compose(text, Loader=yaml.SafeLoader))
         data = yaml.safe_load(text)
     except RecursionError:
         raise ConfigError("config", f"nested too deeply: {p}") from None

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+from .. import interrupts
 from ..errors import ConfigError
 
 MARKER = ".ompl-infograsp.json"
@@ -90,20 +91,41 @@ class Claim:
         """Check again just before writing (the folder may have changed while the run worked)."""
         claim(self.path, self.kind, self.key, self.fingerprint)
 
+    def discard_if_unused(self, logs: Iterable[str]) -> None:
+        """Remove the folder again if this run made it (it did not exist, or was empty, when
+        claimed) and it still holds nothing but the marker and empty ``logs``: an interrupt or a
+        failure before the first finished job left such a folder, and a later run of an edited
+        config was then refused ("holds trials of another configuration"). Anything else in it
+        stays (only those files are removed, and the folder only if it is then empty)."""
+        if self.existing or not self.path.is_dir():
+            return
+        names = {c.name for c in self.path.iterdir()}
+        ours = {MARKER} | {n for n in logs if (self.path / n).is_file() and (self.path / n).stat().st_size == 0}
+        if not names <= ours:
+            return
+        for n in names:
+            (self.path / n).unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            self.path.rmdir()
+
     def open(self) -> None:
         """Make a resumable folder (``trials``/``bench``) and write its marker."""
-        self.path.mkdir(parents=True, exist_ok=True)
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise _made(self.key, self.path, exc) from None
         write_marker(self.path, self.kind, self.fingerprint, ())
 
 
 def claim(path: str | os.PathLike[str], kind: str, key: str, fp: str = "") -> Claim:
     """Check that ``path`` may receive the output of command ``kind`` (module docstring)."""
+    if not str(path).strip():            # Path("") is ".": the working folder was claimed
+        raise ConfigError(key, "must be a folder path, got an empty string")
     p = Path(path)
     if p.is_symlink():
         raise ConfigError(key, f"{p} is a symbolic link; give the real folder")
     if not p.exists():
-        if p.parent.exists() and not p.parent.is_dir():
-            raise ConfigError(key, f"{p.parent} is not a folder")
+        _check_creatable(p, key)
         return Claim(p, kind, key, fp, False)
     if not p.is_dir():
         raise ConfigError(key, f"{p} exists and is not a folder; nothing was written")
@@ -137,6 +159,27 @@ def claim(path: str | os.PathLike[str], kind: str, key: str, fp: str = "") -> Cl
     return Claim(p, kind, key, fp, True)
 
 
+def _check_creatable(p: Path, key: str) -> None:
+    """``p`` (absent) can be made: its nearest existing ancestor is a folder this process may
+    write into. Checked before any work: a path under a file or in a read-only place (``/proc``,
+    a read-only mount, a folder without write permission) failed only when the results were
+    written, with an OSError traceback, the work lost."""
+    ancestor = p.absolute().parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        if ancestor.is_symlink():          # a dangling link: its target does not exist
+            raise ConfigError(key, f"{ancestor} is a broken symbolic link; nothing was written")
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ConfigError(key, f"{ancestor} is not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise ConfigError(key, f"cannot create {p}: {ancestor} is not writable")
+
+
+def _made(key: str, what: Path, exc: OSError) -> ConfigError:
+    """A folder that could not be made after all (the place changed, a full disk): the key's error."""
+    return ConfigError(key, f"cannot write {what}: {exc.strerror or exc}")
+
+
 def write_marker(folder: Path, kind: str, fp: str, files: Iterable[str]) -> None:
     """The marker that lets a later run recognise (and only then replace or resume) the folder."""
     data = {"made_by": "ompl-infograsp", "kind": kind, "fingerprint": fp, "files": sorted(files)}
@@ -151,8 +194,11 @@ def staging(target: Claim) -> Iterator[Path]:
     Removed again (it is ours) if the block raises, an interrupt included; on success the caller
     :func:`publish` es it.
     """
-    target.path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.path.name}.", suffix=".partial", dir=target.path.parent))
+    try:
+        target.path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.path.name}.", suffix=".partial", dir=target.path.parent))
+    except OSError as exc:
+        raise _made(target.key, target.path, exc) from None
     try:
         yield tmp
     except BaseException:
@@ -162,11 +208,12 @@ def staging(target: Claim) -> Iterator[Path]:
 
 def publish(tmp: Path, target: Claim) -> None:
     """Rename the finished folder ``tmp`` into place (replacing only our own earlier result)."""
-    write_marker(tmp, target.kind, target.fingerprint, (c.name for c in tmp.iterdir() if c.name != MARKER))
-    os.chmod(tmp, 0o755)
     try:
+        write_marker(tmp, target.kind, target.fingerprint, (c.name for c in tmp.iterdir() if c.name != MARKER))
+        os.chmod(tmp, 0o755)
         target.recheck()
         with _signals_held():  # the two renames happen together or not at all
+            interrupts.check()  # a Ctrl-C whose exception was swallowed: nothing is published
             if target.path.exists():
                 old = Path(tempfile.mkdtemp(prefix=f".{target.path.name}.", suffix=".old", dir=target.path.parent))
                 os.replace(target.path, old / "previous")

@@ -166,3 +166,171 @@ def test_an_interrupted_bench_resumes_with_the_runs_it_had(tmp_path):
     jobs = json.loads((out / "jobs.json").read_text())
     assert len(jobs) == 4 and all(j["ok"] for j in jobs)
     assert (out / "benchmark.db").stat().st_size > 0
+
+
+# ------------------------------------------------------------------ damaged cache files
+def _box_mesh(tmp_path: Path, monkeypatch):
+    from ompl_infograsp.model.shapes import object_shape
+
+    monkeypatch.setenv("OMPL_INFOGRASP_CACHE", str(tmp_path / "cache"))
+    return object_shape({"shape": "mesh", "file": str(ROOT / "objects" / "box.obj"), "sdf_resolution": 0.01})
+
+
+def _damage(path: Path, how: str, whole: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes({"empty": b"", "truncated": whole[: len(whole) // 3], "garbage": b"\x93NUMPY" + bytes(range(256)) * 8}[how])
+
+
+@pytest.mark.parametrize("how", ["empty", "truncated", "garbage"])
+def test_a_damaged_sdf_cache_file_is_rebuilt_not_a_traceback(tmp_path, monkeypatch, how):
+    """A cache file cut short (killed copy, full disk) raised EOFError / BadZipFile from
+    np.load on every later run; it is a cache miss: rebuilt and replaced."""
+    import numpy as np
+
+    from ompl_infograsp.geometry.mesh_sdf import MeshSDF, cache_dir
+
+    mesh = _box_mesh(tmp_path, monkeypatch)
+    good = MeshSDF.for_mesh(mesh)
+    path = cache_dir() / "sdf" / f"{mesh.cache_key()}.npz"
+    _damage(path, how, path.read_bytes())
+    again = MeshSDF.for_mesh(mesh)
+    assert np.array_equal(again.values, good.values) and np.array_equal(again.lo, good.lo)
+    with np.load(path) as f:                       # replaced by a whole grid
+        assert np.array_equal(f["values"], good.values)
+
+
+@pytest.mark.parametrize("how", ["empty", "truncated"])
+def test_a_damaged_convex_parts_cache_file_is_recomputed(tmp_path, monkeypatch, how):
+    pytest.importorskip("coacd")
+    import numpy as np
+
+    from ompl_infograsp.sim import convex_parts as cp
+
+    mesh = _box_mesh(tmp_path, monkeypatch)
+    good = cp.convex_parts(mesh, max_parts=4)
+    path = next((tmp_path / "cache").glob("parts-*.npz"))
+    _damage(path, how, path.read_bytes())
+    again = cp.convex_parts(mesh, max_parts=4)
+    assert len(again) == len(good) and all(np.array_equal(a[0], b[0]) for a, b in zip(again, good))
+
+
+@pytest.mark.parametrize("backend", ["processes", "sequential"])
+def test_an_interrupted_sweep_stops_its_jobs_children_and_their_temporaries(tmp_path, backend):
+    """``kill -INT`` of the parent alone: the job process was SIGKILLed at once, which orphaned
+    its own child (a mesh's CoACD run kept a core busy for up to a minute) and left the job's
+    temporary file (the CoACD input in the cache). Now the job unwinds first (SIGTERM)."""
+    driver = ("import sys; sys.path.insert(0, sys.argv[3]); from ompl_infograsp import interrupts; interrupts.install(); "
+              "from ompl_infograsp.experiments.sweep import SweepOptions, run_sweep; from sweep_jobs import grandchild_probe; "
+              "run_sweep(grandchild_probe, [dict(folder=sys.argv[1])], SweepOptions(backend=sys.argv[2], workers=1, "
+              "isolate=True, progress=False, seed_key=None))")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-c", driver, str(tmp_path), backend, str(ROOT / "tests" / "helpers")],
+                            env=env, stderr=subprocess.PIPE, text=True)
+    pid_file = tmp_path / "grandchild.pid"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (pid_file.is_file() and pid_file.read_text()) and proc.poll() is None:
+        time.sleep(0.1)
+    assert pid_file.is_file() and proc.poll() is None, proc.communicate(timeout=30)
+    grandchild = int(pid_file.read_text())
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=30)
+    assert time.monotonic() - t0 < 3.0
+    time.sleep(0.5)
+    alive = os.path.exists(f"/proc/{grandchild}") and "Z" not in Path(f"/proc/{grandchild}/stat").read_text().split()[2]
+    if alive:
+        os.kill(grandchild, signal.SIGKILL)
+    assert not alive, "the job's own child outlived the interrupted sweep"
+    assert not list(tmp_path.glob("job-*.tmp")), "the job's temporary file was left"
+
+
+def test_trials_interrupted_before_the_first_trial_leave_no_folder(tmp_path):
+    """The folder (marker only) was left, and the same --out with an edited config was then
+    refused as "trials of another configuration"."""
+    cfg = _trial_config(tmp_path)
+    out = tmp_path / "t"
+    proc = start("trials", str(cfg), "--trials", "2", "--out", str(out), "--objectives", "path_length", cwd=tmp_path)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (out / ".ompl-infograsp.json").is_file():
+        time.sleep(0.05)
+    assert (out / ".ompl-infograsp.json").is_file(), proc.communicate()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err, err[-2000:]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["trials.yaml"]
+
+
+def test_an_unused_resumable_folder_is_discarded_but_never_what_is_in_it(tmp_path):
+    from ompl_infograsp.storage.folders import claim
+
+    t = claim(tmp_path / "new", "trials", "--out", "fp")
+    t.open()
+    (tmp_path / "new" / "trials.jsonl").write_text("")
+    t.discard_if_unused(("trials.jsonl",))
+    assert not (tmp_path / "new").exists()
+    t = claim(tmp_path / "new", "trials", "--out", "fp")
+    t.open()
+    (tmp_path / "new" / "trials.jsonl").write_text('{"trial": 0}\n')      # a finished trial: kept
+    t.discard_if_unused(("trials.jsonl",))
+    assert (tmp_path / "new" / "trials.jsonl").read_text() == '{"trial": 0}\n'
+    resumed = claim(tmp_path / "new", "trials", "--out", "fp")            # an earlier run's folder
+    (tmp_path / "new" / "trials.jsonl").write_text("")
+    resumed.discard_if_unused(("trials.jsonl",))
+    assert (tmp_path / "new").is_dir(), "a folder this run did not make stays"
+
+
+SWALLOWED = r"""
+import gc, os, signal, sys
+from pathlib import Path
+from ompl_infograsp import interrupts
+from ompl_infograsp.storage.folders import claim, publish, staging
+
+interrupts.install()
+
+class Collected:
+    def __del__(self):                  # as a weakref callback during GC: Python swallows what this raises
+        os.kill(os.getpid(), signal.SIGINT)
+        sum(range(1000))                # the handler runs here, inside __del__
+
+target = claim(Path(sys.argv[1]) / "res", "plan", "--out")
+try:
+    with staging(target) as tmp:
+        (tmp / "result.json").write_text("{}")
+        Collected()
+        gc.collect()
+        print("went on after the signal", flush=True)
+        publish(tmp, target)
+    print("published")
+except KeyboardInterrupt as exc:
+    print("interrupted", type(exc).__name__, exc)
+"""
+
+
+def test_a_signal_swallowed_in_a_destructor_still_stops_before_publishing(tmp_path):
+    """Ctrl-C during the result writing of ``plan`` sometimes landed in a weakref callback of a
+    garbage collection: Python printed "Exception ignored in ... Interrupted: SIGINT", the run went
+    on, published its folder and exited 0. The pending signal is now raised again before publish."""
+    script = tmp_path / "swallow.py"
+    script.write_text(SWALLOWED)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True, text=True, timeout=120, env=env)
+    assert "went on after the signal" in p.stdout          # the swallowed case was reproduced
+    assert "interrupted Interrupted SIGINT" in p.stdout and "published" not in p.stdout, p.stdout + p.stderr
+    assert "Exception ignored" not in p.stderr and "Traceback" not in p.stderr, p.stderr
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["swallow.py"], "no result folder, no staging folder"
+
+
+def test_convex_parts_with_a_cache_folder_that_cannot_be_made(tmp_path, monkeypatch):
+    """The SDF grids are kept in memory when the cache cannot be written; the convex parts
+    raised FileNotFoundError from mkdir (each MuJoCo trial of a mesh failed). Now they are
+    computed in a temporary folder, removed afterwards."""
+    pytest.importorskip("coacd")
+    if not Path("/proc/self").is_dir():
+        pytest.skip("no /proc")
+    from ompl_infograsp.model.shapes import object_shape
+    from ompl_infograsp.sim import convex_parts as cp
+
+    monkeypatch.setenv("OMPL_INFOGRASP_CACHE", "/proc/self/ompl-infograsp-cache")
+    mesh = object_shape({"shape": "mesh", "file": str(ROOT / "objects" / "box.obj"), "sdf_resolution": 0.01})
+    parts = cp.convex_parts(mesh, max_parts=4)
+    assert len(parts) >= 1 and all(v.shape[1] == 3 for v, _ in parts)

@@ -186,3 +186,53 @@ def test_trials_and_bench_refuse_a_users_folder_before_any_work(tmp_path):
         p = cli(*args, "--out", str(user))
         assert p.returncode == 2 and "--out" in p.stderr and "Traceback" not in p.stderr, p.stderr
         assert snapshot(user) == {"x.txt": b"x"}
+
+
+@pytest.mark.parametrize("where", ["under-a-file", "broken-link", "proc"])
+def test_an_out_that_cannot_be_made_is_refused_before_any_work(tmp_path, where):
+    """``--out`` under a file two levels up, through a dangling symbolic link, or in a place no
+    one may write (/proc): exit 2 naming --out (plan: was an OSError traceback after the whole
+    plan, at the write; trials: at the folder's creation)."""
+    if where == "proc" and not Path("/proc/self").is_dir():
+        pytest.skip("no /proc")
+    cfg = tiny_config(tmp_path / "c.yaml")
+    (tmp_path / "afile").write_text("mine")
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere")
+    out = {"under-a-file": tmp_path / "afile" / "b" / "c", "broken-link": tmp_path / "dangling" / "x",
+           "proc": Path("/proc/self/ompl-infograsp-out")}[where]
+    before = snapshot(tmp_path)
+    for args in (("plan", str(cfg)), ("trials", str(cfg), "--trials", "1")):
+        p = cli(*args, "--out", str(out))
+        lines = error_lines(p)
+        assert p.returncode == 2 and len(lines) == 1 and "--out" in lines[0] and "Traceback" not in p.stderr, p.stderr
+        assert p.stdout == ""
+    assert snapshot(tmp_path) == before and sorted(q.name for q in tmp_path.iterdir()) == ["afile", "c.yaml", "dangling"]
+
+
+def test_an_empty_out_is_named_as_the_flag(tmp_path):
+    """``--out ''``: plan named output.dir (a key the user did not write); trials and bench
+    took it as "." and called the working folder a non-empty folder ompl-infograsp did not make."""
+    cfg = tiny_config(tmp_path / "c.yaml")
+    bench = tmp_path / "b.yaml"
+    bench.write_text(yaml.safe_dump({"name": "b", "objectives": ["path_length"], "planners": ["PRM"],
+                                     "scenarios": [{"name": "s", "config": {"planner": {"max_milestones": 20}}}]}))
+    before = snapshot(tmp_path)
+    for args in (("plan", str(cfg)), ("trials", str(cfg), "--trials", "1"), ("bench", str(bench))):
+        p = cli(*args, "--out", "", cwd=tmp_path)
+        lines = error_lines(p)
+        assert p.returncode == 2 and len(lines) == 1, p.stderr
+        assert "error: --out: must be a folder path, got an empty string" in lines[0]
+    assert snapshot(tmp_path) == before
+
+
+def test_seed_0_plans_quietly_and_repeatably(tmp_path):
+    """``seed: 0`` is valid (>= 0), but OMPL printed "Warning: Random generator seed cannot be 0.
+    Using 1 instead." (two lines on stderr) on every such run; the run is unchanged."""
+    cfg = tiny_config(tmp_path / "c.yaml", seed=0)
+    runs = []
+    for out in ("a", "b"):
+        p = cli("plan", str(cfg), "--out", str(tmp_path / out))
+        assert p.returncode == 0 and p.stderr == "", p.stderr
+        res = json.loads((tmp_path / out / "result.json").read_text())
+        runs.append((res["config"]["seed"], res["path"]))
+    assert runs[0] == runs[1] and runs[0][0] == 0
