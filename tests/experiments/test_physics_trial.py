@@ -33,6 +33,14 @@ def records():
     return [r.value for r in recs]
 
 
+def fresh_process_trial(**job):
+    """One :func:`run_trial_job` in a fresh process: its seed is honoured (OMPL's RNG is seeded
+    once per process, and under pytest-xdist a worker has run other modules' tests first)."""
+    (rec,) = run_sweep(run_trial_job, [job], SweepOptions(backend="processes", workers=1, progress=False))
+    assert rec.ok, rec.error
+    return rec.value
+
+
 def test_physics_records_are_consistent(records):
     for rec in records:
         assert rec["simulator"] == "mujoco"
@@ -93,8 +101,8 @@ def test_a_top_grasp_lifts_the_wide_box_in_physics():
     """configs/wide_box_top.yaml (grasp.approach: top), trial 0: MuJoCo executes the reach from
     above, the fingers close over the box's long sides, and the lift raises it >= 5 cm."""
     cfg = load_config(ROOT / "configs" / "wide_box_top.yaml")
-    rec = run_trial_job(cfg=cfg, index=0, seed=trial_seed(cfg.seed, 0), objectives=("information",),
-                        simulator="mujoco")
+    rec = fresh_process_trial(cfg=cfg, index=0, seed=trial_seed(cfg.seed, 0), objectives=("information",),
+                              simulator="mujoco")
     r = rec["results"]["information"]
     assert r["success"], r["outcome"]
     assert r["closing_checks"][-1]["physics"] and r["closing_checks"][-1]["object_rise"] >= 0.05
@@ -108,8 +116,8 @@ def test_a_closing_that_knocks_the_object_over_is_not_observed():
     mean error after the first update."""
     cfg = load_config(ROOT / "configs" / "panda_x_uncertainty.yaml")
     cfg = replace(cfg, planner=replace(cfg.planner, max_milestones=1000))
-    rec = run_trial_job(cfg=cfg, index=0, seed=trial_seed(cfg.seed, 0), objectives=("path_length",),
-                        simulator="mujoco")
+    rec = fresh_process_trial(cfg=cfg, index=0, seed=trial_seed(cfg.seed, 0), objectives=("path_length",),
+                              simulator="mujoco")
     r = rec["results"]["path_length"]
     assert r["outcome"] == "knocked_over" and r["closings"] == 1
     assert r["observations"] == [] and r["pose_errors"] == []

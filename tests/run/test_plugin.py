@@ -157,9 +157,7 @@ def test_solve_roadmap_keeps_max_edge(panda, scenario) -> None:
     from ompl_infograsp.planning.planner import path_to_array
     from ompl_infograsp.planning.space import arm_state
     from ompl_infograsp.run.plugin import solve_roadmap
-    from ompl_infograsp.seeding import seed_ompl
 
-    seed_ompl(5)
     _, belief, (q_goal, q_side) = scenario
     d = float(np.linalg.norm(q_goal - q_side))
     space = ob.RealVectorStateSpace(7)
