@@ -69,16 +69,28 @@ def cache_dir() -> Path:
     return Path(base) / "ompl_infograsp"
 
 
-def _read_cached(path: Path, h: float) -> tuple[NDArray[np.float64], float, NDArray[np.float64]] | None:
-    """``(lo, h, values)`` of a cached grid, or ``None`` (a miss: rebuilt and replaced) if the
-    file is absent or not a whole grid of spacing ``h``: an empty or truncated file (copied, or
-    left by a full disk) raised EOFError / BadZipFile, a traceback, on every later run."""
+def read_cache(path: Path) -> dict[str, NDArray[Any]] | None:
+    """Every array of the cache file ``path`` (``.npz``), or ``None`` if it is absent or damaged:
+    an empty or truncated file (copied, or left by a full disk) raised EOFError / BadZipFile, a
+    traceback, on every later run. The SDF grids and the convex parts (``sim/convex_parts.py``)."""
     if not path.is_file():
         return None
     try:
         with np.load(path) as f:
-            lo, step, values = np.asarray(f["lo"], float), float(f["h"]), np.asarray(f["values"], float)
+            return {k: f[k] for k in f.files}
     except Exception:                 # whatever numpy / zipfile raise on a damaged file
+        return None
+
+
+def _read_cached(path: Path, h: float) -> tuple[NDArray[np.float64], float, NDArray[np.float64]] | None:
+    """``(lo, h, values)`` of a cached grid, or ``None`` (a miss: rebuilt and replaced) if the
+    file is absent, damaged (:func:`read_cache`) or not a whole grid of spacing ``h``."""
+    f = read_cache(path)
+    if f is None:
+        return None
+    try:
+        lo, step, values = np.asarray(f["lo"], float), float(f["h"]), np.asarray(f["values"], float)
+    except (KeyError, TypeError, ValueError):     # a field missing or of the wrong shape
         return None
     if lo.shape != (3,) or values.ndim != 3 or min(values.shape) < 2 or not np.isclose(step, h) \
             or not (np.isfinite(lo).all() and np.isfinite(values).all()):

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ModelError
-from ..geometry.mesh_sdf import cache_dir
+from ..geometry.mesh_sdf import cache_dir, read_cache
 from ..model.shapes import Mesh
 from ..storage.folders import atomic_file
 
@@ -105,15 +105,15 @@ def _compute(mesh: Mesh, path: Path, max_parts: int, concavity: float) -> list[P
 
 
 def _read_parts(path: Path) -> list[Part] | None:
-    """The cached parts, or ``None`` if the file is absent or damaged (empty, truncated: numpy
-    raised EOFError / BadZipFile, a traceback on every later run)."""
-    if not path.is_file():
+    """The cached parts, or ``None`` if the file is absent, damaged (``mesh_sdf.read_cache``) or
+    not a list of parts."""
+    z = read_cache(path)
+    if z is None:
         return None
     try:
-        with np.load(path) as z:
-            n = int(z["n"])
-            parts = [(np.asarray(z[f"v{i}"], float), np.asarray(z[f"f{i}"], np.int64)) for i in range(n)]
-    except Exception:                 # whatever numpy / zipfile raise on a damaged file
+        n = int(z["n"])
+        parts = [(np.asarray(z[f"v{i}"], float), np.asarray(z[f"f{i}"], np.int64)) for i in range(n)]
+    except (KeyError, TypeError, ValueError):     # a field missing or of the wrong shape
         return None
     ok = n >= 1 and all(v.ndim == 2 and v.shape[1] == 3 and f.ndim == 2 and f.shape[1] == 3 for v, f in parts)
     return parts if ok else None
