@@ -10,8 +10,10 @@ Shapes (all in the object frame; the config's ``position``/``rpy`` place that fr
   coal's ``MeshLoader`` (assimp: OBJ, STL, ...), scaled (a number or 3 numbers), then placed by
   ``origin`` {xyz, rpy} (the mesh file's frame in the object frame); ``sha256``, if given, must
   be the file's (result.json's ``config`` records it). The mesh must be a closed surface: every
-  edge is shared by exactly two triangles (checked here with numpy after merging coincident
-  vertices and dropping repeats of a triangle), so inside/outside is defined (the signed
+  edge is used as often in one direction as in the other, i.e. by exactly two triangles, or by
+  4, 6, ... where closed parts touch along it (:func:`mesh_edges_ok`, checked here with numpy
+  after merging coincident vertices and dropping degenerate triangles and repeats of a
+  triangle), so inside/outside is defined (the signed
   distance of :mod:`ompl_infograsp.geometry.mesh_sdf`).
 
 ``file`` is a path relative to the config file's folder, an absolute path, or ``package://...``
@@ -95,25 +97,41 @@ def _drop_repeated_triangles(faces: np.ndarray) -> np.ndarray:
     return f[np.sort(first)]
 
 
+def _drop_degenerate_triangles(faces: np.ndarray) -> np.ndarray:
+    """``faces`` without its degenerate triangles (two corners merged into one vertex: a sliver
+    of an STL export, or corners within the merge tolerance). Such a triangle bounds no area, and
+    its two remaining edges cancel (a -> b and b -> a), so a closed surface stays closed."""
+    f = np.asarray(faces, dtype=np.int64)
+    if f.ndim != 2 or f.shape[1] != 3:
+        return f
+    return f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])]
+
+
 def mesh_edges_ok(faces: np.ndarray) -> tuple[bool, str]:
-    """Whether a triangle mesh is a closed 2-manifold surface for inside/outside purposes: no
-    degenerate triangle, every undirected edge in exactly two triangles, and those two use it in
-    opposite directions (consistent orientation). Returns (ok, problem)."""
+    """Whether a triangle mesh is a closed oriented surface for inside/outside purposes: no
+    degenerate triangle, and every undirected edge used as often in one direction as in the
+    other. A simple (2-manifold) surface has each edge in exactly two triangles, one per
+    direction; closed parts that touch along an edge (the convex hulls of a V-HACD or CoACD
+    decomposition, a body pinched at an edge) have it in 4, 6, ... triangles, half each way.
+    Either way the surface bounds a region and every ray's winding number (the sign of
+    :mod:`ompl_infograsp.geometry.mesh_sdf`) is defined. Returns (ok, problem)."""
     f = np.asarray(faces, dtype=np.int64)
     if f.ndim != 2 or f.shape[1] != 3 or len(f) == 0:
         return False, "has no triangles"
     if np.any((f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])):
         return False, "has degenerate triangles (repeated vertices)"
     directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    undirected = np.sort(directed, axis=1)
-    _, counts = np.unique(undirected, axis=0, return_counts=True)
-    if np.any(counts != 2):
+    undirected, inverse = np.unique(np.sort(directed, axis=1), axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    counts = np.bincount(inverse, minlength=len(undirected))
+    if np.any(counts % 2):
         n_open = int(np.sum(counts == 1))
-        n_many = int(np.sum(counts > 2))
-        return False, (f"is not watertight: {n_open} edge(s) in one triangle only, {n_many} in "
-                       f"more than two (every edge must be shared by exactly 2 triangles)")
-    _, dcounts = np.unique(directed, axis=0, return_counts=True)
-    if np.any(dcounts != 1):
+        n_odd = int(np.sum((counts % 2 == 1) & (counts > 1)))
+        return False, (f"is not watertight: {n_open} edge(s) in one triangle only, {n_odd} in an odd "
+                       f"number (3, 5, ...) of triangles (a closed surface has every edge in 2 "
+                       f"triangles, or 4, 6, ... where closed parts touch)")
+    forward = np.bincount(inverse, weights=(directed[:, 0] < directed[:, 1]), minlength=len(undirected))
+    if np.any(2 * forward != counts):
         return False, "is not consistently oriented (an edge used twice in the same direction)"
     return True, ""
 
@@ -327,7 +345,7 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
     if native[0]:
         sys.stderr.write(native[0])
     vertices, faces = _merge_vertices(tris, tol=max(1e-9, 1e-7 * ext))
-    faces = _drop_repeated_triangles(faces)
+    faces = _drop_repeated_triangles(_drop_degenerate_triangles(faces))
     ok, problem = mesh_edges_ok(faces)
     if not ok:
         raise ConfigError(FILE_KEY, f"mesh {problem}: {path}")

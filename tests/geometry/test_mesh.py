@@ -130,6 +130,45 @@ def test_watertight_check() -> None:
     assert not ok and "watertight" in why
     ok, why = mesh_edges_ok(np.concatenate([f[:-1], f[-1:, [0, 2, 1]]]))
     assert not ok and "oriented" in why
+    # closed parts touching along an edge: that edge is in 4 triangles, 2 each way; closed
+    v2 = np.concatenate([v, v + [0.1, 0.1, 0.0]])          # the second box shares a vertical edge
+    f2 = np.concatenate([f, f + len(v)])
+    key = np.round(v2 / 1e-9).astype(np.int64)
+    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    touching = inv.ravel()[f2]
+    assert mesh_edges_ok(touching) == (True, "")
+    ok, why = mesh_edges_ok(np.concatenate([touching, touching[:1]]))     # a 5th triangle: open
+    assert not ok and "watertight" in why and "odd" in why
+
+
+def _two_boxes_touching_along_an_edge(tmp_path: Path, degenerate: bool = False) -> Path:
+    """An OBJ of two 4 cm cubes whose vertical edges at x = y = 0 coincide (V-HACD writes such
+    touching convex parts), with a sliver triangle (two equal corners) if ``degenerate``."""
+    v, f = gen.box((0.04, 0.04, 0.04))
+    parts = [(v + [0.02, 0.02, 0.0], f), (v - [0.02, 0.02, 0.0], f)]
+    if degenerate:
+        parts.append((v[[0, 0, 1]] + [0.02, 0.02, 0.0], np.array([[0, 1, 2]])))
+    path = tmp_path / "touching.obj"
+    gen.write_obj(path, parts, "test")
+    return path
+
+
+@pytest.mark.parametrize("degenerate", [False, True])
+def test_closed_parts_touching_along_an_edge(tmp_path: Path, degenerate: bool) -> None:
+    """A mesh whose closed parts share an edge (non-manifold there, as pybullet's mug_col.obj
+    and many V-HACD files are) loads, a degenerate triangle is dropped, and the grid's sign is
+    the winding number's (the independent reference) at random points."""
+    from ompl_infograsp.geometry.mesh_sdf import winding_number
+
+    m = load_mesh(str(_two_boxes_touching_along_an_edge(tmp_path, degenerate)), sdf_resolution=0.004)
+    assert len(m.faces) == 24
+    assert m.volume == pytest.approx(2 * 0.04 ** 3, rel=1e-6)
+    p = np.random.default_rng(3).uniform(-0.05, 0.05, (3000, 3))
+    d = m.sdf().distance(p)
+    w = winding_number(p, m.triangles)
+    clear = np.abs(d) > 0.004
+    assert np.sum(w[clear] > 0.5) > 100
+    assert np.array_equal(d[clear] < 0, w[clear] > 0.5)
 
 
 def test_mesh_scale_origin_and_record(tmp_path: Path) -> None:
@@ -394,13 +433,14 @@ def test_stl_file_loads_and_merges_vertices(tmp_path: Path) -> None:
 def test_a_surface_written_twice_reads_once(tmp_path: Path) -> None:
     """Every triangle twice in the same order (MeshLab's export of example-robot-data's
     laikago calf.obj does this) was 'not watertight: N edges in more than two'; the repeats are
-    dropped. The same triangle the other way round (a double-sided sheet) is still refused."""
+    dropped. The same triangle the other way round (a double-sided sheet: every edge in 4
+    triangles, 2 each way, as where closed parts touch) is still refused: it encloses nothing."""
     bv, bf = gen.box((0.04, 0.06, 0.08))
     m = load_mesh(str(_write_obj(tmp_path / "twice.obj", bv, np.concatenate([bf, bf[:, [1, 2, 0]]]))))
     assert len(m.faces) == 12 and math.isclose(m.volume, 0.04 * 0.06 * 0.08, rel_tol=1e-6)
     with pytest.raises(ConfigError) as e:
         load_mesh(str(_write_obj(tmp_path / "both.obj", bv, np.concatenate([bf, bf[:, [0, 2, 1]]]))))
-    assert e.value.key == "scene.object.file" and "watertight" in e.value.problem
+    assert e.value.key == "scene.object.file" and "encloses no volume" in e.value.problem
 
 
 def test_an_inside_out_part_is_turned_outwards(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
