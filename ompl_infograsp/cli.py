@@ -285,9 +285,26 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _show_progress() -> None:
+    """The package's log records of INFO and above on stderr, one line each (``ompl-infograsp:
+    ...``): a first signed-distance grid or convex decomposition, which takes seconds to a
+    minute, says so instead of looking hung. A Python user of the package configures logging
+    as they like (nothing is shown by default)."""
+    import logging
+
+    log = logging.getLogger("ompl_infograsp")
+    if not any(getattr(h, "_ompl_infograsp", False) for h in log.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("ompl-infograsp: %(message)s"))
+        handler._ompl_infograsp = True          # type: ignore[attr-defined]
+        log.addHandler(handler)
+    log.setLevel(logging.INFO)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; SIGINT/SIGTERM raise :class:`~.interrupts.Interrupted` from here on."""
     interrupts.install()
+    _show_progress()
     try:
         parser = build_parser()
         args = parser.parse_args(argv)

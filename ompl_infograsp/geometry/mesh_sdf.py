@@ -38,11 +38,13 @@ about 0.05 mm (see the test's output and README "Objects").
 
 The grid is cached on disk under ``$OMPL_INFOGRASP_CACHE`` or ``$XDG_CACHE_HOME/ompl_infograsp``
 (default ``~/.cache/ompl_infograsp``), one ``.npz`` per (file hash, scale, origin, grid options),
-written atomically.
+written atomically. A build is logged (``logging``, INFO; the command shows it on stderr): it
+takes seconds for the shipped objects and up to a minute on a mesh of 100k triangles.
 """
 
 from __future__ import annotations
 
+import logging
 import os
 from pathlib import Path
 from typing import Any
@@ -55,6 +57,8 @@ from ..storage.folders import atomic_file
 
 __all__ = ["MeshSDF", "MAX_NODES", "cache_dir", "finest_fitting", "grid_layout", "ray_inside",
            "coal_unsigned_distances"]
+
+_log = logging.getLogger(__name__)
 
 #: irrational offsets of the parity rays (in units of the grid spacing)
 _JITTER = (0.000137 * np.sqrt(2.0), 0.000173 * np.sqrt(3.0), 0.000119 * np.sqrt(5.0))
@@ -258,6 +262,11 @@ class MeshSDF:
         cached = _read_cached(path, mesh.sdf_resolution)
         if cached is not None:
             return cls(*cached)
+        _, n = grid_layout(mesh.vertices.min(axis=0), mesh.vertices.max(axis=0), mesh.sdf_resolution,
+                           mesh.sdf_margin)
+        _log.info("building the signed-distance grid of %s (%s triangles, %s nodes at %g m); once, "
+                  "then read from %s", Path(mesh.file).name, f"{len(mesh.faces):,}", f"{int(np.prod(n)):,}",
+                  mesh.sdf_resolution, path.parent)
         sdf = cls.build(mesh.triangles, mesh.to_coal(), mesh.sdf_resolution, mesh.sdf_margin)
         try:
             with atomic_file(path, "wb") as fh:

@@ -16,6 +16,7 @@ grids (:func:`ompl_infograsp.geometry.mesh_sdf.cache_dir`), written atomically.
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import subprocess
 import sys
@@ -31,6 +32,8 @@ from ..model.shapes import Mesh
 from ..storage.folders import atomic_file
 
 __all__ = ["convex_parts", "closed_volume"]
+
+_log = logging.getLogger(__name__)
 
 #: CoACD's own random seed (its tree search samples): fixed, so the parts are reproducible
 COACD_SEED = 0
@@ -73,6 +76,8 @@ def convex_parts(mesh: Mesh, max_parts: int = 16, concavity: float = 0.08) -> li
     if cached is not None:
         return cached
     # a miss, or a damaged file: computed again (the child replaces the file atomically)
+    _log.info("decomposing %s into convex parts for MuJoCo (CoACD, up to a minute); once, then read "
+              "from %s", Path(mesh.file).name, path.parent)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         writable = os.access(path.parent, os.W_OK | os.X_OK)

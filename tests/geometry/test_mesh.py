@@ -546,3 +546,30 @@ def test_compiled_capsule_step_equals_the_closed_form() -> None:
     out = np.empty((60, 9))
     ParticleFrames(rot, tr, cap).distances(centres.reshape(-1, 3).copy(), np.tile(radii, 20), 60, out)
     assert np.allclose(out.reshape(20, 3, 9), ref, rtol=0, atol=1e-12) and (ref < 0).any()
+
+
+def test_a_grid_build_says_so_once(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                   caplog: pytest.LogCaptureFixture) -> None:
+    """A first grid takes up to a minute on a big mesh, silently before: it is logged (INFO,
+    with the file, its triangles and nodes, and the cache folder); a cached grid is not. The
+    command shows the package's INFO records on stderr, one line each."""
+    import logging
+
+    from ompl_infograsp.geometry.mesh_sdf import MeshSDF, grid_layout
+
+    monkeypatch.setenv("OMPL_INFOGRASP_CACHE", str(tmp_path / "cache"))
+    bv, bf = gen.box((0.03, 0.04, 0.05))
+    m = load_mesh(str(_write_obj(tmp_path / "small.obj", bv, bf)), sdf_resolution=0.005)
+    nodes = int(np.prod(grid_layout(m.vertices.min(0), m.vertices.max(0), 0.005, m.sdf_margin)[1]))
+    with caplog.at_level(logging.INFO, logger="ompl_infograsp"):
+        MeshSDF.for_mesh(m)
+        MeshSDF.for_mesh(m)                            # the cache's
+    built = [r.getMessage() for r in caplog.records if "signed-distance grid" in r.getMessage()]
+    assert len(built) == 1
+    assert "small.obj" in built[0] and "12 triangles" in built[0] and f"{nodes:,} nodes" in built[0]
+    assert str(tmp_path / "cache") in built[0]
+    code = ("import logging; from ompl_infograsp import cli; cli._show_progress(); cli._show_progress(); "
+            "logging.getLogger('ompl_infograsp.geometry.mesh_sdf').info('building %s', 'x'); "
+            "logging.getLogger('ompl_infograsp.x').debug('not shown')")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0 and proc.stderr == "ompl-infograsp: building x\n", proc.stderr
