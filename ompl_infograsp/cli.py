@@ -1,6 +1,7 @@
 """The ``ompl-infograsp`` command (also ``python -m ompl_infograsp``).
 
-Exit codes: 0 planned; 1 no path within the budget (``result.json`` says so); 2 bad input (one
+Exit codes: 0 planned (an exact path, the grasp closed); 1 no path to the goal within the budget
+(``result.json``'s status ``failed``, or ``approximate``: the path ends short of it); 2 bad input (one
 line naming the key, no traceback, nothing written); 130 / 143 stopped by SIGINT (Ctrl-C) / SIGTERM
 (no partial output folder is left).
 """
@@ -48,7 +49,14 @@ def _plan(args: argparse.Namespace) -> int:
     outcome = pipeline.run(cfg, setup)
     res = write_outputs(outcome, target, pipeline.model_files(setup.robot))
     print(summary_line(res, str(cfg.output.dir)))
-    return EXIT_OK if res["status"] != "failed" else EXIT_NO_PATH
+    return plan_exit_code(res["status"])
+
+
+def plan_exit_code(status: str) -> int:
+    """``plan``'s exit code from ``result.json``'s ``status``: 0 only for an exact path (it ends
+    at the pre-grasp and the grasp was closed); 1 for ``failed`` and for ``approximate``, whose
+    path ends short of the goal with no grasp (it exited 0, so a script took it for a plan)."""
+    return EXIT_OK if status == "exact" else EXIT_NO_PATH
 
 
 def summary_line(res: dict, out_dir: str) -> str:

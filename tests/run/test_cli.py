@@ -230,3 +230,5 @@ def test_a_failed_or_approximate_plan_says_why(tmp_path):
     line = summary_line(res, "out/x")
     assert line.startswith("approximate: information with RRTstar") and "ends 1.200 rad" in line, line
     assert "no grasp was closed" in line, line
+    from ompl_infograsp.cli import plan_exit_code
+    assert [plan_exit_code(s) for s in ("exact", "approximate", "failed")] == [0, 1, 1]   # approximate was 0
