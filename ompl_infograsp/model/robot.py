@@ -96,6 +96,70 @@ def urdf_text(path: Path) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+def _package_roots(urdf: Path) -> list[Path]:
+    """Where ``package://NAME/...`` is looked for, in this order: example-robot-data's ``share``
+    folder, the URDF's folder and each folder above it (a ROS package's URDF lies inside the
+    package: ``NAME/urdf/robot.urdf``; pybullet's xArm lies beside ``xarm_description/``), then
+    ``$ROS_PACKAGE_PATH``'s folders."""
+    import os
+
+    roots = []
+    try:
+        roots.append(_share())
+    except ModelError:
+        pass
+    here = Path(urdf).resolve().parent
+    roots += [here, *here.parents]
+    for entry in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep):
+        if entry and Path(entry).is_dir():
+            roots.append(Path(entry))
+    return roots
+
+
+def urdf_geometry_text(path: Path, key: str = "arm.urdf") -> str:
+    """:func:`urdf_text` with each ``<collision>`` mesh's ``filename`` made an absolute path, for
+    pinocchio's geometry parser, which is given the text (no file, so no folder to resolve
+    against) and found only ``package://example-robot-data/...``. A relative filename
+    (``meshes/link_0.stl``: pybullet's iiwa, Panda, WSG50) is relative to the URDF's folder, as
+    URDF means it; ``package://NAME/rest`` is ``NAME/rest`` under the first of
+    :func:`_package_roots` that has it (pybullet's xArm: ``package://xarm_description/...`` beside
+    the URDF); ``file://`` is stripped. A collision mesh found nowhere is a ModelError naming the
+    file, the mesh and where it was looked for (``key``: the description key of the URDF);
+    visual meshes are not read and not checked."""
+    import xml.etree.ElementTree as ET
+
+    text = urdf_text(path)
+    if "<mesh" not in text:
+        return text
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise ModelError(f"{path}: not valid XML: {exc}") from None
+    roots: list[Path] | None = None
+    for collision in root.iter("collision"):
+        for mesh in collision.iter("mesh"):
+            name = mesh.get("filename")
+            if not name:
+                continue
+            if name.startswith("package://"):
+                roots = _package_roots(path) if roots is None else roots
+                rel = name[len("package://"):]
+                found = next((r / rel for r in roots if (r / rel).is_file()), None)
+                where = (f"no folder {rel.split('/')[0]!r} holding it beside the URDF, in a folder above it, "
+                         "in example-robot-data or in $ROS_PACKAGE_PATH")
+            else:
+                rel = name[len("file://"):] if name.startswith("file://") else name
+                p = Path(rel)
+                found = p if p.is_absolute() else Path(path).resolve().parent / p
+                found = found if found.is_file() else None
+                where = f"looked at {Path(path).resolve().parent / p}" if not p.is_absolute() else "no such file"
+            if found is None:
+                problem = f"{path}: collision mesh {name!r} not found ({where})"
+                raise ModelError(problem, key=key, problem=problem)
+            mesh.set("filename", str(found.resolve()))
+    return ET.tostring(root, encoding="unicode")
+
+
 def _pinocchio(what: str, key: str, path: Path, call: Any, *args: Any, **kwargs: Any) -> Any:
     """``call(*args)``, a pinocchio parser; its ValueError / RuntimeError on a malformed file (a
     traceback before) becomes a ModelError naming the file and the description ``key`` it came
@@ -360,8 +424,9 @@ class RobotModel:
             if overlay:
                 add_overlay_geometry(self.model, self.collision_model, resolve(overlay, here))
             else:
-                part = _pinocchio("URDF", "hand.urdf" if urdf != arm_urdf else "arm.urdf", urdf, pin.buildGeomFromUrdfString, self.model, urdf_text(urdf),
-                                  pin.GeometryType.COLLISION, package_dirs=[share])
+                key = "hand.urdf" if urdf != arm_urdf else "arm.urdf"
+                part = _pinocchio("URDF", key, urdf, pin.buildGeomFromUrdfString, self.model,
+                                  urdf_geometry_text(urdf, key), pin.GeometryType.COLLISION, package_dirs=[share])
                 for g in part.geometryObjects:
                     self.collision_model.addGeometryObject(g)
         self.geometry_link: tuple[str, ...] = tuple(

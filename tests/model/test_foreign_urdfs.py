@@ -1,0 +1,107 @@
+"""`robot init` on robot descriptions laid out as outside example-robot-data (pybullet_data's
+robots, a ROS workspace): mesh paths relative to the URDF or ``package://`` of a package that lies
+beside it. The URDFs are small ones written here (pybullet is not a dependency)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ompl_infograsp.model.robot import load_robot
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def box_obj(path: Path, size: tuple[float, float, float], centre=(0.0, 0.0, 0.0)) -> None:
+    """A closed box mesh (OBJ) of ``size`` [file units] centred at ``centre``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    h, c = np.asarray(size) / 2, np.asarray(centre)
+    v = [c + h * np.array([sx, sy, sz]) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+    faces = [(1, 3, 4, 2), (5, 6, 8, 7), (1, 2, 6, 5), (3, 7, 8, 4), (1, 5, 7, 3), (2, 4, 8, 6)]
+    lines = [f"v {p[0]:.6f} {p[1]:.6f} {p[2]:.6f}" for p in v]
+    for a, b, cc, d in faces:
+        lines += [f"f {a} {b} {cc}", f"f {a} {cc} {d}"]
+    path.write_text("\n".join(lines) + "\n")
+
+
+ARM = """<?xml version="1.0"?>
+<robot name="little">
+  <link name="base"><collision><geometry><mesh filename="{base_mesh}"/></geometry></collision></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="upper"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 0 1"/><limit lower="-2.9" upper="2.9" effort="1" velocity="1"/></joint>
+  <link name="upper"><collision><origin xyz="0 0 0.15"/>
+    <geometry><mesh filename="{upper_mesh}" scale="0.5 0.5 0.5"/></geometry></collision></link>
+  <joint name="j2" type="revolute"><parent link="upper"/><child link="wrist"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <link name="wrist"><collision><geometry><box size="0.04 0.08 0.04"/></geometry></collision></link>
+  <joint name="left_jaw_joint" type="prismatic"><parent link="wrist"/><child link="left_jaw"/>
+    <origin xyz="0 0.02 0.05"/><axis xyz="0 1 0"/><limit lower="0" upper="0.03" effort="1" velocity="1"/></joint>
+  <link name="left_jaw"><collision><origin xyz="0 0.005 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision></link>
+  <joint name="right_jaw_joint" type="prismatic"><parent link="wrist"/><child link="right_jaw"/>
+    <origin xyz="0 -0.02 0.05"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.03" effort="1" velocity="1"/></joint>
+  <link name="right_jaw"><collision><origin xyz="0 -0.005 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision></link>
+</robot>
+"""
+
+INIT = ["--hand-joints", "left_jaw_joint,right_jaw_joint", "--palm-frame", "palm=wrist:0,0,0.06",
+        "--frame", "left_pad=left_jaw:0,0,0.05", "--frame", "right_pad=right_jaw:0,0,0.05",
+        "--sensors", ".*_pad:0.005", "--hand-open", "left_jaw_joint=0.03,right_jaw_joint=0.03",
+        "--hand-closed", "left_jaw_joint=0,right_jaw_joint=0", "--grasp-criterion", "gripper",
+        "--start=0,0.5", "--samples", "100"]
+
+
+def robot_init(urdf: Path, out: Path, cwd: Path, *extra: str) -> subprocess.CompletedProcess:
+    """The command run in ``cwd`` (this checkout's package on the path)."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    return subprocess.run([sys.executable, "-m", "ompl_infograsp", "robot", "init", "--arm-urdf", str(urdf),
+                           *INIT, *extra, "--out", str(out)], capture_output=True, text=True, cwd=cwd, env=env)
+
+
+def test_relative_and_beside_the_urdf_package_mesh_paths(tmp_path: Path) -> None:
+    """pybullet's iiwa names its meshes ``meshes/link_0.stl`` (relative to the URDF), its xArm
+    ``package://xarm_description/...`` with ``xarm_description/`` beside the URDF, its Panda
+    ``package://meshes/...``: robot init refused all three ('Mesh meshes/link_0.stl could not be
+    found', pinocchio being given the URDF's text, not its folder). Now they resolve, from any
+    working folder, and the fitted boxes have the meshes' sizes, ``scale`` applied."""
+    robot_dir = tmp_path / "pb" / "little"
+    box_obj(robot_dir / "meshes" / "base.obj", (0.2, 0.2, 0.1), (0.0, 0.0, 0.05))
+    box_obj(robot_dir / "little_description" / "meshes" / "upper.obj", (0.12, 0.12, 0.6))
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    for i, upper in enumerate(("package://little_description/meshes/upper.obj",
+                               "little_description/meshes/upper.obj")):
+        urdf = robot_dir / f"little{i}.urdf"
+        urdf.write_text(ARM.format(base_mesh="meshes/base.obj", upper_mesh=upper))
+        out = tmp_path / f"init{i}"
+        proc = robot_init(urdf, out, elsewhere)
+        assert proc.returncode == 0, proc.stderr
+        entries = yaml.safe_load((out / f"init{i}_collision.yaml").read_text())["geometries"]
+        by_link = {e["link"]: e for e in entries}
+        assert by_link["base"]["shape"] == "box"
+        assert np.allclose(sorted(by_link["base"]["size"]), sorted([0.201, 0.201, 0.101]), atol=1e-4)
+        assert np.allclose(by_link["base"]["xyz"], [0.0, 0.0, 0.05], atol=1e-6)
+        # the upper link's 0.12 x 0.12 x 0.6 box at scale 0.5, 0.15 m up its link
+        up = by_link["upper"]
+        size = sorted(up["size"]) if up["shape"] == "box" else None
+        assert size is not None and np.allclose(size, [0.061, 0.061, 0.301], atol=1e-4), up
+        assert np.allclose(up["xyz"], [0.0, 0.0, 0.15], atol=1e-6)
+        robot = load_robot(out / f"init{i}.yaml", use_overlay=False)      # the meshes themselves
+        assert robot.collision_model.ngeoms == 5
+
+
+def test_a_collision_mesh_found_nowhere_is_one_line_naming_the_flag(tmp_path: Path) -> None:
+    robot_dir = tmp_path / "little"
+    box_obj(robot_dir / "meshes" / "base.obj", (0.2, 0.2, 0.1))
+    for missing, says in (("meshes/nosuch.obj", "looked at"), ("package://nosuch_pkg/meshes/a.obj", "'nosuch_pkg'")):
+        urdf = robot_dir / "little.urdf"
+        urdf.write_text(ARM.format(base_mesh="meshes/base.obj", upper_mesh=missing))
+        proc = robot_init(urdf, tmp_path / "out", tmp_path)
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+        assert "error: --arm-urdf: " in lines[0] and missing in lines[0] and says in lines[0], lines[0]
+        assert not (tmp_path / "out").exists()
