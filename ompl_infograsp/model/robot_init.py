@@ -456,6 +456,13 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
             sensors += [{"name": h, "frame": h, "radius": float(radius)} for h in hits if h not in {s["name"] for s in sensors}]
         spec["start_arm"] = [round(float(x), 6) for x in start]
         spec["sensors"] = sensors
+        pads = [s_["name"] for s_ in sensors if s_["name"].endswith("_pad")]
+        if o.grasp_criterion == "gripper" and len(pads) != 2:
+            # the gripper criterion's jaws are the two ``*_pad`` sensors (grasp/quality.py); without
+            # them the description was written and every plan then failed naming grasp.jaws
+            raise ConfigError("--grasp-criterion", f"gripper needs exactly two sensors named '*_pad' (its jaws), "
+                              f"got {pads or 'none'} among {[s_['name'] for s_ in sensors]}; name the jaw pads "
+                              "e.g. --frame left_pad=LINK:x,y,z --sensors '.*_pad:0.008'")
         if o.mesh_links is not None and not o.fit:
             raise ConfigError("--mesh-links", "goes with fitted primitives; --no-fit keeps every mesh already")
         if o.drop_links is not None and not o.fit:

@@ -105,3 +105,25 @@ def test_a_collision_mesh_found_nowhere_is_one_line_naming_the_flag(tmp_path: Pa
         assert proc.returncode == 2 and len(lines) == 1, proc.stderr
         assert "error: --arm-urdf: " in lines[0] and missing in lines[0] and says in lines[0], lines[0]
         assert not (tmp_path / "out").exists()
+
+
+def test_gripper_criterion_without_two_pads_is_refused_by_robot_init(tmp_path: Path) -> None:
+    """``--grasp-criterion gripper`` with jaw sensors not named ``*_pad`` (pybullet's kuka
+    gripper: ``left_finger_tip``) wrote a description every ``plan`` then refused ('grasp.jaws:
+    need exactly two jaw-pad sensors'). robot init now says so itself: one line naming the flag,
+    exit 2, nothing written; with the pads named ``*_pad`` it writes the description."""
+    robot_dir = tmp_path / "little"
+    box_obj(robot_dir / "meshes" / "base.obj", (0.2, 0.2, 0.1))
+    box_obj(robot_dir / "meshes" / "upper.obj", (0.12, 0.12, 0.6))
+    urdf = robot_dir / "little.urdf"
+    urdf.write_text(ARM.format(base_mesh="meshes/base.obj", upper_mesh="meshes/upper.obj"))
+    renamed = [a.replace("_pad", "_tip") for a in INIT]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.run([sys.executable, "-m", "ompl_infograsp", "robot", "init", "--arm-urdf", str(urdf),
+                           *renamed, "--out", str(tmp_path / "out")], capture_output=True, text=True,
+                          cwd=tmp_path, env=env)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert "error: --grasp-criterion: " in lines[0] and "_pad" in lines[0] and "left_tip" in lines[0], lines[0]
+    assert not (tmp_path / "out").exists()
+    assert robot_init(urdf, tmp_path / "ok", tmp_path).returncode == 0
