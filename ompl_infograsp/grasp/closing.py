@@ -139,6 +139,65 @@ def _chain_anchors(robot: RobotModel, qidx: list[int]) -> np.ndarray:
     return np.array([leaders.index(lead) for lead in leaders], dtype=int)
 
 
+def _passive_links(robot: RobotModel, groups: list) -> tuple[list, dict[int, tuple[int, float, float]], dict[int, int]]:
+    """Split :func:`_finger_groups` into the fingers that close and the passive links of a
+    linkage: a chain without a sensor whose every joint is a URDF mimic of a hand joint outside
+    it (the xArm gripper's inner knuckles, which follow ``drive_joint`` as the other bar of each
+    jaw's four-bar linkage). Such a chain is no finger: closed on its own it swung to wherever it
+    touched something (0.47 rad with the jaws at 0.31), breaking the linkage and pressing its
+    box into the object. It moves with a *driver*: the joint of a closing finger that follows
+    the same leader (or is it) and whose chain root lies nearest its own (the jaw on its side).
+
+    Returns (the closing groups, ``{follower q index: (driver q index, multiplier, offset)}``
+    with follower = multiplier * driver + offset, ``{follower geometry: driver q index}``)."""
+    mimic = getattr(robot, "mimic", {}) or {}
+    model = robot.model
+    name_of = {int(model.joints[k].idx_q): str(model.names[k]) for k in range(1, model.njoints)
+               if model.joints[k].nq == 1}
+    jid_of = {iq: int(model.getJointId(n)) for iq, n in name_of.items()}
+    sensor_joints = {int(model.frames[s.frame_id].parentJoint) for s in robot.sensors}
+    hand = set(robot.hand_joint_names)
+
+    def rule(n: str) -> tuple[str, float, float]:       # n = m * leader + o (a leader: itself)
+        lead, m, o = mimic.get(n, (n, 1.0, 0.0))
+        return lead, float(m), float(o)
+
+    passive, closing = [], []
+    for g in groups:
+        names = [name_of[iq] for iq in g[1]]
+        no_sensor = g[3] < 0 and not any(jid_of[iq] in sensor_joints for iq in g[1])
+        led = all(n in mimic and mimic[n][0] in hand and mimic[n][0] not in names and rule(n)[1] != 0.0
+                  for n in names)
+        (passive if no_sensor and led else closing).append(g)
+    if not passive or not closing:
+        return groups, {}, {}
+    data = model.createData()
+    pin.forwardKinematics(model, data, robot.q_start)
+    couple: dict[int, tuple[int, float, float]] = {}
+    geom_driver: dict[int, int] = {}
+    for _, qidx, geoms, _ in passive:
+        root = data.oMi[jid_of[qidx[0]]].translation
+        for iq in qidx:
+            lead, m_f, o_f = rule(name_of[iq])
+            best = None
+            for _, cq, _, _ in closing:
+                for c in cq:
+                    lead_c, m_c, o_c = rule(name_of[c])
+                    if lead_c != lead or m_c == 0.0:
+                        continue
+                    dist = float(np.linalg.norm(data.oMi[jid_of[cq[0]]].translation - root))
+                    if best is None or dist < best[0]:
+                        best = (dist, c, m_c, o_c)
+            if best is None:
+                return groups, {}, {}
+            _, c, m_c, o_c = best
+            # follower = m_f * lead + o_f, lead = (driver - o_c) / m_c
+            couple[iq] = (c, m_f / m_c, o_f - m_f * o_c / m_c)
+        for gi in geoms:
+            geom_driver[gi] = couple[int(model.joints[int(robot.collision_model.geometryObjects[gi].parentJoint)].idx_q)][0]
+    return closing, couple, geom_driver
+
+
 def _has_opposition_joint(robot: RobotModel, qidx: list[int]) -> bool:
     """True if the finger's first joint turns about an axis not parallel to its second joint's
     (an opposition joint, the thumb's CMC) rather than flexing in the finger's plane."""
@@ -180,7 +239,9 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
        repeat 1-2 with the joints distal to it only (the "second 1-D search"), so the finger
        wraps until its tip touches or its joints reach their limits. A joint coupled by a URDF
        mimic to an earlier joint of its chain (:func:`_chain_anchors`: a parallel linkage's
-       fingertip) moves only with that joint: it is never flexed on its own.
+       fingertip) moves only with that joint: it is never flexed on its own. A chain with no
+       sensor, all mimics of hand joints outside it (a linkage's passive bar: the xArm's inner
+       knuckles), is no finger: it moves with its driver (:func:`_passive_links`).
     4. If the distal link touches with its side but the tip sensor is still farther than
        ``contact_tolerance``, flex the distal joint alone once more, with link distances offset by
        ``0.9 * max_penetration``, until the tip touches (links then sink < 1 mm).
@@ -199,7 +260,13 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
     rot = np.asarray(scene_object_pose.rotation)[None]
     tr = np.asarray(scene_object_pose.translation)[None]
     radii = robot.sensor_radii
-    groups = _finger_groups(robot)
+    groups, coupled, passive_geoms = _passive_links(robot, _finger_groups(robot))
+    lo_, hi_ = robot.lower, robot.upper
+
+    def couple(qq: np.ndarray) -> None:
+        """Passive linkage joints to their drivers' values (in place), within their limits."""
+        for f, (c, m, o) in coupled.items():
+            qq[f] = min(max(m * qq[c] + o, lo_[f]), hi_[f])
     pair_map: dict[int, list[int]] = {}
     for a, b in geo.pairs:
         pair_map.setdefault(a, []).append(b)
@@ -216,8 +283,11 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
     fingers, contact, link_contact, contact_link, tips, searches = [], [], [], [], [], []
     for f, qidx, geoms, tip in groups:
         qidx_a = np.array(qidx)
+        # the passive links this finger's joints drive move with it and are checked with it
+        geoms = list(geoms) + [gi for gi, c in passive_geoms.items() if c in qidx]
         # geometry -> position of its joint in the finger chain
-        chain_pos = {g: qidx.index(int(robot.model.joints[int(geo.gm.geometryObjects[g].parentJoint)].idx_q))
+        chain_pos = {g: qidx.index(passive_geoms[g] if g in passive_geoms else
+                                   int(robot.model.joints[int(geo.gm.geometryObjects[g].parentJoint)].idx_q))
                      for g in geoms}
         others = {g: [o for o in pair_map.get(g, []) if o in hand_set and o not in geoms] for g in geoms}
         distal = max(chain_pos.values()) if chain_pos else len(qidx) - 1
@@ -230,6 +300,7 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
             distances are offset by the penetration allowance ``allow`` (tip sensor: none)."""
             q_full = q.copy()
             q_full[qidx_a] = qq
+            couple(q_full)
             geo.update(q_full)
             pin.updateFramePlacements(geo.model, geo.data)
             best, pos, on_obj, what = math.inf, -1, True, ""
@@ -287,6 +358,7 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
                     s_lo = s
             if hit is None:                       # reached the closed posture without contact
                 q[qidx_a] = at(1.0)
+                couple(q)
                 if oppose_first:                  # opposed without contact: now flex
                     oppose_first, start = False, start + 1
                     continue
@@ -305,6 +377,7 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
                     else:
                         s_lo = mid
             q[qidx_a] = at(s_lo)
+            couple(q)
             _, pos, on_obj, what = evaluate(at(s_lo), start, allow)
             any_contact = any_contact or on_obj
             touched_link = what if on_obj else f"blocked by {what}"
