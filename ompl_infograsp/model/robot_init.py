@@ -524,20 +524,54 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
 BURIED_TOL = 2e-3
 
 
+def _closing_directions(robot: RobotModel) -> dict[int, np.ndarray]:
+    """{sensor index: unit world direction its centre moves in as the hand goes from open to
+    closed} at the start (the frame Jacobian times ``q_hand_closed - q_hand_open``); sensors the
+    hand does not move (a palm sensor) are left out."""
+    m = robot.model
+    data = m.createData()
+    q = robot.q_start
+    dq = np.zeros(m.nv)
+    for iq, lo, hi in zip(robot.hand_idx_q, robot.q_hand_open, robot.q_hand_closed):
+        j = next(k for k in range(1, m.njoints) if int(m.joints[k].idx_q) == int(iq))
+        dq[int(m.joints[j].idx_v)] = hi - lo
+    pin.computeJointJacobians(m, data, q)
+    pin.framesForwardKinematics(m, data, q)
+    out = {}
+    for k, s in enumerate(robot.sensors):
+        J = pin.getFrameJacobian(m, data, s.frame_id, pin.LOCAL_WORLD_ALIGNED)[:3]
+        v = J @ dq
+        if np.linalg.norm(v) > 1e-9:
+            out[k] = v / np.linalg.norm(v)
+    return out
+
+
 def _buried_sensors(robot: RobotModel, tol: float = BURIED_TOL) -> list[tuple[str, str, float]]:
     """(sensor, link, depth [m]) for each sensor whose sphere lies at least ``tol`` inside a
-    fitted primitive (not a mesh) on its own link, open hand at the start: depth = distance from
-    the sphere's centre to the primitive's nearest face minus the radius (a pad flush with the
-    mesh's face: 0). The primitive, which encloses the whole mesh, then meets the object before
-    the pad, which may never touch it (the PR2's and Tiago Pro's fingertip boxes, tilted to the
-    mesh's principal axes, stand 10-14 mm proud of the pad)."""
+    fitted primitive (not a mesh) on its own link, open hand at the start. The depth is how far
+    the primitive reaches beyond the sphere where the sensor faces the object: along the
+    direction the sensor moves as the hand closes (:func:`_closing_directions`), the distance
+    from its centre to the primitive's boundary minus the radius; for a sensor the hand does not
+    move, the distance to the nearest face minus the radius. A pad flush with the mesh's face: 0.
+    The primitive, which encloses the whole mesh, then meets the object before the pad, which may
+    never touch it (the PR2's and Tiago Pro's fingertip boxes, tilted to the mesh's principal
+    axes, stand 10-14 mm proud of the pad). The nearest face alone missed the xArm's tilted
+    finger boxes: 11.7 mm proud of the pads towards the object, their centres 9.5 mm from the
+    boxes' back faces (1.5 mm: not reported), and the jaws never touched."""
     m, gm = robot.model, robot.collision_model
     data, gd = m.createData(), pin.GeometryData(gm)
     pin.framesForwardKinematics(m, data, robot.q_start)
     pin.updateGeometryPlacements(m, data, gm, gd)
     point, req = coal.Sphere(1e-9), coal.DistanceRequest()
+    req.enable_signed_distance = True
+    directions = _closing_directions(robot)
+
+    def signed(p: np.ndarray, geometry: Any, M: pin.SE3) -> float:
+        return float(coal.distance(point, coal.Transform3s(np.eye(3), np.ascontiguousarray(p)), geometry,
+                                   coal_transform(M), req, coal.DistanceResult()))
+
     out = []
-    for s in robot.sensors:
+    for k, s in enumerate(robot.sensors):
         c = np.ascontiguousarray(data.oMf[s.frame_id].translation)
         joint = int(m.frames[s.frame_id].parentJoint)
         worst = None
@@ -545,10 +579,19 @@ def _buried_sensors(robot: RobotModel, tol: float = BURIED_TOL) -> list[tuple[st
             if int(g.parentJoint) != joint or hasattr(g.geometry, "vertices"):
                 continue
             M = gd.oMg[i]
-            d = coal.distance(point, coal.Transform3s(np.eye(3), c), g.geometry,
-                              coal_transform(M),
-                              req, coal.DistanceResult())
-            depth = -float(d) - s.radius
+            d = signed(c, g.geometry, M)
+            if d >= 0:
+                continue                          # the centre is outside: nothing stands proud of it
+            reach = -d                            # nearest face
+            if k in directions:                   # the boundary along the closing direction (convex)
+                u, lo, hi = directions[k], 0.0, 2.0 * -d
+                while signed(c + hi * u, g.geometry, M) < 0 and hi < 10.0:
+                    lo, hi = hi, 2.0 * hi
+                for _ in range(40):
+                    mid = 0.5 * (lo + hi)
+                    lo, hi = (mid, hi) if signed(c + mid * u, g.geometry, M) < 0 else (lo, mid)
+                reach = hi
+            depth = reach - s.radius
             if depth >= tol and (worst is None or depth > worst[2]):
                 worst = (s.name, robot.geometry_link[i], depth)
         if worst is not None:

@@ -17,15 +17,18 @@ from ompl_infograsp.model.robot import load_robot
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def box_obj(path: Path, size: tuple[float, float, float], centre=(0.0, 0.0, 0.0)) -> None:
-    """A closed box mesh (OBJ) of ``size`` [file units] centred at ``centre``."""
+def box_obj(path: Path, size: tuple[float, float, float], centre=(0.0, 0.0, 0.0), *more) -> None:
+    """A closed box mesh (OBJ) of ``size`` [file units] centred at ``centre``; ``more``: further
+    (size, centre) boxes, separate closed parts of the same file."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    h, c = np.asarray(size) / 2, np.asarray(centre)
-    v = [c + h * np.array([sx, sy, sz]) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
-    faces = [(1, 3, 4, 2), (5, 6, 8, 7), (1, 2, 6, 5), (3, 7, 8, 4), (1, 5, 7, 3), (2, 4, 8, 6)]
-    lines = [f"v {p[0]:.6f} {p[1]:.6f} {p[2]:.6f}" for p in v]
-    for a, b, cc, d in faces:
-        lines += [f"f {a} {b} {cc}", f"f {a} {cc} {d}"]
+    lines: list[str] = []
+    for k, (sz, ce) in enumerate([(size, centre), *more]):
+        h, c = np.asarray(sz) / 2, np.asarray(ce)
+        v = [c + h * np.array([sx, sy, sz_]) for sx in (-1, 1) for sy in (-1, 1) for sz_ in (-1, 1)]
+        faces = [(1, 3, 4, 2), (5, 6, 8, 7), (1, 2, 6, 5), (3, 7, 8, 4), (1, 5, 7, 3), (2, 4, 8, 6)]
+        lines += [f"v {p[0]:.6f} {p[1]:.6f} {p[2]:.6f}" for p in v]
+        for a, b, cc, d in faces:
+            lines += [f"f {a + 8 * k} {b + 8 * k} {cc + 8 * k}", f"f {a + 8 * k} {cc + 8 * k} {d + 8 * k}"]
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -55,11 +58,11 @@ INIT = ["--hand-joints", "left_jaw_joint,right_jaw_joint", "--palm-frame", "palm
         "--start=0,0.5", "--samples", "100"]
 
 
-def robot_init(urdf: Path, out: Path, cwd: Path, *extra: str) -> subprocess.CompletedProcess:
-    """The command run in ``cwd`` (this checkout's package on the path)."""
+def robot_init(urdf: Path, out: Path, cwd: Path, *extra: str, base: list[str] = INIT) -> subprocess.CompletedProcess:
+    """The command (flags ``base`` + ``extra``) run in ``cwd`` (this checkout's package on the path)."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
     return subprocess.run([sys.executable, "-m", "ompl_infograsp", "robot", "init", "--arm-urdf", str(urdf),
-                           *INIT, *extra, "--out", str(out)], capture_output=True, text=True, cwd=cwd, env=env)
+                           *base, *extra, "--out", str(out)], capture_output=True, text=True, cwd=cwd, env=env)
 
 
 def test_relative_and_beside_the_urdf_package_mesh_paths(tmp_path: Path) -> None:
@@ -127,3 +130,36 @@ def test_gripper_criterion_without_two_pads_is_refused_by_robot_init(tmp_path: P
     assert "error: --grasp-criterion: " in lines[0] and "_pad" in lines[0] and "left_tip" in lines[0], lines[0]
     assert not (tmp_path / "out").exists()
     assert robot_init(urdf, tmp_path / "ok", tmp_path).returncode == 0
+
+
+def test_a_pad_the_fitted_box_stands_proud_of_towards_the_object_is_reported(tmp_path: Path) -> None:
+    """pybullet's xArm fingers: the fitted box encloses a hook at the fingertip and so stands
+    11.7 mm proud of the pad on the side facing the object, but the pad's centre is 9.5 mm from
+    the box's nearest (back) face, 1.5 mm deeper than its radius: no warning, and every plan's
+    jaws stopped on the box 12 mm short of the object (criterion failed). Here a jaw slab 8 mm
+    thick with a 12 mm hook: the pad (4 mm, flush with both faces of the slab) is 0.5 mm inside
+    the box's back face and 12.5 mm inside it along its closing motion. robot init warns of
+    it, offering --mesh-links, and with that flag does not."""
+    robot_dir = tmp_path / "little"
+    box_obj(robot_dir / "meshes" / "base.obj", (0.2, 0.2, 0.1))
+    box_obj(robot_dir / "meshes" / "upper.obj", (0.12, 0.12, 0.6))
+    # slab y in [0, 8] mm (its face towards the object at y = 0: the left jaw closes along -y),
+    # hook y in [-12, 0] mm at the tip
+    box_obj(robot_dir / "meshes" / "jaw.obj", (0.02, 0.008, 0.06), (0.0, 0.004, 0.03),
+            ((0.02, 0.012, 0.005), (0.0, -0.006, 0.0575)))
+    text = ARM.format(base_mesh="meshes/base.obj", upper_mesh="meshes/upper.obj")
+    left = '<link name="left_jaw"><collision><origin xyz="0 0.005 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision></link>'
+    assert left in text
+    text = text.replace(left, '<link name="left_jaw"><collision><geometry><mesh filename="meshes/jaw.obj"/></geometry></collision></link>')
+    urdf = robot_dir / "hooked.urdf"
+    urdf.write_text(text)
+    pad = [{"left_pad=left_jaw:0,0,0.05": "left_pad=left_jaw:0,0.004,0.03", ".*_pad:0.005": ".*_pad:0.004"}.get(a, a)
+           for a in INIT]
+    proc = robot_init(urdf, tmp_path / "fitted", tmp_path, base=pad)
+    assert proc.returncode == 0, proc.stderr
+    line = next((l for l in proc.stderr.splitlines() if "sensors inside their link's collision primitive" in l), "")
+    assert "left_pad" in line and "--mesh-links 'left_jaw'" in line and "right_pad" not in line, proc.stderr
+    depth = float(line.split("left_pad ")[1].split(" mm inside left_jaw")[0])
+    assert 11.0 < depth < 14.0, line
+    meshed = robot_init(urdf, tmp_path / "meshed", tmp_path, "--mesh-links", "left_jaw", base=pad)
+    assert meshed.returncode == 0 and "sensors inside" not in meshed.stderr, meshed.stderr

@@ -433,8 +433,10 @@ BAXTER_RIGHT = ["--arm-urdf", "baxter_description/urdf/baxter.urdf",
                 "--arm-joints", "right_s0,right_s1,right_e0,right_e1,right_w0,right_w1,right_w2",
                 "--hand-joints", "r_gripper_l_finger_joint,r_gripper_r_finger_joint",
                 "--palm-frame", "palm_center=right_gripper_base_link:0,0,0.088:0,0,-1.5707963",
-                "--frame", "left_pad=r_gripper_l_finger:0,0.0165,0.095",
-                "--frame", "right_pad=r_gripper_r_finger:0,-0.0165,0.095",
+                # flush with the fingertip cylinder (y 4.75-20.75 mm), which stands 5.75 mm proud of
+                # the finger box's face (y = 10.5 mm) towards the object
+                "--frame", "left_pad=r_gripper_l_finger:0,0.01075,0.095",
+                "--frame", "right_pad=r_gripper_r_finger:0,-0.01075,0.095",
                 "--sensors", "left_pad:0.006,right_pad:0.006,palm_center:0.015",
                 "--hand-open", "r_gripper_l_finger_joint=0.020833,r_gripper_r_finger_joint=-0.020833",
                 "--hand-closed", "r_gripper_l_finger_joint=0,r_gripper_r_finger_joint=0",
@@ -502,15 +504,17 @@ PR2_RIGHT = ["--arm-urdf", "pr2_description/urdf/pr2.urdf",
 
 def test_robot_init_warns_of_pads_buried_in_their_fitted_box(tmp_path: Path) -> None:
     """The PR2's fingertip boxes (fitted to the mesh's principal axes, tilted 0.6 rad) hold the
-    pad spheres 4.5 mm inside their nearest face: the box meets the object first and the pads
+    pad spheres 4.5 mm inside their nearest face and 19.6 mm inside along the pads' closing
+    motion (the mesh's face is 7 mm from the pad's centre that way): the box meets the object first and the pads
     never touched (grasp criterion failed). robot init warns, naming the sensors, the links and
     the --mesh-links that keeps those meshes; with it there is no such warning. The Baxter's
-    pads, flush with its URDF boxes, are not reported."""
+    pads, flush with its URDF fingertip cylinders, are not reported (at the finger box's face,
+    5.75 mm behind the cylinder's, they were not either, as long as only the nearest face counted)."""
     fitted = robot_init(tmp_path / "pr2", *PR2_RIGHT)
     assert fitted.returncode == 0, fitted.stderr
     line = next(l for l in fitted.stderr.splitlines() if "sensors inside their link's collision primitive" in l)
     depth = float(line.split("left_pad ")[1].split(" mm inside r_gripper_l_finger_tip_link")[0])
-    assert 3.0 < depth < 8.0, line
+    assert 15.0 < depth < 25.0, line
     assert "--mesh-links 'r_gripper_l_finger_tip_link|r_gripper_r_finger_tip_link'" in line
     meshed = robot_init(tmp_path / "pr2m", *PR2_RIGHT, "--mesh-links", "r_gripper_._finger_tip_link")
     assert meshed.returncode == 0 and "sensors inside" not in meshed.stderr, meshed.stderr
@@ -518,7 +522,7 @@ def test_robot_init_warns_of_pads_buried_in_their_fitted_box(tmp_path: Path) -> 
     assert baxter.returncode == 0 and "sensors inside" not in baxter.stderr, baxter.stderr
     # a 2 mm pad at the middle of the Baxter's finger, a URDF box (4.75 mm deep): reported, with no
     # --mesh-links to offer
-    deep = [a.replace("r_gripper_l_finger:0,0.0165,0.095", "r_gripper_l_finger:0,0.01725,0.095")
+    deep = [a.replace("r_gripper_l_finger:0,0.01075,0.095", "r_gripper_l_finger:0,0.01725,0.095")
             .replace("left_pad:0.006", "left_pad:0.002") for a in BAXTER_RIGHT]
     boxed = robot_init(tmp_path / "baxter_deep", *deep)
     line = next(l for l in boxed.stderr.splitlines() if "sensors inside" in l)
