@@ -43,7 +43,7 @@ from ..model.collision import CollisionChecker
 from ..errors import ConfigError
 from ..model.robot import RobotModel
 from ..model.scene import Cylinder, Scene, coal_transform
-from ..model.shapes import grasp_centre, narrowest_horizontal, support, top_height
+from ..model.shapes import grasp_axis, grasp_centre, narrowest_horizontal, support, top_height
 from .ik import ik_solutions, nearest_equivalent, solve_ik
 from .options import GraspOptions
 from .closing import close_fingers
@@ -88,7 +88,9 @@ def pregrasp_pose(scene_object_pose: pin.SE3, cylinder: Cylinder, approach_yaw: 
     Any shape other than a cylinder: the palm centre is on the horizontal line through the
     object's centroid (:func:`~ompl_infograsp.model.shapes.grasp_centre`) along the approach, at the
     point where coal's distance to the object's real surface first drops to ``standoff`` coming
-    in from outside; orientation as for the cylinder (object z as its axis).
+    in from outside; orientation as for the cylinder, about the shape's grasp axis
+    (:func:`~ompl_infograsp.model.shapes.grasp_axis`: a capsule's own axis; the world vertical for a
+    box, a sphere or a mesh, however its frame is rotated).
 
     The palm normal (z) points at the cylinder axis along the approach direction (world yaw
     ``approach_yaw``, made perpendicular to the cylinder axis); the palm centre is at the
@@ -102,7 +104,7 @@ def pregrasp_pose(scene_object_pose: pin.SE3, cylinder: Cylinder, approach_yaw: 
         return top_pregrasp_pose(scene_object_pose, cylinder, approach_yaw, standoff, flip)
     R_obj = np.asarray(scene_object_pose.rotation)
     c = np.asarray(scene_object_pose.translation, float)
-    axis = R_obj[:, 2] / np.linalg.norm(R_obj[:, 2])
+    axis = grasp_axis(cylinder, R_obj)
     a = np.array([math.cos(approach_yaw), math.sin(approach_yaw), 0.0])
     z = a - axis * float(a @ axis)
     if np.linalg.norm(z) < 1e-6:          # axis horizontal along the approach: use the object x

@@ -206,15 +206,17 @@ def judge_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str],
         radial_src = local[:, :2]
     else:
         # Any shape: contact points and outward normals from coal (shapes.nearest_surface);
-        # "lateral" = the normal is at least 60 deg from the object's vertical axis (a side
-        # face, not a top/bottom face or a rim); opposition as below on the normals' horizontal
-        # (object-frame xy) directions -- for a cylinder's lateral surface these are the radial
+        # "lateral" = the normal is at least 60 deg from the shape's grasp axis (shapes.grasp_axis:
+        # a capsule's own axis, the world vertical for a box, a sphere or a mesh; a side face,
+        # not a top/bottom face or a rim); opposition as below on the normals' components
+        # normal to that axis -- for a cylinder's lateral surface these are the radial
         # directions, the same test.
-        from ..model.shapes import nearest_surface
+        from ..model.shapes import grasp_axis, nearest_surface
         _, normals, _ = nearest_surface(cylinder, rot, tr, pos)
-        n_local = normals @ rot
-        lateral_band = np.abs(n_local[:, 2]) <= 0.5
-        radial_src = n_local[:, :2]
+        axis = grasp_axis(cylinder, rot)         # a capsule's own axis; else the world vertical
+        along = normals @ axis
+        lateral_band = np.abs(along) <= 0.5
+        radial_src = normals - along[:, None] * axis     # world, in the plane normal to the axis
     lateral = touch & lateral_band
 
     touching = tuple(n for n, t in zip(names, touch) if t)
@@ -325,7 +327,7 @@ def judge_gripper_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str]
     """Judge a closed two-jaw gripper against the TRUE object pose (criterion: the comment above
     :class:`GripperCriterion`). The verdict's ``opposition_angle`` is the angle between the two
     outward contact normals (pi: exactly opposed; NaN unless both jaws touch laterally)."""
-    from ..model.shapes import nearest_surface
+    from ..model.shapes import grasp_axis, nearest_surface
 
     opts = GripperCriterion() if options is None else options
     pos, names, radii, rot, tr = _sensor_inputs(sensor_positions, sensor_names, sensor_radii,
@@ -340,7 +342,7 @@ def judge_gripper_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str]
     idx = {n: i for i, n in enumerate(names)}
     ji = [idx[j] for j in jaws]
     near, normals, _ = nearest_surface(shape, rot, tr, pos[ji])
-    axis = rot[:, 2]
+    axis = grasp_axis(shape, rot)                # a cylinder's own axis; else the world vertical
     lateral_j = np.abs(normals @ axis) <= 0.5
     lateral_names = tuple(j for j, k, lat in zip(jaws, ji, lateral_j) if touch[k] and lat)
     cap_names = tuple(j for j, k, lat in zip(jaws, ji, lateral_j) if touch[k] and not lat)

@@ -42,7 +42,7 @@ from .resources import captured_stderr
 from ..geometry.mesh_sdf import MAX_NODES, finest_fitting, grid_layout
 
 __all__ = ["Capsule", "Mesh", "load_mesh", "mesh_edges_ok", "object_shape", "OBJECT_SHAPES",
-           "object_record"]
+           "object_record", "grasp_axis"]
 
 OBJECT_SHAPES = ("cylinder", "box", "sphere", "capsule", "mesh")
 FILE_KEY = "scene.object.file"
@@ -553,6 +553,25 @@ def narrowest_horizontal(shape: Any, rotation: np.ndarray, translation: np.ndarr
     widths = support(shape, R, translation, dirs) + support(shape, R, translation, -dirs)
     i = int(np.argmin(widths))
     return dirs[i], float(widths[i])
+
+
+def grasp_axis(shape: Any, rotation: np.ndarray) -> np.ndarray:
+    """The world unit axis a grasp is taken about at an object pose of world rotation
+    ``rotation``: the side grasp's palm y lies along it, and a contact is lateral (a side, not a
+    cap) if its normal is at least 60 deg from it (``grasp/quality.py``).
+
+    A cylinder or a capsule has an axis of its own (its frame's z, where its caps are), wherever
+    it points: a cylinder lying on the table is grasped about its length. A box, a sphere or a
+    mesh has none: the axis is the world vertical. Before, it was the object frame's z for every
+    shape, so the verdict on the same closed hand around the same object depended on how the frame
+    was written: a y-up mesh (pybullet's duck) stood up with ``scene.object.rpy`` [pi/2, 0, 0]
+    had its side contacts judged as caps and the palm on its top as lateral, while the same duck
+    stood up with ``scene.object.origin.rpy`` passed; a box of size (a, b, c) rolled by 90 deg
+    failed where the box (a, c, b) passed."""
+    R = np.asarray(rotation, dtype=float)
+    if getattr(shape, "kind", None) in ("cylinder", "capsule"):
+        return R[:, 2] / np.linalg.norm(R[:, 2])
+    return np.array([0.0, 0.0, 1.0])
 
 
 def grasp_centre(shape: Any) -> np.ndarray:

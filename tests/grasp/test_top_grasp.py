@@ -18,8 +18,10 @@ import pytest
 
 from ompl_infograsp.errors import ConfigError
 from ompl_infograsp.grasp.options import GraspOptions
-from ompl_infograsp.grasp.pregrasp import find_pregrasp, top_closing_yaw, top_pregrasp_pose
-from ompl_infograsp.grasp.quality import judge_robot_grasp
+from ompl_infograsp.grasp.closing import close_fingers
+from ompl_infograsp.grasp.pregrasp import (find_pregrasp, pregrasp_pose, reach_in, top_closing_yaw,
+                                            top_pregrasp_pose)
+from ompl_infograsp.grasp.quality import GripperCriterion, judge_gripper_grasp, judge_robot_grasp
 from ompl_infograsp.model.robot import load_robot
 from ompl_infograsp.model.scene import Box, Cylinder, Sphere
 from ompl_infograsp.model.shapes import load_mesh, narrowest_horizontal
@@ -27,6 +29,9 @@ from ompl_infograsp.run.config import load_config
 from ompl_infograsp.run.pipeline import build_setup
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "objects"))
+import generate_objects as gen  # noqa: E402
+
 WIDE = ROOT / "configs" / "wide_box_top.yaml"
 
 
@@ -219,3 +224,59 @@ def test_a_gripper_grasps_from_above(tmp_path):
     assert cands[0].grasp_ok is True
     palm_x = cands[0].target.rotation[:, 0]
     assert abs(float(palm_x @ setup.scene.object_pose.rotation[:, 0])) > 0.999     # across the 5 cm side
+
+
+def _written_three_ways(tmp_path, pose: pin.SE3):
+    """The wide box (7 x 22 x 6 cm in the world) at ``pose``, written as a user might: upright,
+    as Box(0.07, 0.06, 0.22) rolled 90 deg about x, and as a y-up OBJ of it (pybullet's meshes
+    are y-up) stood up with the object's rpy. (label, shape, world pose) each."""
+    roll = pin.SE3(pin.rpy.rpyToMatrix(math.pi / 2, 0.0, 0.0), np.zeros(3))
+    v, f = gen.box((0.07, 0.06, 0.22))
+    gen.write_obj(tmp_path / "box_y_up.obj", [(v, f)], "the wide box, y up")
+    return [("upright", Box((0.07, 0.22, 0.06)), pose),
+            ("rolled box", Box((0.07, 0.06, 0.22)), pose * roll),
+            ("y-up mesh", load_mesh(str(tmp_path / "box_y_up.obj")), pose * roll)]
+
+
+def test_the_verdict_does_not_depend_on_how_the_object_frame_is_written(tmp_path, wide):
+    """The wide box's closed top grasp, judged on the same box written three ways
+    (:func:`_written_three_ways`): the same hand round the same solid gets the same verdict and
+    the same lateral contacts. The lateral test used to be about the object frame's z, which the
+    roll lays horizontal: the four side contacts were judged caps, the palm on the top lateral,
+    and the grasp failed (as pybullet's duck did, stood up with ``scene.object.rpy``)."""
+    cfg, setup = wide
+    robot = setup.robot
+    cands = find_pregrasp(robot, setup.scene, setup.checker, cfg.grasp, np.random.default_rng(0),
+                          np.asarray(cfg.robot.start), cfg.grasp_quality)
+    approach = reach_in(robot, cands[0].q_arm, cfg.grasp.reach_in_distance, cfg.grasp)
+    q = close_fingers(robot, setup.scene.object_pose, setup.scene.object_shape, approach[-1], cfg.grasp).q
+    verdicts = {}
+    for label, shape, pose in _written_three_ways(tmp_path, setup.scene.object_pose):
+        verdicts[label] = judge_robot_grasp(robot, robot.sensor_positions(q), pose.rotation, pose.translation,
+                                            shape, cfg.grasp_quality)
+    assert verdicts["upright"].success, verdicts["upright"].reason
+    for label, v in verdicts.items():
+        assert v.success, (label, v.reason)
+        assert v.lateral_contacts == verdicts["upright"].lateral_contacts, label
+        assert v.opposition_angle == pytest.approx(verdicts["upright"].opposition_angle, abs=1e-6), label
+
+
+def test_gripper_and_side_grasp_do_not_depend_on_the_frame_either(tmp_path):
+    """Two pads squeezing the wide box on its long sides' ends (its 22 cm faces, normal to
+    world y, which the roll turns the object frame's z along) pass however the box is written;
+    and the side pre-grasp of each writing is the same palm pose (palm y down the world
+    vertical), not one rolled 90 deg about the approach."""
+    pose = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.3), np.array([0.5, 0.1, 0.03]))
+    y = pose.rotation[:, 1]
+    pads = np.array([pose.translation - (0.11 + 0.009) * y, pose.translation + (0.11 + 0.009) * y,
+                     pose.translation + [0.0, 0.0, 0.2]])
+    criterion = GripperCriterion(("left_pad", "right_pad"))
+    poses = []
+    for label, shape, p in _written_three_ways(tmp_path, pose):
+        v = judge_gripper_grasp(pads, ("left_pad", "right_pad", "palm_center"), np.array([0.009, 0.009, 0.015]),
+                                p.rotation, p.translation, shape, criterion)
+        assert v.success and v.lateral_contacts == ("left_pad", "right_pad"), (label, v.reason)
+        poses.append((label, pregrasp_pose(p, shape, 0.7854, 0.05)))
+    for label, T in poses:
+        assert np.allclose(T.rotation[:, 1], [0.0, 0.0, -1.0], atol=1e-9), label
+        assert np.allclose(T.homogeneous, poses[0][1].homogeneous, atol=1e-4), label
