@@ -158,18 +158,28 @@ def install_hypothesis_sampler(
     palm_jacobian: NDArray[np.float64],
     particle_positions: NDArray[np.float64],
     rng: np.random.Generator,
+    particle_rotations: NDArray[np.float64] | None = None,
+    grasp_point: NDArray[np.float64] | None = None,
 ) -> list[HypothesisValidStateSampler]:
     """Make ``si`` hand out :class:`HypothesisValidStateSampler` s of ``options.type`` (``belief``
     or ``goal``), before the planner's setup.
 
     ``palm_jacobian`` (6, n): the palm's world-aligned [linear; angular] Jacobian at ``q_goal``.
     ``particle_positions`` (K, 3), index 0 the most likely (used by ``belief``; ``goal`` ignores
-    them). Returns the list the allocator appends each sampler to (they share ``rng``, so a run
+    them). ``particle_rotations`` (K, 3, 3) and ``grasp_point`` (3,), the point the grasp aims at
+    in the object frame (``shapes.grasp_centre``): the offsets are those of that point,
+    ``(t^i - t^1) + (R^i - R^1) c``, so that with yaw noise the palm follows a mesh whose centroid
+    lies off its frame's origin (pybullet's teddy: 9 cm) instead of the origin (before: ``t^i -
+    t^1`` only, up to 2.7 cm off at 0.3 rad); with equal rotations, or c = 0, the term is exactly 0.
+    Returns the list the allocator appends each sampler to (they share ``rng``, so a run
     stays repeatable); the allocator, which ``si`` holds, keeps it (and the samplers in it) alive.
     """
     pinv = damped_pinv(palm_jacobian)
     positions = np.asarray(particle_positions, dtype=float).reshape(-1, 3)
     offsets = positions - positions[0] if options.type == "belief" else None
+    if offsets is not None and particle_rotations is not None and grasp_point is not None:
+        rot = np.asarray(particle_rotations, dtype=float).reshape(-1, 3, 3)
+        offsets = offsets + (rot - rot[0]) @ np.asarray(grasp_point, dtype=float)
     made: list[HypothesisValidStateSampler] = []
 
     def allocate(space_information):

@@ -40,6 +40,7 @@ from ..planning.sampler import HypothesisValidStateSampler, install_hypothesis_s
 from ..planning.smoothing import SmoothingResult, motion_is_valid, smooth_for_objective
 from ..planning.timing import TimedTrajectory, time_path, velocity_limits
 from ..model.scene import Scene
+from ..model.shapes import grasp_centre
 from ..seeding import Stream, generator
 from ..planning.space import ArmSpace, arm_state, dense_path, make_space_information
 
@@ -245,7 +246,8 @@ def prepare_query(cfg: RunConfig, setup: Setup, belief: PoseBelief, q_root: np.n
     if cfg.sampler.type != "uniform":
         jac = setup.hand.palm_jacobian(problem.q_goal)
         samplers = install_hypothesis_sampler(space.si, cfg.sampler, problem.q_goal, jac, problem.belief.translations,
-                                              generator(cfg.seed, STREAM_SAMPLER))
+                                              generator(cfg.seed, STREAM_SAMPLER), problem.belief.rotations,
+                                              grasp_centre(setup.scene.object_shape))
     return Query(space, problem, samplers)
 
 

@@ -153,3 +153,37 @@ def test_goal_sampler_ignores_the_belief(query):
     goal, _ = setup.hand.palm(q_goal)
     std = (pos - goal).std(axis=0)
     assert std[0] > 0.03 and std[1] > 0.03 and std[2] < 0.03, std
+
+
+def test_hypotheses_follow_the_grasp_point_of_an_off_centre_mesh(query, tmp_path):
+    """A mesh whose centroid is 9 cm from its frame's origin (pybullet's teddy is) and a particle
+    turned 0.3 rad about that origin, not moved: the object's grasp point moves by (Rz(0.3) - I)
+    c, 2.7 cm, and the hypothesis samples move the palm with it. They used the particles'
+    translations only, so this particle's hypotheses sat on the goal."""
+    import sys
+    import pinocchio as pin
+    from ompl_infograsp.belief.particles import PoseBelief, rot_z
+    from ompl_infograsp.model.shapes import load_mesh
+
+    sys.path.insert(0, str(X.parents[1] / "objects"))
+    import generate_objects as gen
+
+    cfg, setup, belief, q_root, q_goal = query
+    gen.write_obj(tmp_path / "cube.obj", [gen.box((0.05, 0.05, 0.05))], "5 cm cube")
+    mesh = load_mesh(str(tmp_path / "cube.obj"), origin_xyz=(0.09, 0.0, 0.0))
+    c = mesh.centroid
+    assert np.allclose(c, [0.09, 0.0, 0.0], atol=1e-9)
+    r0, t0 = belief.rotations[0], belief.translations[0]
+    turned = PoseBelief(np.stack([r0, rot_z(0.3) @ r0]), np.stack([t0, t0]))
+    off_centre = replace(setup, scene=replace(setup.scene, object_shape=mesh))
+    opts = SamplerOptions(type="belief", fraction=1.0, scale=1.0, position_std=0.0, rotation_std=0.0, joint_std=0.0)
+    q = pipeline.prepare_query(replace(cfg, sampler=opts), off_centre, turned, q_root, q_goal)
+    q.space.si.allocValidStateSampler()
+    expected = (rot_z(0.3) @ r0 - r0) @ c
+    assert np.linalg.norm(expected) > 0.02
+    assert np.allclose(q.samplers[-1].offsets, [np.zeros(3), expected], atol=1e-12)
+    hand = setup.hand
+    p_goal, _ = hand.palm(q_goal)
+    moved = [s for s in (q.samplers[-1].hypothesis() for _ in range(20)) if not np.allclose(s, q_goal)]
+    assert moved
+    assert np.linalg.norm(hand.palm(moved[0])[0] - p_goal - expected) < 0.005
