@@ -310,7 +310,7 @@ def find_pregrasp(robot: RobotModel, scene: Scene, checker: CollisionChecker,
         else:
             rejected.append((float(yaw), bool(flip), [np.asarray(s[0], float) for s in sols]))
     if not out:
-        p = np.round(np.asarray(scene.object_pose.translation), 3).tolist()
+        p = (np.round(np.asarray(scene.object_pose.translation), 3) + 0.0).tolist()   # + 0.0: no -0.0
         why = (_collision_summary(robot, checker, rejected, options) if best_err == 0.0 else
                f"best IK position error {best_err:.3f} m: object out of reach")
         raise ConfigError("scene.object", f"no collision-free pre-grasp found for the object at "
@@ -367,8 +367,8 @@ def _offset_hint(scene: Scene) -> str:
     lo, hi = shape.aabb
     if float(np.linalg.norm(c)) <= max(0.05, float(np.max(hi - lo))):
         return ""
-    world = np.round(scene.object_pose.act(c), 3).tolist()
-    fix = np.round(np.asarray(shape.origin_xyz) - c, 3).tolist()
+    world = (np.round(scene.object_pose.act(c), 3) + 0.0).tolist()             # + 0.0: no -0.0
+    fix = (np.round(np.asarray(shape.origin_xyz) - c, 3) + 0.0).tolist()
     return (f"; the mesh's centroid is {np.linalg.norm(c):.2f} m from its frame's origin, at {world} in "
             f"the world: scene.object.origin places the file's frame (origin: {{xyz: {fix}}} centres it)")
 
