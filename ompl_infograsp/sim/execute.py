@@ -264,6 +264,14 @@ class MujocoExecutor:
         self.sensor_of_geom[self.sensor_geom_ids] = np.arange(len(self.sensor_geom_ids))
         self._force = np.zeros(6)
         self.q_reset: np.ndarray | None = None
+        #: URDF mimic couplings as q indices: (follower, leader, multiplier, offset), follower =
+        #: offset + multiplier * leader. Every actuator of a coupled set aims where the coupling
+        #: puts its joint (:meth:`_set_ctrl`), so the servos never fight the joint equality.
+        pm_names = {str(pm.names[j]): j for j in range(1, pm.njoints)}
+        self.mimic_q: list[tuple[int, int, float, float]] = [
+            (int(pm.joints[pm_names[f]].idx_q), int(pm.joints[pm_names[lead]].idx_q), float(mult), float(off))
+            for f, (lead, mult, off) in sorted((getattr(robot, "mimic", {}) or {}).items())
+            if f in pm_names and lead in pm_names and lead not in (getattr(robot, "mimic", {}) or {})]
 
     # ------------------------------------------------------------------ state
     def q(self) -> np.ndarray:
@@ -312,10 +320,23 @@ class MujocoExecutor:
                 mujoco.mj_contactForce(self.model, d, i, self._force)
                 yield other, abs(float(self._force[0]))
 
+    def _coupled(self, q_full: np.ndarray, velocity: bool = False) -> np.ndarray:
+        """``q_full`` with each URDF mimic follower set from its leader (``offset + multiplier *
+        leader``; a velocity: ``multiplier * leader``), a copy."""
+        q = np.array(q_full, dtype=float)
+        for f, lead, mult, off in self.mimic_q:
+            q[f] = mult * q[lead] + (0.0 if velocity else off)
+        return q
+
     def _set_ctrl(self, q_full: np.ndarray, qdot_full: np.ndarray | None = None) -> None:
-        ctrl = np.asarray(q_full, dtype=float)[self._act_q_order()]
+        """Actuator targets from a pinocchio q (and a velocity fed forward). A mimic follower's
+        target is its leader's through the coupling (:meth:`_coupled`), whatever ``q_full`` says
+        for it: a follower servo aiming elsewhere fought the joint equality, which is soft, and
+        broke the linkage (a Panda jaw 1 cm from its mimic position, the gripper stalled half
+        closed, when the kinematic closing had moved the two jaws unequally)."""
+        ctrl = self._coupled(q_full)[self._act_q_order()]
         if qdot_full is not None:
-            ctrl = ctrl + self.kv_over_kp * np.asarray(qdot_full, dtype=float)[self._act_q_order()]
+            ctrl = ctrl + self.kv_over_kp * self._coupled(qdot_full, velocity=True)[self._act_q_order()]
         self.data.ctrl[:] = ctrl
 
     def _act_q_order(self) -> np.ndarray:
@@ -347,7 +368,7 @@ class MujocoExecutor:
             raise ValueError(f"q_full must have shape ({self.robot.model.nq},), got {q_full.shape}")
         m, d, mujoco = self.model, self.data, self.mujoco
         mujoco.mj_resetData(m, d)
-        d.qpos[self.qadr] = q_full
+        d.qpos[self.qadr] = self._coupled(q_full)
         a = self.object_qadr
         d.qpos[a:a + 3] = self.true_pose.translation
         qq = pin.Quaternion(np.asarray(self.true_pose.rotation))
@@ -462,7 +483,17 @@ class MujocoExecutor:
         open_ = np.asarray(robot.q_hand_open, dtype=float)
         direction = np.sign(closed - open_)
         lo, hi = robot.lower[robot.hand_idx_q], robot.upper[robot.hand_idx_q]
-        return np.clip(qc + self.options.close_overshoot * direction, lo, hi)
+        out = np.clip(qc + self.options.close_overshoot * direction, lo, hi)
+        # a mimic leader drives its followers (_set_ctrl): it aims as far as the furthest-closing
+        # joint of its coupled set needs (the kinematic closing moves each jaw on its own)
+        pos = {int(iq): i for i, iq in enumerate(robot.hand_idx_q)}
+        for f, lead, mult, off in self.mimic_q:
+            if f in pos and lead in pos and mult != 0.0:
+                i, k = pos[f], pos[lead]
+                need = (out[i] - off) / mult
+                if direction[k] * (need - out[k]) > 0:
+                    out[k] = min(max(need, lo[k]), hi[k])
+        return out
 
     def _finger_joint_masks(self) -> list[np.ndarray]:
         """Per finger (:func:`~ompl_infograsp.grasp.closing._finger_groups`), a (n_hand,) mask of
@@ -486,6 +517,34 @@ class MujocoExecutor:
         self._n_fingers = len(masks)
         self._sensor_finger = self._geom_finger[self.sensor_geom_ids]
         return masks
+
+    def _coupled_units(self, fingers: list[np.ndarray]) -> list[tuple[list[int], list[int]]]:
+        """The fingers (:meth:`_finger_joint_masks`) grouped into what stops together in the
+        guarded closing: (member fingers, the fingers that must all have felt the object). A
+        finger alone is its own unit; fingers whose joints are URDF mimics of one leader (the
+        Panda's two jaws, the xArm's jaws and passive knuckles) are one mechanism: it stops only
+        once every member carrying a sensor has felt the object. Before, the first jaw to touch
+        froze while its coupled twin kept closing, the two servos fought across the joint
+        equality and the gripper stalled half closed with one pad on the object."""
+        robot = self.robot
+        hand = [int(iq) for iq in robot.hand_idx_q]
+        leader = {f: lead for f, lead, _, _ in self.mimic_q}
+        keys = [{leader.get(hand[i], hand[i]) for i in np.flatnonzero(m)} for m in fingers]
+        parent = list(range(len(fingers)))
+
+        def root(a: int) -> int:
+            while parent[a] != a:
+                a = parent[a]
+            return a
+        for a in range(len(fingers)):
+            for b in range(a):
+                if keys[a] & keys[b]:
+                    parent[root(a)] = root(b)
+        groups: dict[int, list[int]] = {}
+        for a in range(len(fingers)):
+            groups.setdefault(root(a), []).append(a)
+        sensed = set(int(f) for f in self._sensor_finger if f >= 0)
+        return [(members, [f for f in members if f in sensed] or members) for members in groups.values()]
 
     def finger_contact_forces(self) -> np.ndarray:
         """(F,) total normal force [N] of the object on each finger's geoms and pads now
@@ -542,7 +601,9 @@ class MujocoExecutor:
         phases.append((np.ones(len(h0), dtype=bool), n_close - (n_close // 2 if opp.any() else 0)))
         guarded = opt.guarded_closing
         fingers = self._finger_joint_masks() if guarded else []
+        units = self._coupled_units(fingers) if guarded else []
         stopped = np.zeros(len(fingers), dtype=bool)
+        felt_once = np.zeros(len(fingers), dtype=bool)
         hand = robot.hand_idx_q
         for mask, n in phases:
             start = target[hand].copy()
@@ -551,12 +612,14 @@ class MujocoExecutor:
                 s = k / n
                 s = s * s * (3 - 2 * s)
                 ramp = start + s * (goal - start)
-                if guarded:   # a finger that feels the object stops where it is
-                    forces = self.finger_contact_forces()
-                    for f, fmask in enumerate(fingers):
-                        if not stopped[f] and forces[f] > opt.touch_threshold:
-                            stopped[f] = True
-                            start[fmask] = goal[fmask] = self.data.qpos[self.qadr[hand[fmask]]]
+                if guarded:   # a finger (a coupled set: once all its fingers feel) stops where it is
+                    felt_once |= self.finger_contact_forces() > opt.touch_threshold
+                    for members, needed in units:
+                        if not stopped[members[0]] and felt_once[needed].all():
+                            stopped[members] = True
+                            for f in members:
+                                fmask = fingers[f]
+                                start[fmask] = goal[fmask] = self.data.qpos[self.qadr[hand[fmask]]]
                     for f, fmask in enumerate(fingers):
                         if stopped[f]:
                             ramp[fmask] = start[fmask]

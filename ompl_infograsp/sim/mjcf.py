@@ -49,7 +49,12 @@ The translation (:func:`build_mjcf`):
   first) is coupled to its leader by a joint ``equality`` (``joint = offset + multiplier *
   leader``), as the real mechanism is. Without it two force-limited jaws squeezing at their
   limits leave the pair free to drift sideways together: a held cylinder was carried 1 cm
-  towards one jaw, which ended at its open limit, during the hold.
+  towards one jaw, which ended at its open limit, during the hold. The equality is stiff
+  (``solref`` at two time steps, ``solimp`` 0.95-0.99): with MuJoCo's default (0.02 s) the
+  light links of pybullet's xArm linkage gave way under the servos' load, the fingers held a
+  cylinder 0.03 rad off their mimic angle. Every joint of a coupled set keeps its actuator, but
+  :mod:`.execute` aims a follower's where the coupling puts it (its servo never fights the
+  equality).
 * **Scene**: the table (and ``extra`` obstacles) static boxes of the worldbody; the object a free
   body (``freejoint``) at the given pose with ``object_mass`` (inertia from its shape), friction
   ``friction torsional_friction``, ``condim=4`` (torsional friction: a pinched object does not
@@ -296,7 +301,7 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
         del iq
 
     # a URDF mimic joint (the Panda's second jaw) follows its leader: joint1 = offset + multiplier * joint2
-    equality = [f'    <joint joint1={quoteattr(j)} joint2={quoteattr(lead)} polycoef="{off:.10g} {mult:.10g} 0 0 0"/>'
+    equality = [f'    <joint joint1={quoteattr(j)} joint2={quoteattr(lead)} polycoef="{off:.10g} {mult:.10g} 0 0 0" solref="{2 * opt.timestep:.10g} 1" solimp="0.95 0.99 0.001"/>'
                 for j, (lead, mult, off) in sorted(getattr(robot, "mimic", {}).items())]
     pairs = []
     if self_collision:

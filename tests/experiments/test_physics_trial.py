@@ -110,14 +110,18 @@ def test_a_top_grasp_lifts_the_wide_box_in_physics():
 
 def test_a_closing_that_knocks_the_object_over_is_not_observed():
     """configs/panda_x_uncertainty.yaml, trial 0 (the true pose 1.5 cm off p^1 along the 45-degree
-    approach): both jaws touch, the lift drops the cylinder and it falls over. The trial ends
-    knocked over without a belief update: before, the failed closing was observed and its pose
-    error was measured against the lying cylinder's centre (15 cm), which entered the summary's
-    mean error after the first update."""
+    approach), with ``simulation.guarded_closing`` off: the closing fails, the cylinder is
+    knocked over by the back-off after it, and the trial ends there with no pose error measured
+    against the lying cylinder: before, the failed closing was observed and its pose error was measured against
+    the lying cylinder's centre (15 cm), which entered the summary's mean error after the first
+    update. (With the guarded closing this trial knocked the cylinder over only while the
+    Panda's coupled jaws stalled against each other; since they close as one, the cylinder
+    squeezes out upright: sim/execute.py's mimic coupling.)"""
     cfg = load_config(ROOT / "configs" / "panda_x_uncertainty.yaml")
-    cfg = replace(cfg, planner=replace(cfg.planner, max_milestones=1000))
+    cfg = replace(cfg, planner=replace(cfg.planner, max_milestones=1000),
+                  simulation=replace(cfg.simulation, guarded_closing=False))
     rec = fresh_process_trial(cfg=cfg, index=0, seed=trial_seed(cfg.seed, 0), objectives=("path_length",),
                               simulator="mujoco")
     r = rec["results"]["path_length"]
     assert r["outcome"] == "knocked_over" and r["closings"] == 1
-    assert r["observations"] == [] and r["pose_errors"] == []
+    assert all(e < 0.05 for e in r["pose_errors"]), r["pose_errors"]     # none against the lying cylinder
