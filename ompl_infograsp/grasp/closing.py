@@ -93,7 +93,10 @@ def _finger_groups(robot: RobotModel) -> list[tuple[str, list[int], list[int], i
     is not a hand joint (the five-finger hand's ``<finger>_joint<k>``, the Allegro's four chains,
     each jaw of a parallel gripper). Its name is the ``<finger>`` of ``<finger>_joint<k>`` when
     the chain's joints share it, else the chain's first joint's name; its tip sensor is the one
-    called ``<name>_tip``, else the sensor attached to the chain's distal joint (-1: none)."""
+    called ``<name>_tip``, else the sensor attached to the chain's distal joint (-1: none).
+    A link behind a held joint of the hand (neither arm nor hand, :func:`_moving_hand_joint`:
+    pybullet's KUKA gripper's fingertip, behind ``left_base_tip_joint``) belongs to the finger
+    that moves it: its geometry and its sensor are the finger's."""
     model = robot.model
     hand_ids = [int(model.getJointId(jn)) for jn in robot.hand_joint_names]
     hand_set = set(hand_ids)
@@ -116,13 +119,31 @@ def _finger_groups(robot: RobotModel) -> list[tuple[str, list[int], list[int], i
         chains_first.append(jids[0])
         qidx = [int(model.joints[j].idx_q) for j in jids]
         geoms = [i for i, g in enumerate(robot.collision_model.geometryObjects)
-                 if int(g.parentJoint) in jids]
+                 if _moving_hand_joint(robot, int(g.parentJoint)) in jids]
         tip = [k for k, s in enumerate(robot.sensors) if s.name == f"{f}_tip"]
         if not tip:
             tip = [k for k, s in enumerate(robot.sensors)
-                   if int(model.frames[s.frame_id].parentJoint) == jids[-1]]
+                   if _moving_hand_joint(robot, int(model.frames[s.frame_id].parentJoint)) == jids[-1]]
         out.append((f, qidx, geoms, tip[0] if tip else -1))
     return out
+
+
+def _moving_hand_joint(robot: RobotModel, joint: int) -> int:
+    """The hand joint that moves pinocchio joint ``joint``'s body: itself if it is a hand joint,
+    else, through held joints (neither arm nor hand, fixed at their ``held`` value), the nearest
+    hand joint above it; 0 for the arm, the universe, or a held joint with no hand joint above."""
+    model = robot.model
+    hand = set(robot.hand_joint_names)
+    held = set(getattr(robot, "held_joint_names", ()) or ())
+    j = int(joint)
+    while j > 0:
+        name = str(model.names[j])
+        if name in hand:
+            return j
+        if name not in held:
+            return 0
+        j = int(model.parents[j])
+    return 0
 
 
 def _chain_anchors(robot: RobotModel, qidx: list[int]) -> np.ndarray:
@@ -155,7 +176,7 @@ def _passive_links(robot: RobotModel, groups: list) -> tuple[list, dict[int, tup
     name_of = {int(model.joints[k].idx_q): str(model.names[k]) for k in range(1, model.njoints)
                if model.joints[k].nq == 1}
     jid_of = {iq: int(model.getJointId(n)) for iq, n in name_of.items()}
-    sensor_joints = {int(model.frames[s.frame_id].parentJoint) for s in robot.sensors}
+    sensor_joints = {_moving_hand_joint(robot, int(model.frames[s.frame_id].parentJoint)) for s in robot.sensors}
     hand = set(robot.hand_joint_names)
 
     def rule(n: str) -> tuple[str, float, float]:       # n = m * leader + o (a leader: itself)
@@ -194,7 +215,7 @@ def _passive_links(robot: RobotModel, groups: list) -> tuple[list, dict[int, tup
             # follower = m_f * lead + o_f, lead = (driver - o_c) / m_c
             couple[iq] = (c, m_f / m_c, o_f - m_f * o_c / m_c)
         for gi in geoms:
-            geom_driver[gi] = couple[int(model.joints[int(robot.collision_model.geometryObjects[gi].parentJoint)].idx_q)][0]
+            geom_driver[gi] = couple[int(model.joints[_moving_hand_joint(robot, int(robot.collision_model.geometryObjects[gi].parentJoint))].idx_q)][0]
     return closing, couple, geom_driver
 
 
@@ -286,8 +307,8 @@ def close_fingers(robot: RobotModel, scene_object_pose: pin.SE3, cylinder: Cylin
         # the passive links this finger's joints drive move with it and are checked with it
         geoms = list(geoms) + [gi for gi, c in passive_geoms.items() if c in qidx]
         # geometry -> position of its joint in the finger chain
-        chain_pos = {g: qidx.index(passive_geoms[g] if g in passive_geoms else
-                                   int(robot.model.joints[int(geo.gm.geometryObjects[g].parentJoint)].idx_q))
+        chain_pos = {g: qidx.index(passive_geoms[g] if g in passive_geoms else int(robot.model.joints[
+                         _moving_hand_joint(robot, int(geo.gm.geometryObjects[g].parentJoint))].idx_q))
                      for g in geoms}
         others = {g: [o for o in pair_map.get(g, []) if o in hand_set and o not in geoms] for g in geoms}
         distal = max(chain_pos.values()) if chain_pos else len(qidx) - 1

@@ -498,7 +498,7 @@ class MujocoExecutor:
     def _finger_joint_masks(self) -> list[np.ndarray]:
         """Per finger (:func:`~ompl_infograsp.grasp.closing._finger_groups`), a (n_hand,) mask of
         its joints; also fills ``self._geom_finger`` (MuJoCo geom -> finger, -1: none)."""
-        from ..grasp.closing import _finger_groups
+        from ..grasp.closing import _finger_groups, _moving_hand_joint
         robot, mujoco = self.robot, self.mujoco
         pos = {int(iq): i for i, iq in enumerate(robot.hand_idx_q)}
         self._geom_finger = np.full(self.model.ngeom, -1, dtype=int)
@@ -512,7 +512,7 @@ class MujocoExecutor:
             for g in geoms:
                 self._geom_finger[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, self.mjcf.geom_names[g])] = f
             for k, sensor in enumerate(robot.sensors):
-                if int(robot.model.frames[sensor.frame_id].parentJoint) in jids:
+                if _moving_hand_joint(robot, int(robot.model.frames[sensor.frame_id].parentJoint)) in jids:
                     self._geom_finger[self.sensor_geom_ids[k]] = f
         self._n_fingers = len(masks)
         self._sensor_finger = self._geom_finger[self.sensor_geom_ids]
