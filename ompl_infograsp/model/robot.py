@@ -72,6 +72,16 @@ def read_text(path: Path) -> str:
         raise ModelError(f"{path}: cannot read it: {exc.strerror}") from None
 
 
+def _xml_root(text: str, path: Path) -> Any:
+    """The parsed XML of a URDF's ``text`` (read from ``path``); ModelError if it is not XML."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        return ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise ModelError(f"{path}: not valid XML: {exc}") from None
+
+
 def urdf_text(path: Path) -> str:
     """The URDF at ``path`` with every ``continuous`` joint made ``revolute`` within +-2 pi (as a
     UR arm's): pinocchio models a continuous joint by (cos, sin), two configuration values for
@@ -81,10 +91,7 @@ def urdf_text(path: Path) -> str:
     text = read_text(path)
     if "continuous" not in text:
         return text
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise ModelError(f"{path}: not valid XML: {exc}") from None
+    root = _xml_root(text, path)
     for joint in root.iter("joint"):
         if joint.get("type") == "continuous":
             joint.set("type", "revolute")
@@ -131,10 +138,7 @@ def urdf_geometry_text(path: Path, key: str = "arm.urdf") -> str:
     text = urdf_text(path)
     if "<mesh" not in text:
         return text
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise ModelError(f"{path}: not valid XML: {exc}") from None
+    root = _xml_root(text, path)
     roots: list[Path] | None = None
     for collision in root.iter("collision"):
         for mesh in collision.iter("mesh"):
@@ -188,17 +192,12 @@ def _pinocchio(what: str, key: str, path: Path, call: Any, *args: Any, **kwargs:
 def urdf_mimics(paths: "list[Path]") -> dict[str, tuple[str, float, float]]:
     """``{joint: (leader, multiplier, offset)}`` of the URDFs' ``<mimic>`` joints (joint =
     multiplier * leader + offset), e.g. the Panda's second jaw, which follows the first."""
-    import xml.etree.ElementTree as ET
-
     out: dict[str, tuple[str, float, float]] = {}
     for path in paths:
         text = read_text(path)
         if "mimic" not in text:
             continue
-        try:
-            root = ET.fromstring(text)
-        except ET.ParseError as exc:
-            raise ModelError(f"{path}: not valid XML: {exc}") from None
+        root = _xml_root(text, path)
         for joint in root.iter("joint"):
             m = joint.find("mimic")
             if m is not None and joint.get("name") and m.get("joint"):
