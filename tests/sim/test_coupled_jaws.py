@@ -13,7 +13,6 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from ompl_infograsp.grasp.closing import close_fingers  # noqa: E402
 from ompl_infograsp.grasp.quality import tactile_grasp_check  # noqa: E402
 from ompl_infograsp.model.robot import RobotModel  # noqa: E402
 from ompl_infograsp.model.scene import Box, Cylinder, Scene  # noqa: E402
@@ -127,12 +126,7 @@ def test_the_pandas_coupled_jaws_close_as_one(dx):
 
     s = Scenario("configs/panda_x_uncertainty.yaml")
     robot = s.robot
-    p0 = s.setup.scene.object_pose
-    true_pose = pin.SE3(p0.rotation, p0.translation + np.array([dx, 0.0, 0.0]))
-    ex = MujocoExecutor(robot, s.setup.scene, true_pose, options=s.cfg.simulation)
-    transit, approach = s.reach(ex)
-    assert not transit.stopped and approach is not None
-    closure = close_fingers(robot, ex.object_pose(), s.setup.scene.object_shape, approach.q[robot.arm_idx_q], s.cfg.grasp)
+    ex, closure = s.closed_off_the_most_likely_pose(dx)
     jaws_kin = closure.q[robot.hand_idx_q]
     assert abs(jaws_kin[0] - jaws_kin[1]) > 0.01          # the kinematic closing: unequal jaws
     grasp = ex.close_and_lift(closure.q[robot.hand_idx_q], s.cfg.grasp,

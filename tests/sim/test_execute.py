@@ -49,6 +49,20 @@ class Scenario:
         return first, ex.follow(*linear_timing(self.approach, APPROACH_SPEED, DT))
 
 
+    def closed_off_the_most_likely_pose(self, dx: float):
+        """The object moved ``dx`` [m] along x from p^1: a MuJoCo executor there, the transit and
+        guarded reach-in run (both checked), and the kinematic closing where the reach stopped.
+        Returns (executor, closure)."""
+        p0 = self.setup.scene.object_pose
+        true_pose = pin.SE3(p0.rotation, p0.translation + np.array([dx, 0.0, 0.0]))
+        ex = MujocoExecutor(self.robot, self.setup.scene, true_pose, options=self.cfg.simulation)
+        transit, approach = self.reach(ex)
+        assert not transit.stopped and approach is not None
+        closure = close_fingers(self.robot, ex.object_pose(), self.setup.scene.object_shape,
+                                approach.q[self.robot.arm_idx_q], self.cfg.grasp)
+        return ex, closure
+
+
 @pytest.fixture(scope="module")
 def scenario():
     return Scenario()
@@ -106,12 +120,7 @@ def test_the_panda_lifts_the_cylinder_and_holds_it(dx):
     not slip."""
     s = Scenario("configs/panda_x_uncertainty.yaml")
     robot = s.robot
-    p0 = s.setup.scene.object_pose
-    true_pose = pin.SE3(p0.rotation, p0.translation + np.array([dx, 0.0, 0.0]))
-    ex = MujocoExecutor(robot, s.setup.scene, true_pose, options=s.cfg.simulation)
-    transit, approach = s.reach(ex)
-    assert not transit.stopped and approach is not None
-    closure = close_fingers(robot, ex.object_pose(), s.setup.scene.object_shape, approach.q[robot.arm_idx_q], s.cfg.grasp)
+    ex, closure = s.closed_off_the_most_likely_pose(dx)
     grasp = ex.close_and_lift(closure.q[robot.hand_idx_q], s.cfg.grasp)
     assert grasp.success, grasp.reason
     assert grasp.object_rise > 0.06 and grasp.slip < 0.005
