@@ -253,10 +253,21 @@ def judge_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str],
                         f"{opts.min_fingers}{extra}")
     if thumb_ok and finger_contacts:
         if not angle >= opts.min_opposition:   # NaN fails too
-            shown = "undefined" if math.isnan(angle) else f"{math.degrees(angle):.0f} deg"
-            failures.append(f"no opposition: thumb-fingers angle {shown} < "
-                            f"{math.degrees(opts.min_opposition):.0f} deg")
+            shown, limit = ("undefined", f"{math.degrees(opts.min_opposition):.0f} deg") \
+                if math.isnan(angle) else _degrees_apart(angle, opts.min_opposition)
+            failures.append(f"no opposition: thumb-fingers angle {shown} < {limit}")
     return GraspVerdict.of(failures, touching, lateral_names, cap_names, max_pen, deepest, angle)
+
+
+def _degrees_apart(value: float, limit: float) -> tuple[str, str]:
+    """``value`` and ``limit`` [rad] as "<x> deg", with as many decimals (0 to 3) as it takes to
+    show them different: a squeeze line 30.4 deg off read "30 deg ... > 30 deg"."""
+    a, b = math.degrees(value), math.degrees(limit)
+    for digits in range(4):
+        shown, bound = f"{a:.{digits}f}", f"{b:.{digits}f}"
+        if shown != bound:
+            break
+    return f"{shown} deg", f"{bound} deg"
 
 
 # ------------------------------------------------------------------------------ two-jaw gripper
@@ -373,8 +384,8 @@ def judge_gripper_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str]
             cones = (float(np.arccos(np.clip(-normals[0] @ u, -1.0, 1.0))),
                      float(np.arccos(np.clip(normals[1] @ u, -1.0, 1.0))))
             if max(cones) > opts.max_cone_angle:
-                failures.append(f"not antipodal: squeeze line {math.degrees(max(cones)):.0f} deg "
-                                f"from a contact normal > {math.degrees(opts.max_cone_angle):.0f} deg")
+                shown, limit = _degrees_apart(max(cones), opts.max_cone_angle)
+                failures.append(f"not antipodal: squeeze line {shown} from a contact normal > {limit}")
     return GraspVerdict.of(failures, touching, lateral_names, cap_names, max_pen, deepest, angle)
 
 

@@ -51,6 +51,16 @@ def test_pads_off_the_diameter_fail_beyond_the_cone() -> None:
     assert not judge(pads(math.radians(70), math.radians(-70)), max_cone_angle=math.radians(10)).success
 
 
+def test_a_cone_just_past_the_limit_reads_past_it() -> None:
+    # pads 59.6 deg either side: the squeeze line is 30.4 deg off each normal, past the 30 deg cone;
+    # shown to whole degrees it read "30 deg ... > 30 deg"
+    v = judge(pads(math.radians(59.6), math.radians(-59.6)))
+    assert not v.success
+    assert "squeeze line 30.4 deg from a contact normal > 30.0 deg" in v.reason
+    far = judge(pads(math.radians(50), math.radians(-50)))
+    assert "squeeze line 40 deg from a contact normal > 30 deg" in far.reason
+
+
 def test_one_jaw_away_fails() -> None:
     v = judge(pads(math.pi / 2, -math.pi / 2) + np.array([[0, 0, 0], [0, -0.02, 0], [0, 0, 0]]))
     assert not v.success and "jaw right_pad not in lateral contact" in v.reason
