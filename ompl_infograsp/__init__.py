@@ -18,15 +18,17 @@ in this list)::
     viz/          figure.png and view.html from a result
     run/          config -> pipeline -> result folder
     experiments/  paired closed-loop trials, OMPL-format benchmarks, parallel sweeps
-    cli           the ompl-infograsp command
+    cli           the ompl-infograsp command (console: its entry point, signals handled first)
 
 The names below are the public API (imported lazily, so ``import ompl_infograsp`` stays cheap).
 """
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (mypy reads it the same)
+
+if TYPE_CHECKING:  # kept out of the import: the console script's first module is this one
+    from typing import Any
 
 __version__ = "0.1.0"
 
@@ -68,6 +70,8 @@ __all__ = sorted(_API)
 
 def __getattr__(name: str) -> Any:
     if name in _API:
+        import importlib
+
         value = getattr(importlib.import_module(f"{__name__}.{_API[name]}"), name)
         globals()[name] = value
         return value

@@ -1,5 +1,5 @@
 """``python -m ompl_infograsp`` = the ``ompl-infograsp`` command."""
 
-from .cli import entry
+from .console import entry
 
 entry()

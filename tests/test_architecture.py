@@ -21,7 +21,7 @@ LAYERS = [
     {"sim"},
     {"run"},
     {"experiments"},
-    {"cli", "__main__", "__init__"},
+    {"cli", "console", "__main__", "__init__"},
 ]
 
 

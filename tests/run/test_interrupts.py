@@ -65,6 +65,50 @@ def test_sigint_ignored_by_the_parent_shell_still_stops_the_command(tmp_path):
     assert proc.returncode == 130
 
 
+SIGNAL_WHILE_IMPORTING = r"""
+import importlib.abc, os, signal, sys
+
+MODULE, SIG = sys.argv[1], getattr(signal, sys.argv[2])
+
+class SignalOnImport(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name == MODULE:
+            os.kill(os.getpid(), SIG)
+        return None
+
+sys.meta_path.insert(0, SignalOnImport())
+sys.argv = ["ompl-infograsp", "plan", sys.argv[3], "--out", sys.argv[4]]
+from ompl_infograsp.console import entry
+entry()
+"""
+
+
+@pytest.mark.parametrize("module,sig,code", [("ompl_infograsp.cli", "SIGINT", 130),
+                                             ("ompl_infograsp.run.config", "SIGTERM", 143)])
+def test_a_signal_while_the_command_line_imports_stops_it_in_one_line(tmp_path, module, sig, code):
+    """The console script installs the handlers before importing the command line: a Ctrl-C while
+    :mod:`ompl_infograsp.cli` (or, later, the config loader) is being imported printed a
+    KeyboardInterrupt traceback and exited 1; a background job's (SIGINT ignored) was lost and the
+    run wrote its outputs and exited 0."""
+    cfg = long_plan_config(tmp_path, "geometric::PRMstar")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run([sys.executable, "-c", SIGNAL_WHILE_IMPORTING, module, sig, str(cfg), str(tmp_path / "r")],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    assert proc.returncode == code, proc.stderr[-2000:]
+    assert "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "interrupted" in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["long.yaml"]
+
+
+def test_the_console_script_is_the_signal_safe_entry() -> None:
+    import re
+
+    script = re.search(r'^ompl-infograsp = "(.*)"$', (ROOT / "pyproject.toml").read_text(), re.M)
+    assert script and script.group(1) == "ompl_infograsp.console:entry"
+    assert "from .console import entry" in (ROOT / "ompl_infograsp" / "__main__.py").read_text()
+
+
 def _trial_config(tmp_path: Path) -> Path:
     raw = yaml.safe_load(TRIAL_CONFIG.read_text())
     raw["planner"]["max_milestones"] = 150
