@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import re
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -287,6 +288,27 @@ def add_overlay_geometry(model: pin.Model, geom_model: pin.GeometryModel, overla
         geom_model.addGeometryObject(obj)
 
 
+
+def _check_one_coordinate_joints(model: pin.Model, urdf: Path, fail: Callable[[str], Exception]) -> None:
+    """Every joint of ``model`` (from ``urdf``) must be a revolute or prismatic one (one coordinate):
+    the planner's space is a box of joint values. A ``floating`` or ``planar`` joint (a free-flying
+    hand's root, a mobile base) raised deep inside pinocchio or OMPL; ``fail(problem)`` names it."""
+    for j in range(1, model.njoints):
+        if model.joints[j].nq != 1 or model.joints[j].nv != 1:
+            kind = model.joints[j].shortname().removeprefix("JointModel")
+            what = {"FreeFlyer": "floating", "Planar": "planar"}.get(kind, kind)
+            raise fail(f"{urdf.name}: joint {model.names[j]!r} is {what} ({model.joints[j].nv} DOF); only "
+                       f"revolute, continuous and prismatic joints are supported: make it fixed (a hand is "
+                       f"mounted with mount.frame / --mount-frame, a base is where the URDF's root is)")
+
+
+def _shared_frame_names(arm: pin.Model, hand: pin.Model) -> list[str]:
+    """Frame names (links, joints, extra frames) the two models both have, ``universe`` aside:
+    ``pinocchio.appendModel`` refuses them ("conflicting frame names", a traceback)."""
+    arm_names = {f.name for f in arm.frames}
+    return sorted({f.name for f in hand.frames if f.name in arm_names and f.name != "universe"})
+
+
 class RobotModel:
     """Arm + hand pinocchio model with primitive collision geometry and tactile sensors.
 
@@ -332,6 +354,7 @@ class RobotModel:
         arm_urdf = resolve(need(arm, "urdf", "arm."), here)
         share = str(_share())
         arm_model = _pinocchio("URDF", "arm.urdf", arm_urdf, pin.buildModelFromXML, urdf_text(arm_urdf))
+        _check_one_coordinate_joints(arm_model, arm_urdf, lambda problem: fail("arm.urdf", problem))
         self.arm_urdf = arm_urdf
         if hand.get("urdf"):
             # An arm URDF plus a hand URDF mounted on an arm frame (pinocchio.appendModel).
@@ -344,6 +367,13 @@ class RobotModel:
                 raise fail("mount.frame", f"mount frame {mount_frame!r} not in {arm_urdf.name}")
             arm_joint_names = tuple(arm.get("joints") or arm_model.names[1:])
             hand_joint_names = tuple(hand.get("joints") or hand_model.names[1:])
+            _check_one_coordinate_joints(hand_model, hand_urdf, lambda problem: fail("hand.urdf", problem))
+            shared = _shared_frame_names(arm_model, hand_model)
+            if shared:
+                raise fail("hand.urdf", f"{hand_urdf.name} names links, joints or frames that {arm_urdf.name} "
+                                        f"also has ({', '.join(shared[:6])}{', ...' if len(shared) > 6 else ''}); "
+                                        f"a mounted hand's names must differ from the arm's: rename them in the "
+                                        f"hand's URDF")
             self.model: pin.Model = pin.appendModel(
                 arm_model, hand_model, mount_id,
                 _placement(mount.get("xyz"), mount.get("rpy")))

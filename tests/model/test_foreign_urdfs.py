@@ -163,3 +163,79 @@ def test_a_pad_the_fitted_box_stands_proud_of_towards_the_object_is_reported(tmp
     assert 11.0 < depth < 14.0, line
     meshed = robot_init(urdf, tmp_path / "meshed", tmp_path, "--mesh-links", "left_jaw", base=pad)
     assert meshed.returncode == 0 and "sensors inside" not in meshed.stderr, meshed.stderr
+
+
+FLOATING_ROOT = '<link name="world"/>\n  <joint name="float" type="{kind}"><parent link="world"/><child link="{child}"/></joint>\n  '
+
+
+def _little_arm(robot_dir: Path, with_jaws: bool = True, root_joint: str | None = None) -> Path:
+    box_obj(robot_dir / "meshes" / "base.obj", (0.2, 0.2, 0.1))
+    box_obj(robot_dir / "meshes" / "upper.obj", (0.12, 0.12, 0.6))
+    text = ARM.format(base_mesh="meshes/base.obj", upper_mesh="meshes/upper.obj")
+    if not with_jaws:
+        text = text[:text.index('  <joint name="left_jaw_joint"')] + "</robot>\n"
+    if root_joint:
+        text = text.replace('<link name="base">', FLOATING_ROOT.format(kind=root_joint, child="base") + '<link name="base">', 1)
+    urdf = robot_dir / ("little.urdf" if with_jaws else "little_arm.urdf")
+    urdf.write_text(text)
+    return urdf
+
+
+HAND = """<?xml version="1.0"?>
+<robot name="jaws">
+  {root}<link name="{base}"><collision><geometry><box size="0.04 0.08 0.04"/></geometry></collision></link>
+  <joint name="hl_joint" type="prismatic"><parent link="{base}"/><child link="hl"/>
+    <origin xyz="0 0.02 0.05"/><axis xyz="0 1 0"/><limit lower="0" upper="0.03" effort="1" velocity="1"/></joint>
+  <link name="hl"><collision><origin xyz="0 0.005 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision></link>
+  <joint name="hr_joint" type="prismatic"><parent link="{base}"/><child link="hr"/>
+    <origin xyz="0 -0.02 0.05"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.03" effort="1" velocity="1"/></joint>
+  <link name="hr"><collision><origin xyz="0 -0.005 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision></link>
+</robot>
+"""
+
+MOUNTED = ["--mount-frame", "wrist", "--palm-frame", "palm=hand_base:0,0,0.06",
+           "--frame", "left_pad=hl:0,0,0.05", "--frame", "right_pad=hr:0,0,0.05", "--sensors", ".*_pad:0.005",
+           "--hand-open", "hl_joint=0.03,hr_joint=0.03", "--hand-closed", "hl_joint=0,hr_joint=0",
+           "--start=0,0.5", "--samples", "100"]
+
+
+def _refused(proc: subprocess.CompletedProcess, flag: str, *says: str) -> None:
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert f"error: {flag}: " in lines[0] and all(s in lines[0] for s in says), lines[0]
+    assert "Traceback" not in proc.stderr
+
+
+def test_a_floating_or_planar_joint_is_refused_in_one_line(tmp_path: Path) -> None:
+    """A URDF with a free-flying root (``floating``: a standalone hand's, a mobile base's) or a
+    ``planar`` joint: the arm's was taken as one planned "joint" of 7 coordinates; the hand's
+    ended in pinocchio's 'conflicting frame names' traceback. Now exit 2 naming the joint."""
+    for kind, dof in (("floating", 6), ("planar", 3)):
+        urdf = _little_arm(tmp_path / kind, root_joint=kind)
+        proc = robot_init(urdf, tmp_path / kind / "out", tmp_path)
+        _refused(proc, "--arm-urdf", "joint 'float'", f"is {kind} ({dof} DOF)")
+        assert not (tmp_path / kind / "out").exists()
+    arm = _little_arm(tmp_path / "mounted", with_jaws=False)
+    hand = tmp_path / "mounted" / "jaws.urdf"
+    hand.write_text(HAND.format(root=FLOATING_ROOT.format(kind="floating", child="hand_base"), base="hand_base"))
+    proc = robot_init(arm, tmp_path / "mounted" / "out", tmp_path, "--hand-urdf", str(hand), base=MOUNTED)
+    _refused(proc, "--hand-urdf", "jaws.urdf: joint 'float' is floating (6 DOF)")
+    assert not (tmp_path / "mounted" / "out").exists()
+    hand.write_text(HAND.format(root="", base="hand_base"))            # the same hand fixed: it plans
+    proc = robot_init(arm, tmp_path / "mounted" / "ok", tmp_path, "--hand-urdf", str(hand), base=MOUNTED)
+    assert proc.returncode == 0, proc.stderr
+    robot = load_robot(str(tmp_path / "mounted" / "ok" / "ok.yaml"))
+    assert robot.arm_joint_names == ("j1", "j2") and robot.hand_joint_names == ("hl_joint", "hr_joint")
+
+
+def test_a_hand_whose_names_the_arm_also_has_is_refused_in_one_line(tmp_path: Path) -> None:
+    """A hand URDF whose root link is named as an arm link (``wrist``; two URDFs that both call
+    their root ``base_link`` are common): pinocchio's appendModel raised 'The two models have
+    conflicting frame names' as a traceback. Now exit 2 naming them."""
+    arm = _little_arm(tmp_path, with_jaws=False)
+    hand = tmp_path / "jaws.urdf"
+    hand.write_text(HAND.format(root="", base="wrist"))
+    flags = [a.replace("hand_base", "wrist") for a in MOUNTED]
+    proc = robot_init(arm, tmp_path / "out", tmp_path, "--hand-urdf", str(hand), base=flags)
+    _refused(proc, "--hand-urdf", "jaws.urdf names links, joints or frames that little_arm.urdf also has (wrist)")
+    assert not (tmp_path / "out").exists()
