@@ -45,6 +45,21 @@ LIMITS: dict[str, int] = {
     "--samples": 1_000_000,
 }
 
+#: Lower bounds of the steps that size work (the work grows as 1 / step): far below any sensible
+#: run, far above a step that hangs the run. ``planner.collision_step`` 1e-9 rad meant 4e8 checks
+#: per roadmap edge; ``timing.dt`` 1e-9 s or ``timing.knot_step`` 1e-9 rad, arrays of 1e9 rows.
+MIN_STEPS: dict[str, float] = {
+    "planner.collision_step": 1e-4,     # [rad]
+    "smoothing.collision_step": 1e-4,   # [rad]
+    "timing.dt": 1e-4,                  # [s]
+    "timing.knot_step": 1e-4,           # [rad]
+}
+
+#: The most samples a timed trajectory may have (``trajectory.csv`` rows): 10,000 s at the default
+#: dt. A near-zero ``timing.velocity_scale`` or ``timing.acceleration`` gave a path lasting years,
+#: whose sampling asked for 142 GiB.
+MAX_TRAJECTORY_SAMPLES = 1_000_000
+
 
 def _describe(value: Any) -> str:
     return repr(value) if not isinstance(value, str) else f"the string {value!r}"

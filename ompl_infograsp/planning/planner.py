@@ -139,7 +139,8 @@ class PlannerSpec:
             object.__setattr__(self, "max_milestones",
                                validate.integer("planner.max_milestones", self.max_milestones, lo=1))
         object.__setattr__(self, "collision_step",
-                           num("planner.collision_step", self.collision_step, lo=0.0, lo_open=True, hi=0.5))
+                           num("planner.collision_step", self.collision_step,
+                               lo=validate.MIN_STEPS["planner.collision_step"], hi=0.5))
         for attr in ("max_edge", "bounds_margin"):          # [rad] or None (no limit)
             if getattr(self, attr) is not None:
                 object.__setattr__(self, attr, num(f"planner.{attr}", getattr(self, attr), lo=0.0, lo_open=True))

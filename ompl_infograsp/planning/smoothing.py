@@ -72,7 +72,7 @@ class SmoothingOptions:
     iterations: shortcut attempts (integer >= 0, <= 100,000).
     midpoint_passes: sweeps of the midpoint move over the interior vertices (>= 0, <= 1,000).
     midpoint_step: (0, 1], the fraction of the way to the neighbours' midpoint a vertex moves.
-    collision_step: [rad] > 0, <= 0.5, joint step between collision checks of a new motion (the
+    collision_step: [rad] >= 1e-4, <= 0.5, joint step between collision checks of a new motion (the
         smaller of this and ``planner.collision_step`` is used).
     min_gain: >= 0, a change must lower the cost by at least this (0: non-increasing).
     keep_coverage: also refuse a change after which a particle p^2..p^k that the path came
@@ -96,7 +96,7 @@ class SmoothingOptions:
         object.__setattr__(self, "midpoint_step", validate.number("smoothing.midpoint_step", self.midpoint_step,
                                                                   lo=0.0, lo_open=True, hi=1.0))
         object.__setattr__(self, "collision_step", validate.number("smoothing.collision_step", self.collision_step,
-                                                                   lo=0.0, lo_open=True, hi=0.5))
+                                                                   lo=validate.MIN_STEPS["smoothing.collision_step"], hi=0.5))
         object.__setattr__(self, "min_gain", validate.number("smoothing.min_gain", self.min_gain, lo=0.0))
 
 

@@ -46,8 +46,8 @@ class TimingOptions:
         (checked against the arm when the robot is known).
     velocity_scale: (0, 1], the share of the URDF velocity limits used.
     default_velocity: [rad/s] > 0, the limit of a joint whose URDF gives 0 or no finite limit.
-    dt: [s] > 0, <= 1, the sample period of ``trajectory.csv``.
-    knot_step: [rad] > 0, <= 1, the spacing of the spline knots along each edge.
+    dt: [s] >= 1e-4, <= 1, the sample period of ``trajectory.csv``.
+    knot_step: [rad] >= 1e-4, <= 1, the spacing of the spline knots along each edge.
     """
 
     acceleration: float | tuple[float, ...] = 2.0
@@ -69,8 +69,8 @@ class TimingOptions:
                                                                    lo=0.0, lo_open=True, hi=1.0))
         object.__setattr__(self, "default_velocity", validate.number("timing.default_velocity", self.default_velocity,
                                                                      lo=0.0, lo_open=True))
-        object.__setattr__(self, "dt", validate.number("timing.dt", self.dt, lo=0.0, lo_open=True, hi=1.0))
-        object.__setattr__(self, "knot_step", validate.number("timing.knot_step", self.knot_step, lo=0.0, lo_open=True, hi=1.0))
+        object.__setattr__(self, "dt", validate.number("timing.dt", self.dt, lo=validate.MIN_STEPS["timing.dt"], hi=1.0))
+        object.__setattr__(self, "knot_step", validate.number("timing.knot_step", self.knot_step, lo=validate.MIN_STEPS["timing.knot_step"], hi=1.0))
 
     def acceleration_limits(self, n: int) -> np.ndarray:
         """(n,) acceleration limits; a per-joint list must have n values (``timing.acceleration``)."""
@@ -145,6 +145,12 @@ class TimedTrajectory:
 LIMIT_SLACK = 1e-3
 
 
+def _limits_text(x: np.ndarray) -> str:
+    """A limit vector for a message: one number when all are equal, else the range."""
+    lo, hi = float(np.min(x)), float(np.max(x))
+    return f"{lo:.3g}" if lo == hi else f"{lo:.3g}-{hi:.3g}"
+
+
 def _dedupe(path: np.ndarray, tol: float = 1e-12) -> np.ndarray:
     keep = [0] + [i for i in range(1, len(path)) if np.abs(path[i] - path[i - 1]).max() > tol]
     return path[keep]
@@ -196,9 +202,16 @@ def time_path(path: np.ndarray, v_max: np.ndarray, a_max: np.ndarray, options: T
             inst = algo.TOPPRA([pc_vel, pc_acc], geo, gridpoints=grid, parametrizer="ParametrizeConstAccel")
             traj = inst.compute_trajectory(0.0, 0.0)
         if traj is None:
-            raise RuntimeError("TOPP-RA found no feasible timing (the path is too long or the limits too small)")
+            raise ConfigError("timing", f"TOPP-RA found no timing of the path within the limits (acceleration "
+                                        f"{_limits_text(a_use)} rad/s^2, velocity {_limits_text(v_use)} rad/s): "
+                                        f"raise timing.acceleration or timing.velocity_scale")
         duration = float(traj.duration)
         steps = max(1, math.ceil(duration / options.dt - 1e-9))
+        if steps + 1 > validate.MAX_TRAJECTORY_SAMPLES:
+            raise ConfigError("timing", f"the timed path lasts {duration:.3g} s, {steps + 1:.3g} samples at dt = "
+                                        f"{options.dt:g} s (at most {validate.MAX_TRAJECTORY_SAMPLES:,}); raise "
+                                        f"timing.velocity_scale ({options.velocity_scale:g}), timing.acceleration "
+                                        f"or timing.default_velocity, or timing.dt")
         t = np.minimum(np.arange(steps + 1) * options.dt, duration)
         q, qd, qdd = traj(t), traj(t, 1), traj(t, 2)
         rv = float((np.abs(qd) / v_max).max())

@@ -96,6 +96,8 @@ def test_velocity_limits_from_the_urdf_and_the_fallback():
     ({"velocity_scale": 1.5}, "timing.velocity_scale"),
     ({"velocity_scale": 0.0}, "timing.velocity_scale"),
     ({"dt": 0.0}, "timing.dt"),
+    ({"dt": 1e-9}, "timing.dt"),                 # 1e11 samples of a 100 s path
+    ({"knot_step": 1e-9}, "timing.knot_step"),   # 1e9 knots per radian
     ({"default_velocity": True}, "timing.default_velocity"),
     ({"bogus": 1}, "timing.bogus"),
 ])
@@ -103,6 +105,35 @@ def test_bad_timing_values_name_the_key(raw, key):
     with pytest.raises(ConfigError) as err:
         parse_config({"timing": raw})
     assert err.value.key == key
+
+
+@pytest.mark.parametrize("raw,key", [({"planner": {"collision_step": 1e-9}}, "planner.collision_step"),
+                                     ({"smoothing": {"collision_step": 5e-5}}, "smoothing.collision_step")])
+def test_a_collision_step_that_would_hang_the_run_is_refused(raw, key):
+    """1e-9 rad meant 4e8 collision checks per 0.4 rad roadmap edge: the run never ended."""
+    with pytest.raises(ConfigError) as err:
+        parse_config(raw)
+    assert err.value.key == key and ">= 0.0001" in err.value.problem
+    assert parse_config({"planner": {"collision_step": 1e-4}}).planner.collision_step == 1e-4
+
+
+def test_limits_that_make_the_path_last_for_ages_are_bad_input_not_a_crash():
+    """A near-zero velocity scale timed a 1.6 rad path at 2.3e9 s: sampling it asked numpy for
+    142 GiB (MemoryError, or the OOM killer); a near-zero acceleration made TOPP-RA find no
+    timing (a RuntimeError traceback). Both are now a ConfigError naming ``timing``."""
+    path = np.array([[0.0, 0.0], [1.0, -0.5], [1.6, 0.2]])
+    v, a = np.array([1.0, 1.0]), np.array([2.0, 2.0])
+    ok = time_path(path, v, a, TimingOptions())
+    assert len(ok.t) < 1000
+    with pytest.raises(ConfigError) as err:
+        time_path(path, v * 1e-9, a, TimingOptions())
+    assert err.value.key == "timing" and "samples" in err.value.problem and "1,000,000" in err.value.problem
+    with pytest.raises(ConfigError) as err:
+        time_path(path, v, a * 1e-9, TimingOptions())           # 8.3e4 s
+    assert err.value.key == "timing" and "samples" in err.value.problem
+    with pytest.raises(ConfigError) as err:
+        time_path(path, v, a * 1e-12, TimingOptions())
+    assert err.value.key == "timing" and "TOPP-RA found no timing" in err.value.problem
 
 
 def test_per_joint_acceleration_needs_one_per_arm_joint():
