@@ -53,7 +53,13 @@ MIN_STEPS: dict[str, float] = {
     "smoothing.collision_step": 1e-4,   # [rad]
     "timing.dt": 1e-4,                  # [s]
     "timing.knot_step": 1e-4,           # [rad]
+    "simulation.timestep": 1e-5,        # [s] (MuJoCo's default is 2e-3)
+    "simulation.reach_velocity_scale": 1e-3,
 }
+
+#: [s] The longest a simulated phase may last (``simulation.settle_time``, ``close_time``,
+#: ``lift_time``, ``hold_time``): physics steps at ``simulation.timestep`` run in Python.
+MAX_SIM_PHASE = 60.0
 
 #: The most samples a timed trajectory may have (``trajectory.csv`` rows): 10,000 s at the default
 #: dt. A near-zero ``timing.velocity_scale`` or ``timing.acceleration`` gave a path lasting years,

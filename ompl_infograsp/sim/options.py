@@ -13,7 +13,7 @@ class SimOptions:
     (:mod:`ompl_infograsp.sim.mjcf`) and how :class:`~ompl_infograsp.sim.execute.MujocoExecutor`
     runs guarded reaches and grasps.
 
-    timestep: [s] > 0, the physics step (implicitfast integrator).
+    timestep: [s] 1e-5 to 0.05, the physics step (implicitfast integrator).
     object_mass: [kg] > 0, the free object's mass (its inertia follows from its shape).
     friction: >= 0, sliding friction of the object and the robot (MuJoCo takes the larger of a
         contact's two geoms); the table uses it too.
@@ -31,16 +31,16 @@ class SimOptions:
     hand_slide_force_limit: [N] > 0, the same for a prismatic (gripper) joint.
     gravity_compensation: gravity compensation of the robot's bodies (``gravcomp``): the PD
         servos then only track, they do not hold the links up.
-    settle_time: [s] >= 0, time the scene settles after a reset and after a guarded stop.
-    close_time: [s] > 0, time over which the hand's targets ramp to their closing targets.
+    settle_time: [s] >= 0, <= 60, time the scene settles after a reset and after a guarded stop.
+    close_time: [s] > 0, <= 60, time over which the hand's targets ramp to their closing targets.
     close_overshoot: [rad or m] >= 0, how far beyond the kinematic closing configuration the
         hand joints are driven (towards the closed posture, clipped to the joint limits), so the
         force limits set the squeeze.
     lift_height: [m] > 0, how far the palm is lifted straight up after closing.
-    lift_time: [s] > 0, duration of the lift.
-    hold_time: [s] >= 0, how long the lifted object is held before the grasp is judged.
+    lift_time: [s] > 0, <= 60, duration of the lift.
+    hold_time: [s] >= 0, <= 60, how long the lifted object is held before the grasp is judged.
     min_lift: [m] > 0, the object's centre must rise at least this much for a success.
-    reach_velocity_scale: (0, 1], the share of the URDF joint velocity limits a simulated trial
+    reach_velocity_scale: [0.001, 1], the share of the URDF joint velocity limits a simulated trial
         reach is timed with (``trials --simulator mujoco``; a guarded motion near an object is
         slow, so that a touch stops it before it pushes): replaces ``timing.velocity_scale``.
     tactile_check: in a simulated trial, lift only if the closed hand's sensors feel a grasp
@@ -95,8 +95,9 @@ class SimOptions:
 
     def __post_init__(self) -> None:
         def num(name: str, lo_open: bool) -> None:
+            hi = validate.MAX_SIM_PHASE if name.endswith("_time") else None   # a phase's length [s]
             object.__setattr__(self, name, validate.number(f"simulation.{name}", getattr(self, name),
-                                                           lo=0.0, lo_open=lo_open))
+                                                           lo=0.0, lo_open=lo_open, hi=hi))
 
         for name in ("timestep", "object_mass", "touch_threshold", "contact_threshold", "kp_arm", "kv_arm",
                      "kp_hand", "kv_hand", "kp_hand_slide", "kv_hand_slide", "hand_torque_limit", "hand_slide_force_limit", "close_time",
@@ -106,7 +107,7 @@ class SimOptions:
             num(name, False)
         object.__setattr__(self, "reach_velocity_scale",
                            validate.number("simulation.reach_velocity_scale", self.reach_velocity_scale,
-                                           lo=0.0, lo_open=True, hi=1.0))
+                                           lo=validate.MIN_STEPS["simulation.reach_velocity_scale"], hi=1.0))
         object.__setattr__(self, "noslip_iterations",
                            validate.integer("simulation.noslip_iterations", self.noslip_iterations, lo=0, hi=1000))
         object.__setattr__(self, "mesh_parts",
@@ -118,5 +119,5 @@ class SimOptions:
         object.__setattr__(self, "guarded_closing", validate.boolean("simulation.guarded_closing", self.guarded_closing))
         object.__setattr__(self, "gravity_compensation",
                            validate.boolean("simulation.gravity_compensation", self.gravity_compensation))
-        object.__setattr__(self, "timestep", validate.number("simulation.timestep", self.timestep, lo=0.0,
-                                                             lo_open=True, hi=0.05))
+        object.__setattr__(self, "timestep", validate.number("simulation.timestep", self.timestep,
+                                                             lo=validate.MIN_STEPS["simulation.timestep"], hi=0.05))
