@@ -53,6 +53,7 @@ MIN_STEPS: dict[str, float] = {
     "smoothing.collision_step": 1e-4,   # [rad]
     "timing.dt": 1e-4,                  # [s]
     "timing.knot_step": 1e-4,           # [rad]
+    "trials.exec_step": 1e-4,           # [rad]
     "simulation.timestep": 1e-5,        # [s] (MuJoCo's default is 2e-3)
     "simulation.reach_velocity_scale": 1e-3,
 }

@@ -13,7 +13,7 @@ class TrialOptions:
 
     max_replans: re-plans allowed after the first plan (after a contact or a failed closing);
         the command line's ``--replans`` overrides it.
-    exec_step: [rad] > 0, largest joint step of the kinematic execution (contact detection).
+    exec_step: [rad] >= 1e-4, largest joint step of the kinematic execution (contact detection).
     retreat: [rad] >= 0, joint-path length the hand backs off along the executed path after a
         contact.
     close_radius: [m] >= 0, a contact with the palm this close to its pre-grasp position counts
@@ -33,7 +33,8 @@ class TrialOptions:
     def __post_init__(self) -> None:
         object.__setattr__(self, "max_replans", validate.integer("trials.max_replans", self.max_replans, lo=0,
                                                                  hi=validate.LIMITS["--replans"]))
-        object.__setattr__(self, "exec_step", validate.number("trials.exec_step", self.exec_step, lo=0.0, lo_open=True))
+        object.__setattr__(self, "exec_step", validate.number("trials.exec_step", self.exec_step,
+                                                                           lo=validate.MIN_STEPS["trials.exec_step"]))
         object.__setattr__(self, "retreat", validate.number("trials.retreat", self.retreat, lo=0.0))
         object.__setattr__(self, "close_radius", validate.number("trials.close_radius", self.close_radius, lo=0.0))
         object.__setattr__(self, "smooth", validate.boolean("trials.smooth", self.smooth))

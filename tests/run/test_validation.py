@@ -209,6 +209,7 @@ def test_booleans_are_only_true_or_false(spec, name, value):
     (SPECS[10], dict(backend="threads"), "sweep.backend"),
     (SPECS[11], dict(timestep=0.0), "simulation.timestep"),
     (SPECS[11], dict(timestep=0.1), "simulation.timestep"),
+    (SPECS[6], dict(exec_step=1e-9), "trials.exec_step"),               # 1e9 samples per radian
     (SPECS[11], dict(timestep=1e-9), "simulation.timestep"),            # 3e8 steps to settle: a hang
     (SPECS[11], dict(hold_time=1e12), "simulation.hold_time"),
     (SPECS[11], dict(settle_time=61.0), "simulation.settle_time"),
