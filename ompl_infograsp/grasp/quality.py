@@ -307,6 +307,10 @@ class GripperCriterion:
     contact_tol: float = 0.005
     penetration_tol: float = 0.005
 
+    def jaws(self, sensor_names: Sequence[str]) -> tuple[str, ...]:
+        """The jaw-pad sensors among ``sensor_names``: ``jaw_sensors``, else those named ``*_pad``."""
+        return self.jaw_sensors or tuple(n for n in sensor_names if n.endswith("_pad"))
+
 
 def gripper_criterion(robot: Any, hand_criterion: GraspCriterion | None = None) -> GripperCriterion | None:
     """The two-jaw criterion for ``robot`` if its description selects it (``grasp: {criterion:
@@ -343,7 +347,7 @@ def judge_gripper_grasp(sensor_positions: ArrayLike, sensor_names: Sequence[str]
     opts = GripperCriterion() if options is None else options
     pos, names, radii, rot, tr = _sensor_inputs(sensor_positions, sensor_names, sensor_radii,
                                                 true_rotation, true_translation)
-    jaws = opts.jaw_sensors or tuple(n for n in names if n.endswith("_pad"))
+    jaws = opts.jaws(names)
     if len(jaws) != 2 or any(j not in names for j in jaws):
         raise ConfigError("grasp.jaws", f"need exactly two jaw-pad sensors, got {list(jaws)}; "
                           f"sensors: {list(names)}")
@@ -421,7 +425,7 @@ def tactile_grasp_check(robot: Any, touched: ArrayLike, options: GraspCriterion 
     on = {n for n, x in zip(names, t) if x}
     gripper = gripper_criterion(robot, options)
     if gripper is not None:
-        jaws = gripper.jaw_sensors or tuple(n for n in names if n.endswith("_pad"))
+        jaws = gripper.jaws(names)
         return len(jaws) == 2 and all(j in on for j in jaws)
     opts = GraspCriterion() if options is None else options
     fingers = opts.finger_sensors or tuple(n for n in names if n.endswith("_tip") and n != opts.thumb_sensor)
