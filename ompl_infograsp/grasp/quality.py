@@ -286,9 +286,9 @@ def _degrees_apart(value: float, limit: float) -> tuple[str, str]:
 #    object, or pads meeting a cylinder off its diameter, fail.
 # 3. **No deep penetration**: neither pad sphere is deeper than ``penetration_tol`` inside the
 #    object, and no other sensor's *centre* is (a palm sensor between the jaws is a detection
-#    sphere reaching past the hand's solid: the Panda's 15 mm palm sphere sits 8 mm in front of
-#    the hand body, so with the jaws centred on the axis it overlaps the object by design while
-#    the hand itself is 15 mm clear).
+#    sphere reaching past the hand's solid: the Panda's palm sphere sits 8 mm in front of the hand
+#    body; at 15 mm radius it overlapped the object by 8 mm at the grasp, so every guarded
+#    reach-in stopped 8 mm short; at 7 mm, the grasp stand-off, it meets the surface there).
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ start_arm: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
 sensors:
 - {name: left_pad, frame: left_pad, radius: 0.009}
 - {name: right_pad, frame: right_pad, radius: 0.009}
-- {name: palm_center, frame: palm_center, radius: 0.015}
+- {name: palm_center, frame: palm_center, radius: 0.007}
 collision: panda_collision.yaml
 srdf: panda.srdf
 grasp: {criterion: gripper, jaws: [left_pad, right_pad]}   # two-jaw criterion (grasp/quality.py)

@@ -129,6 +129,23 @@ def test_the_panda_lifts_the_cylinder_and_holds_it(dx):
     assert grasp.object_touch_end[:2].all()                        # both pads still on the cylinder
 
 
+@pytest.mark.parametrize("config", ["configs/panda_x_uncertainty.yaml", "configs/default.yaml"])
+def test_the_guarded_reach_in_at_p1_ends_at_the_planned_grasp(config):
+    """With the object at p^1 the guarded reach-in may stop only where the palm sensor meets the
+    object at the very end (the grasp stand-off). The Panda's 15 mm palm sphere reached 8 mm past
+    its 7 mm stand-off: every guarded reach stopped 7.9 mm short and the jaws closed 8 mm off the
+    axis; at 7 mm it stops 0.1 mm short, as the five-finger hand does."""
+    s = Scenario(config)
+    robot = s.robot
+    ex = MujocoExecutor(robot, s.setup.scene, options=s.cfg.simulation)
+    transit, approach = s.reach(ex)
+    assert not transit.stopped and approach is not None
+    end = robot.frame_placement(robot.full_q(s.approach[-1]), robot.palm_frame).translation
+    here = robot.frame_placement(approach.q, robot.palm_frame).translation
+    assert float(np.linalg.norm(here - end)) < 0.001
+    assert approach.push_at_stop < 0.001
+
+
 SO100_CONFIG = """
 name: so100_small_cylinder
 seed: 1
