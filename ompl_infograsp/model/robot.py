@@ -288,7 +288,6 @@ def add_overlay_geometry(model: pin.Model, geom_model: pin.GeometryModel, overla
         geom_model.addGeometryObject(obj)
 
 
-
 def _check_one_coordinate_joints(model: pin.Model, urdf: Path, fail: Callable[[str], Exception]) -> None:
     """Every joint of ``model`` (from ``urdf``) must be a revolute or prismatic one (one coordinate):
     the planner's space is a box of joint values. A ``floating`` or ``planar`` joint (a free-flying
