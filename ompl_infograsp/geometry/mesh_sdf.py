@@ -8,7 +8,9 @@ every sensor sphere at every waypoint to the object at every particle pose: thou
 * **Grid.** A regular grid of spacing ``h`` (``Mesh.sdf_resolution``, default 2.5 mm) over the
   mesh's bounding box grown by ``Mesh.sdf_margin`` (default 6 cm) on every side.
 * **Magnitude** at each node: coal's distance from the node (a zero-radius ``coal.Sphere``) to
-  the mesh's BVH (``coal.ComputeDistance``), i.e. the exact distance to the nearest triangle.
+  the mesh's BVH (``coal.ComputeDistance``), i.e. the exact distance to the nearest triangle;
+  shared among worker processes when one would take over 3 s (:mod:`.surface_distances`: the
+  mug's 1.45 M nodes 13.9 -> 7.9 s on 2 CPUs, the same values).
   coal's BVH distance is unsigned (measured: a point inside a closed BVH gets its positive
   distance to the surface), hence:
 * **Sign** by ray casting, with numpy on the triangles: from each node, rays along +x, +y and +z
@@ -39,7 +41,8 @@ about 0.05 mm (see the test's output and README "Objects").
 The grid is cached on disk under ``$OMPL_INFOGRASP_CACHE`` or ``$XDG_CACHE_HOME/ompl_infograsp``
 (default ``~/.cache/ompl_infograsp``), one ``.npz`` per (file hash, scale, origin, grid options),
 written atomically. A build is logged (``logging``, INFO; the command shows it on stderr): it
-takes seconds for the shipped objects and up to a minute on a mesh of 100k triangles.
+takes seconds for the shipped objects and up to a minute on a mesh of 100k triangles in one
+process (divided by the usable CPUs, :mod:`.surface_distances`).
 """
 
 from __future__ import annotations
@@ -49,11 +52,11 @@ import os
 from pathlib import Path
 from typing import Any
 
-import coal
 import numpy as np
 from numpy.typing import NDArray
 
 from ..storage.folders import atomic_file
+from .surface_distances import coal_unsigned_distances, unsigned_distances
 
 __all__ = ["MeshSDF", "MAX_NODES", "cache_dir", "finest_fitting", "grid_layout", "ray_inside",
            "coal_unsigned_distances"]
@@ -100,22 +103,6 @@ def _read_cached(path: Path, h: float) -> tuple[NDArray[np.float64], float, NDAr
             or not (np.isfinite(lo).all() and np.isfinite(values).all()):
         return None
     return lo, step, values
-
-
-def coal_unsigned_distances(bvh: Any, points: NDArray[np.float64]) -> NDArray[np.float64]:
-    """coal's distance from each point (N, 3) to the mesh surface (unsigned), one call each."""
-    sph = coal.Sphere(0.0)
-    cd = coal.ComputeDistance(sph, bvh)
-    req = coal.DistanceRequest()
-    res = coal.DistanceResult()
-    tf = coal.Transform3s()
-    eye = coal.Transform3s()
-    out = np.empty(len(points))
-    for i, p in enumerate(points):
-        tf.setTranslation(p)
-        res.clear()
-        out[i] = cd(tf, eye, req, res)
-    return np.abs(out)
 
 
 def winding_number(points: NDArray[np.float64], tris: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -251,7 +238,7 @@ class MeshSDF:
         xs, ys, zs = (lo[i] + h * np.arange(n[i]) for i in range(3))
         X, Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
         pts = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=1)
-        mag = coal_unsigned_distances(bvh, pts).reshape(tuple(n))
+        mag = unsigned_distances(tris, bvh, pts).reshape(tuple(n))
         inside = ray_inside(tris, xs, ys, zs, h)
         return cls(lo, h, np.where(inside, -mag, mag))
 

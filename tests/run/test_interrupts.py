@@ -258,6 +258,58 @@ def test_a_damaged_convex_parts_cache_file_is_recomputed(tmp_path, monkeypatch, 
     assert len(again) == len(good) and all(np.array_equal(a[0], b[0]) for a, b in zip(again, good))
 
 
+def _live_processes_mentioning(text: str) -> list[str]:
+    found = []
+    for proc in Path("/proc").iterdir():
+        if proc.name.isdigit():
+            try:
+                cmd = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            except OSError:
+                continue
+            if text in cmd:
+                found.append(cmd)
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc for the workers")
+def test_ctrl_c_during_a_shared_grid_build_stops_its_workers_and_writes_nothing(tmp_path):
+    """A first grid of a fine mesh is shared among worker processes (geometry/surface_distances):
+    Ctrl-C then stops the command in one line with 130, no worker lives on, no temporary, no
+    cache file and no output folder is left."""
+    from ompl_infograsp.geometry.surface_distances import usable_cpus
+
+    if usable_cpus() < 2:
+        pytest.skip("one CPU: the grid is built in the command's own process")
+    cfg = yaml.safe_load((ROOT / "configs" / "mug.yaml").read_text())
+    cfg["scene"]["object"].update(file=str(ROOT / "objects" / "mug.obj"), sdf_resolution=0.0015)
+    cfg["output"] = {"figure": False, "html": False}
+    (tmp_path / "mug.yaml").write_text(yaml.safe_dump(cfg))
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "OMPL_INFOGRASP_CACHE": str(tmp_path / "cache"),
+           "TMPDIR": str(tmp)}
+    proc = subprocess.Popen([sys.executable, "-m", "ompl_infograsp", "plan", "mug.yaml", "--out", "res"],
+                            cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    lines = []
+    for line in proc.stderr:                       # until the queries are shared
+        lines.append(line)
+        if "shared among" in line:
+            break
+    assert "shared among" in lines[-1], "".join(lines)
+    time.sleep(1.0)
+    assert _live_processes_mentioning(str(tmp)), "the workers run"
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    rest = proc.stderr.read()
+    proc.wait(timeout=30)
+    assert proc.returncode == 130, rest
+    assert time.monotonic() - t0 < 5.0
+    assert rest.splitlines() == ["ompl-infograsp: interrupted (SIGINT); nothing half-written was left"], rest
+    assert _live_processes_mentioning(str(tmp)) == []
+    assert list(tmp.iterdir()) == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mug.yaml", "tmp"], "no cache file, no output"
+
+
 @pytest.mark.parametrize("backend", ["processes", "sequential"])
 def test_an_interrupted_sweep_stops_its_jobs_children_and_their_temporaries(tmp_path, backend):
     """``kill -INT`` of the parent alone: the job process was SIGKILLed at once, which orphaned
