@@ -164,7 +164,7 @@ def _frame(key: str, text: str) -> dict[str, Any]:
 
 def _init_options(args: argparse.Namespace) -> "InitOptions":
     """InitOptions from the ``robot init`` command line (ConfigError naming the flag)."""
-    from .model.robot_init import InitOptions
+    from .model.robot_init import InitOptions, name_problem
 
     sensors = []
     for item in (args.sensors or "").split(","):
@@ -190,6 +190,9 @@ def _init_options(args: argparse.Namespace) -> "InitOptions":
         if path is not None and not Path(path).is_file():
             raise ConfigError(key, f"no such file: {path}")
     name = args.name or Path(args.out).name
+    problem = None if args.name else name_problem(name)
+    if problem:             # the name comes from --out
+        raise ConfigError("--name", f"the --out folder's name cannot name the description ({problem}); give --name")
     return InitOptions(
         name=name, arm_urdf=args.arm_urdf, palm_frame=palm, sensors=tuple(sensors),
         hand_urdf=args.hand_urdf, mount_frame=args.mount_frame,
@@ -272,7 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
     ri.add_argument("--hand-joints", help="hand joints of a single URDF, comma-separated")
     ri.add_argument("--palm-frame", required=True, help="NAME or NAME=PARENT:x,y,z[:r,p,y] (z: palm normal, x: along the fingers)")
     ri.add_argument("--frame", action="append", help="extra frame NAME=PARENT:x,y,z[:r,p,y] (repeatable)")
-    ri.add_argument("--sensors", required=True, help="tactile sensors 'frame-regex:radius,...' [m]")
+    ri.add_argument("--sensors", required=True, help="tactile sensors 'frame-regex:radius,...' [m] (a frame matched by several takes the first's radius)")
     ri.add_argument("--hand-open", help="open posture joint=value,...")
     ri.add_argument("--hand-closed", help="closed posture joint=value,... (default: upper limits)")
     ri.add_argument("--hold", help="joints neither planned nor in the hand (a second arm, a torso), held at "

@@ -43,7 +43,8 @@ from .resources import example_robot_data_share
 from .robot import frame_index
 from .scene import coal_transform
 
-__all__ = ["fit_vertices", "fit_link_geometry", "disabled_pairs", "InitOptions", "init_robot", "create_robot"]
+__all__ = ["fit_vertices", "fit_link_geometry", "disabled_pairs", "InitOptions", "init_robot", "create_robot",
+           "name_problem", "MAX_NAME"]
 
 
 # ------------------------------------------------------------------------------ primitive fitting
@@ -322,6 +323,21 @@ def srdf_text(name: str, pairs: Sequence[tuple[str, str, str]], samples: int) ->
 
 
 # ------------------------------------------------------------------------------ the command
+#: The longest description name (its files are ``<name>.yaml``, ``<name>_collision.yaml``, ...).
+MAX_NAME = 100
+
+
+def name_problem(name: str) -> str | None:
+    """Why ``name`` cannot name a description (its files), or None."""
+    if not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
+        return f"must be letters, digits, _ . -, got {name!r}"
+    if name.startswith("."):                 # '.' wrote '..yaml', a hidden file
+        return f"must not start with '.', got {name!r}"
+    if len(name) > MAX_NAME:                 # a 300-character name: OSError 'File name too long'
+        return f"must be at most {MAX_NAME} characters, got {len(name)}"
+    return None
+
+
 @dataclass(frozen=True)
 class InitOptions:
     """What ``robot init`` needs (CLI flags of the same names)."""
@@ -351,8 +367,9 @@ class InitOptions:
     drop_links: str | None = None                     # regex: links whose collision geometry is left out
 
     def __post_init__(self) -> None:
-        if not re.fullmatch(r"[A-Za-z0-9_.-]+", self.name):
-            raise ConfigError("--name", f"must be letters, digits, _ . -, got {self.name!r}")
+        problem = name_problem(self.name)
+        if problem:
+            raise ConfigError("--name", problem)
         if (self.hand_urdf is None) != (self.mount_frame is None):
             raise ConfigError("--mount-frame", "--hand-urdf and --mount-frame go together")
         if not self.sensors:

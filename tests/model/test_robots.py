@@ -110,6 +110,19 @@ def test_robot_init_refuses_a_foreign_folder(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.txt"]
 
 
+@pytest.mark.parametrize("name,out,problem", [
+    (".", "r", "must not start with '.'"),                       # wrote '..yaml', a hidden file
+    ("x" * 300, "r", "at most 100 characters"),                  # was OSError 'File name too long'
+    (None, ".hidden", "the --out folder's name cannot name the description"),
+])
+def test_robot_init_refuses_a_name_that_cannot_name_its_files(tmp_path: Path, name, out, problem) -> None:
+    args = [*PANDA, f"--start={PANDA_READY}"] + ([f"--name={name}"] if name is not None else [])
+    proc = robot_init(tmp_path / out, *args)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert proc.stderr.startswith("ompl-infograsp: error: --name: ") and problem in proc.stderr, proc.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.slow
 def test_robot_init_on_an_unseen_robot_plans(tmp_path: Path) -> None:
     """UR10 + Allegro (not shipped): `robot init`, then the x-uncertainty scenario plans exact."""
