@@ -115,10 +115,19 @@ def _in_workers(triangles: NDArray[np.float64], bvh: Any, pts: NDArray[np.float6
                 processes: int) -> NDArray[np.float64]:
     """Worker ``i`` of ``processes`` answers ``pts[i::processes]``; a failed share is answered here."""
     out = np.empty(len(pts))
-    with tempfile.TemporaryDirectory(prefix="infograsp-sdf-") as d:
+    try:
+        tmp = tempfile.TemporaryDirectory(prefix="infograsp-sdf-")
+    except OSError as exc:               # no writable temporary folder
+        _log.warning("distance queries not shared (%s); computed here", exc)
+        return coal_unsigned_distances(bvh, pts)
+    with tmp as d:
         folder = Path(d)
-        np.save(folder / "triangles.npy", np.ascontiguousarray(triangles, dtype=float))
-        np.save(folder / "points.npy", pts)
+        try:
+            np.save(folder / "triangles.npy", np.ascontiguousarray(triangles, dtype=float))
+            np.save(folder / "points.npy", pts)
+        except OSError as exc:           # a full temporary folder (the points take 24 bytes each)
+            _log.warning("distance queries not shared (%s); computed here", exc)
+            return coal_unsigned_distances(bvh, pts)
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(p if p else os.getcwd() for p in sys.path))
         code = "from ompl_infograsp.geometry.surface_distances import worker_entry; worker_entry()"

@@ -85,3 +85,19 @@ def test_a_grid_built_with_workers_is_the_grid_built_in_one_process(tmp_path, mo
     shared = MeshSDF.build(box.triangles, box.to_coal(), box.sdf_resolution, box.sdf_margin)
     assert serial.values.size > sd._PROBE
     assert np.array_equal(serial.values, shared.values) and np.array_equal(serial.lo, shared.lo)
+
+
+def test_a_temporary_folder_that_cannot_take_the_points_keeps_the_queries_here(mug, monkeypatch, caplog) -> None:
+    """A full or unwritable temporary folder (seen here: 287 MB free): the inputs cannot be handed
+    to workers, so the queries are answered in this process, with a warning, not a traceback."""
+    pts = points(sd._PROBE + 300, seed=3)
+    one = sd.unsigned_distances(mug.triangles, mug.to_coal(), pts, processes=1)
+
+    def full(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(sd.np, "save", full)
+    with caplog.at_level(logging.WARNING, logger="ompl_infograsp"):
+        got = sd.unsigned_distances(mug.triangles, mug.to_coal(), pts, processes=2)
+    assert np.array_equal(one, got)
+    assert any("not shared" in r.getMessage() and "No space left" in r.getMessage() for r in caplog.records)
