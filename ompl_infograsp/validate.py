@@ -146,7 +146,8 @@ def string(key: str, value: Any) -> str:
 def choice(key: str, value: Any, valid: Sequence[str]) -> str:
     """One of ``valid``."""
     if not isinstance(value, str) or value not in valid:
-        raise ConfigError(key, f"unknown value {_describe(value)}; valid: {', '.join(valid)}")
+        shown = repr(value) if isinstance(value, str) else _describe(value)   # not "the string 'x'"
+        raise ConfigError(key, f"unknown value {shown}; valid: {', '.join(valid)}")
     return value
 
 

@@ -412,7 +412,8 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     if p.is_dir():
         raise ConfigError("config", f"{p} is a folder, not a config file")
     if not p.is_file():
-        raise ConfigError("config", f"file not found: {p}")
+        raise ConfigError("config", f"not a regular file (a device or a pipe): {p}" if p.exists()
+                          else f"file not found: {p}")
     try:
         text = p.read_text(encoding="utf-8")
     except UnicodeDecodeError:

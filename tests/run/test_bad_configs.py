@@ -160,10 +160,26 @@ def test_garbage_bytes(tmp_path):
     _check(_run(tmp_path, cfg), "config", tmp_path, {"bad.yaml"})
 
 
-def test_a_directory_and_a_missing_file(tmp_path):
+def test_a_directory_a_missing_file_and_a_device(tmp_path):
     (tmp_path / "adir").mkdir()
     _check(_run(tmp_path, tmp_path / "adir"), "config", tmp_path, {"adir"})
-    _check(_run(tmp_path, tmp_path / "missing.yaml"), "config", tmp_path, {"adir"})
+    p = _run(tmp_path, tmp_path / "missing.yaml")
+    _check(p, "config", tmp_path, {"adir"})
+    assert "file not found" in p.stderr
+    p = _run(tmp_path, Path(os.devnull))               # it exists: not "file not found"
+    _check(p, "config", tmp_path, {"adir"})
+    assert "not a regular file" in p.stderr, p.stderr
+
+
+def test_an_unknown_choice_is_quoted_as_given(tmp_path):
+    """A choice's message showed "unknown value the string 'nosuch'" (the wording for a number
+    given as text)."""
+    p = subprocess.run([sys.executable, "-m", "ompl_infograsp", "trials", str(ROOT / "configs" / "default.yaml"),
+                        "--out", str(tmp_path / "t"), "--simulator", "nosuch"], capture_output=True, text=True,
+                       cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert p.returncode == 2 and p.stderr == ("ompl-infograsp: error: --simulator: unknown value 'nosuch'; "
+                                              "valid: kinematic, mujoco\n"), p.stderr
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_empty_mapping_still_means_every_default(tmp_path):
