@@ -35,7 +35,7 @@ import coal
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["coal_unsigned_distances", "unsigned_distances", "usable_cpus", "PARALLEL_AFTER_S",
+__all__ = ["coal_unsigned_distances", "unsigned_distances", "usable_cpus", "bvh_of", "PARALLEL_AFTER_S",
            "MAX_PROCESSES"]
 
 _log = logging.getLogger(__name__)
@@ -73,7 +73,7 @@ def usable_cpus() -> int:
         return os.cpu_count() or 1
 
 
-def _bvh(triangles: NDArray[np.float64]) -> Any:
+def bvh_of(triangles: NDArray[np.float64]) -> Any:
     """coal's BVH of triangles (F, 3, 3), each with its own three vertices."""
     m = coal.BVHModelOBBRSS()
     m.beginModel(len(triangles), 3 * len(triangles))
@@ -176,7 +176,7 @@ def worker_entry() -> None:
     folder, i, n = Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
     triangles = np.load(folder / "triangles.npy")
     points = np.load(folder / "points.npy", mmap_mode="r")
-    values = coal_unsigned_distances(_bvh(triangles), np.asarray(points[i::n]))
+    values = coal_unsigned_distances(bvh_of(triangles), np.asarray(points[i::n]))
     tmp = folder / f"out{i}.part.npy"
     np.save(tmp, values)
     os.replace(tmp, folder / f"out{i}.npy")

@@ -31,7 +31,7 @@ from ..geometry.mesh_sdf import cache_dir, read_cache
 from ..model.shapes import Mesh
 from ..storage.folders import atomic_file
 
-__all__ = ["convex_parts", "closed_volume"]
+__all__ = ["convex_parts", "convex_parts_of", "closed_volume"]
 
 _log = logging.getLogger(__name__)
 
@@ -60,24 +60,50 @@ def _key(mesh: Mesh, max_parts: int, concavity: float) -> str:
     return hashlib.sha256(blob).hexdigest()[:24]
 
 
+def _require_coacd() -> None:
+    try:
+        import coacd  # noqa: F401
+    except ImportError:
+        raise ModelError("simulation.mesh_parts: the convex decomposition of a mesh needs the "
+                         "'coacd' package (pip install 'ompl_infograsp[sim]'), or set it to 0 "
+                         "(MuJoCo's convex hull)") from None
+
+
 def convex_parts(mesh: Mesh, max_parts: int = 16, concavity: float = 0.08) -> list[Part]:
     """The convex parts (vertices (V, 3), faces (F, 3)) of ``mesh`` in its frame, at least one.
 
     ``max_parts`` >= 1 bounds their number (CoACD merges the closest); ``concavity`` in (0, 1)
     is CoACD's threshold (smaller: more, tighter parts)."""
-    try:
-        import coacd  # noqa: F401
-    except ImportError:
-        raise ModelError("simulation.mesh_parts: the convex decomposition of a mesh object needs the "
-                         "'coacd' package (pip install 'ompl_infograsp[sim]'), or set it to 0 "
-                         "(MuJoCo's convex hull)") from None
-    path = cache_dir() / f"parts-{_key(mesh, max_parts, concavity)}.npz"
+    _require_coacd()
+    return _parts(mesh.vertices, mesh.faces, Path(mesh.file).name, _key(mesh, max_parts, concavity),
+                  max_parts, concavity)
+
+
+def convex_parts_of(vertices: NDArray[np.float64], faces: NDArray[np.int64], label: str,
+                    max_parts: int = 16, concavity: float = 0.08) -> list[Part]:
+    """:func:`convex_parts` of a triangle mesh given as arrays (a robot link's collision mesh,
+    ``label`` names it in the log); cached by the arrays' bytes and the options."""
+    _require_coacd()
+    import coacd
+
+    v = np.ascontiguousarray(vertices, dtype=float)
+    f = np.ascontiguousarray(faces, dtype=np.int64)
+    blob = hashlib.sha256(v.tobytes() + f.tobytes() + repr((
+        v.shape, f.shape, int(max_parts), float(concavity), COACD_SEED, sorted(COACD_SEARCH.items()),
+        getattr(coacd, "__version__", "?"))).encode()).hexdigest()[:24]
+    return _parts(v, f, label, blob, max_parts, concavity)
+
+
+def _parts(vertices: NDArray[np.float64], faces: NDArray[np.int64], label: str, key: str,
+           max_parts: int, concavity: float) -> list[Part]:
+    """The cached parts of key ``key``, else CoACD's (logged once, naming ``label``)."""
+    path = cache_dir() / f"parts-{key}.npz"
     cached = _read_parts(path)
     if cached is not None:
         return cached
     # a miss, or a damaged file: computed again (the child replaces the file atomically)
     _log.info("decomposing %s into convex parts for MuJoCo (CoACD, up to a minute); once, then read "
-              "from %s", Path(mesh.file).name, path.parent)
+              "from %s", label, path.parent)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         writable = os.access(path.parent, os.W_OK | os.X_OK)
@@ -85,15 +111,16 @@ def convex_parts(mesh: Mesh, max_parts: int = 16, concavity: float = 0.08) -> li
         writable = False
     if not writable:   # a read-only cache (as the SDF grids: kept in memory), was a FileNotFoundError
         with tempfile.TemporaryDirectory(prefix="ompl_infograsp-parts-") as d:
-            return _compute(mesh, Path(d) / path.name, max_parts, concavity)
-    return _compute(mesh, path, max_parts, concavity)
+            return _compute(vertices, faces, label, Path(d) / path.name, max_parts, concavity)
+    return _compute(vertices, faces, label, path, max_parts, concavity)
 
 
-def _compute(mesh: Mesh, path: Path, max_parts: int, concavity: float) -> list[Part]:
+def _compute(vertices: NDArray[np.float64], faces: NDArray[np.int64], label: str, path: Path,
+             max_parts: int, concavity: float) -> list[Part]:
     """CoACD in a child process (Ctrl-C stops it), its parts written to ``path`` and read back."""
     inp = path.with_name(f"{path.stem}.{os.getpid()}.in.npz")    # this process's (workers may race)
     with atomic_file(inp, "wb") as f:
-        np.savez(f, vertices=np.asarray(mesh.vertices, dtype=float), faces=np.asarray(mesh.faces, dtype=np.int64))
+        np.savez(f, vertices=np.asarray(vertices, dtype=float), faces=np.asarray(faces, dtype=np.int64))
     try:
         proc = subprocess.run([sys.executable, "-m", __name__, str(inp), str(path),
                                str(int(max_parts)), repr(float(concavity))],
@@ -102,10 +129,10 @@ def _compute(mesh: Mesh, path: Path, max_parts: int, concavity: float) -> list[P
         inp.unlink(missing_ok=True)
     if proc.returncode != 0 or not path.is_file():
         last = (proc.stderr.strip().splitlines() or ["no output"])[-1]
-        raise ModelError(f"simulation.mesh_parts: CoACD failed on {mesh.file}: {last}")
+        raise ModelError(f"simulation.mesh_parts: CoACD failed on {label}: {last}")
     parts = _read_parts(path)
     if parts is None:
-        raise ModelError(f"simulation.mesh_parts: CoACD wrote no readable parts for {mesh.file} ({path})")
+        raise ModelError(f"simulation.mesh_parts: CoACD wrote no readable parts for {label} ({path})")
     return parts
 
 

@@ -257,7 +257,8 @@ class MujocoExecutor:
         fj = name2id(m, obj.mjOBJ_JOINT, "object_free")
         self.object_qadr = int(m.jnt_qposadr[fj])
         self.object_dofadr = int(m.jnt_dofadr[fj])
-        robot_geoms = [name2id(m, obj.mjOBJ_GEOM, g) for g in self.mjcf.geom_names] + list(self.sensor_geom_ids)
+        robot_geoms = [name2id(m, obj.mjOBJ_GEOM, name) for g in range(len(self.mjcf.geom_names))
+                       for name in self.mjcf.geoms_of(g)] + list(self.sensor_geom_ids)
         self.robot_geom = np.zeros(m.ngeom, dtype=bool)
         self.robot_geom[robot_geoms] = True
         self.sensor_of_geom = np.full(m.ngeom, -1, dtype=int)
@@ -510,7 +511,8 @@ class MujocoExecutor:
             joints = {int(robot.model.joints[j].idx_q): j for j in range(1, robot.model.njoints)}
             jids = {joints[int(q)] for q in qidx}
             for g in geoms:
-                self._geom_finger[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, self.mjcf.geom_names[g])] = f
+                for name in self.mjcf.geoms_of(g):      # a hand mesh split into convex parts: each
+                    self._geom_finger[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, name)] = f
             for k, sensor in enumerate(robot.sensors):
                 if _moving_hand_joint(robot, int(robot.model.frames[sensor.frame_id].parentJoint)) in jids:
                     self._geom_finger[self.sensor_geom_ids[k]] = f

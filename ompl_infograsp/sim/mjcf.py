@@ -20,7 +20,13 @@ The translation (:func:`build_mjcf`):
   Sphere; a BVH / convex mesh -> a ``mesh`` asset with its vertices and faces (MuJoCo collides a
   mesh as its convex hull). A mesh *object* is split into convex parts first
   (:mod:`.convex_parts`, CoACD; ``simulation.mesh_parts``), one geom each (``object_geom``,
-  ``object_geom:1``, ...), the mass shared by volume, so that a mug's opening stays open.
+  ``object_geom:1``, ...), the mass shared by volume, so that a mug's opening stays open. So is a
+  robot mesh on the hand (a geom of a hand joint's body or of the palm frame's) whose hull stands
+  more than :data:`HULL_GAP` off it (the Unitree Z1's L-shaped jaws, kept as meshes by
+  ``robot init --mesh-links``: as one hull each, MuJoCo filled the notch the object goes into and
+  every reach stopped 1.7 mm into the object's box before the pre-grasp that coal found 3.2 mm
+  clear): ``geom:<name>:<g>``, ``geom:<name>:<g>:1``, ... (:attr:`MjcfModel.geom_parts`), and
+  each self-collision pair becomes every pair of their parts.
 * **Tactile sensors**: each sensor sphere is itself a collision geom (``sensor:<name>``, the
   sensor radius, on the body of its frame's parent joint) so that the physical hand has the pads
   the kinematic model assumes, plus a ``site`` of radius ``radius + TOUCH_MARGIN`` at the same
@@ -80,7 +86,7 @@ from ..model.robot import RobotModel
 from ..model.scene import Box, Cylinder, Scene, Sphere
 from ..model.shapes import Capsule, Mesh
 from .options import SimOptions
-from .convex_parts import closed_volume, convex_parts
+from .convex_parts import closed_volume, convex_parts, convex_parts_of
 
 __all__ = ["MjcfModel", "build_mjcf", "compile_model", "TOUCH_MARGIN", "OBJECT_BODY", "TABLE_GEOM"]
 
@@ -95,6 +101,9 @@ ARM_ARMATURE = 0.05
 HAND_ARMATURE = 0.002
 HAND_SLIDE_ARMATURE = 0.1
 ROBOT_BITS = 'contype="1" conaffinity="2"'
+#: [m] A hand mesh whose convex hull stands farther than this off it (at the hull's face centres)
+#: is split into convex parts for MuJoCo; the Z1's jaws: 20 mm, the Panda's links: <= 0.2 mm.
+HULL_GAP = 0.002
 SCENE_BITS = 'contype="3" conaffinity="3"'
 
 
@@ -120,6 +129,13 @@ class MjcfModel:
     actuators: tuple[str, ...]
     object_body: str | None
     object_geoms: tuple[str, ...] = ()     # the object's geoms: one, or a mesh's convex parts
+    #: ``geom_parts[g]``: every MuJoCo geom of collision object g (``geom_names[g]`` first; more
+    #: for a hand mesh split into convex parts); empty: one geom each
+    geom_parts: tuple[tuple[str, ...], ...] = ()
+
+    def geoms_of(self, g: int) -> tuple[str, ...]:
+        """The MuJoCo geoms of collision object ``g``."""
+        return self.geom_parts[g] if self.geom_parts else (self.geom_names[g],)
 
 
 def _v(x: Any) -> str:
@@ -190,6 +206,24 @@ def _mesh_geom(name: str, v: np.ndarray, f: np.ndarray, attrs: str, assets: list
     return f'<geom name={quoteattr(name)} type="mesh" mesh={mesh} {attrs}/>'
 
 
+def hull_gap(v: np.ndarray, f: np.ndarray) -> float:
+    """[m] How far the convex hull of a mesh (vertices ``v``, faces ``f``) stands off the mesh: the
+    largest distance from a hull face's centre to the mesh's triangles (coal). 0 for a convex mesh;
+    0 if the hull is degenerate (flat: MuJoCo's hull of it is flat too)."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    from ..geometry.surface_distances import bvh_of, coal_unsigned_distances
+
+    if len(f) == 0 or len(v) < 4:
+        return 0.0
+    try:
+        hull = ConvexHull(v)
+    except (QhullError, ValueError):
+        return 0.0
+    centres = v[hull.simplices].mean(axis=1)
+    return float(coal_unsigned_distances(bvh_of(v[f]), centres).max())
+
+
 def _shape_geom(name: str, shape: Any, attrs: str, assets: list[str]) -> str:
     """An MJCF geom for a scene shape (centred on its frame, as the project's shapes are)."""
     n = quoteattr(name)
@@ -238,6 +272,8 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
 
     assets: list[str] = []
     geom_names = tuple(f"geom:{obj.name}:{g}" for g, obj in enumerate(gm.geometryObjects))
+    geom_parts: list[tuple[str, ...]] = [(n,) for n in geom_names]   # a split hand mesh: its parts
+    palm_joint = int(model.frames[robot.palm_frame_id].parentJoint)
     sensor_geoms = tuple(f"sensor:{s.name}" for s in robot.sensors)
     sensor_sites = tuple(f"site:{s.name}" for s in robot.sensors)
     touch_sensors = tuple(f"touch:{s.name}" for s in robot.sensors)
@@ -249,8 +285,21 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
         out = []
         for g in geoms_of.get(j, []):
             obj = gm.geometryObjects[g]
-            scale = np.asarray(obj.meshScale) if hasattr(obj, "meshScale") and not isinstance(
-                obj.geometry, (coal.Box, coal.Cylinder, coal.Capsule, coal.Sphere)) else None
+            primitive = isinstance(obj.geometry, (coal.Box, coal.Cylinder, coal.Capsule, coal.Sphere))
+            scale = np.asarray(obj.meshScale) if hasattr(obj, "meshScale") and not primitive else None
+            if not primitive and opt.mesh_parts > 0 and (j in hand_jids or j == palm_joint):
+                v, f = _mesh_arrays(obj.geometry)
+                v = v * (1.0 if scale is None else scale)
+                if hull_gap(v, f) > HULL_GAP:
+                    parts = convex_parts_of(v, f, f"{obj.name} (robot mesh)", opt.mesh_parts, opt.mesh_concavity)
+                    names = [geom_names[g]] + [f"{geom_names[g]}:{i}" for i in range(1, len(parts))]
+                    geom_parts[g] = tuple(names)
+                    out += [indent + _mesh_geom(n, pv, pf, f"{_pose_attrs(obj.placement)} {robot_geom_attrs}", assets)
+                            for n, (pv, pf) in zip(names, parts)]
+                else:
+                    out.append(indent + _mesh_geom(geom_names[g], v, f, f"{_pose_attrs(obj.placement)} {robot_geom_attrs}",
+                                                   assets))
+                continue
             out.append(indent + _geom_xml(geom_names[g], obj.geometry, obj.placement, robot_geom_attrs, assets, scale))
         for k in sensors_of.get(j, []):
             s = robot.sensors[k]
@@ -306,8 +355,8 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
     pairs = []
     if self_collision:
         for cp in gm.collisionPairs:
-            pairs.append(f'    <pair geom1={quoteattr(geom_names[int(cp.first)])} '
-                         f'geom2={quoteattr(geom_names[int(cp.second)])} condim="3"/>')
+            pairs += [f'    <pair geom1={quoteattr(a)} geom2={quoteattr(b)} condim="3"/>'
+                      for a in geom_parts[int(cp.first)] for b in geom_parts[int(cp.second)]]
 
     scene_xml: list[str] = []
     object_body = None
@@ -360,7 +409,7 @@ def build_mjcf(robot: RobotModel, scene: Scene | None = None, object_pose: pin.S
         "</mujoco>",
     ])
     return MjcfModel(xml, tuple(model.names[1:]), tuple(body_names), geom_names, sensor_geoms, sensor_sites,
-                     touch_sensors, tuple(actuators), object_body, tuple(object_geoms))
+                     touch_sensors, tuple(actuators), object_body, tuple(object_geoms), tuple(geom_parts))
 
 
 def compile_model(mjcf: MjcfModel) -> Any:

@@ -244,9 +244,11 @@ def test_urdf_mesh_collision_geometry_becomes_mesh_assets():
     mj = build_mjcf(robot, default_scene())
     m = compile_model(mj)
     d = mujoco.MjData(m)
-    n_mesh = sum(not isinstance(g.geometry, (coal.Box, coal.Cylinder, coal.Capsule, coal.Sphere))
-                 for g in robot.collision_model.geometryObjects)
-    assert n_mesh > 0 and m.nmesh == n_mesh
+    meshes = [i for i, g in enumerate(robot.collision_model.geometryObjects)
+              if not isinstance(g.geometry, (coal.Box, coal.Cylinder, coal.Capsule, coal.Sphere))]
+    # one asset per mesh, or per convex part of a concave one on the hand (the UR5's wrist 3,
+    # which holds the palm frame: its hull stands 5.9 mm off it)
+    assert meshes and m.nmesh == sum(len(mj.geoms_of(i)) for i in meshes) > len(meshes)
     q = _random_qs(robot, 1)[0]
     _set_q(robot, mj, m, d, q)
     sites = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, s) for s in mj.sensor_sites]
