@@ -228,6 +228,11 @@ def _robot_init(args: argparse.Namespace) -> int:
                 if links else "; those primitives are the URDF's own (no mesh to keep): move the sensor")
         print(f"warning: sensors inside their link's collision primitive ({listed}): the primitive meets the "
               f"object before the sensor, which may never touch it{hint}", file=sys.stderr)
+    if summary.get("buried_in_meshes"):
+        listed = ", ".join(f"{name} {depth * 1e3:.1f} mm inside {link}" for name, link, depth in summary["buried_in_meshes"])
+        print(f"warning: sensors inside their link's collision mesh ({listed}): the mesh meets the object before "
+              "the sensor, which may never touch it (in MuJoCo the link takes the load and the sensor feels no "
+              "grasp); move the sensor onto the mesh's face (--frame)", file=sys.stderr)
     return 0
 
 

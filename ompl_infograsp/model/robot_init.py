@@ -534,6 +534,7 @@ def init_robot(o: InitOptions, out_dir: Path) -> dict[str, Any]:
             "sensors": len(final.sensors),
             "no_collision": _hand_links_without_collision(final, [Path(o.arm_urdf)] + ([Path(o.hand_urdf)] if o.hand_urdf else [])),
             "buried": _buried_sensors(final) if o.fit else [],
+            "buried_in_meshes": _buried_sensors(final, meshes=True),
             "meshed_links": sorted(urdf_meshed)}
 
 
@@ -563,9 +564,10 @@ def _closing_directions(robot: RobotModel) -> dict[int, np.ndarray]:
     return out
 
 
-def _buried_sensors(robot: RobotModel, tol: float = BURIED_TOL) -> list[tuple[str, str, float]]:
+def _buried_sensors(robot: RobotModel, tol: float = BURIED_TOL,
+                    meshes: bool = False) -> list[tuple[str, str, float]]:
     """(sensor, link, depth [m]) for each sensor whose sphere lies at least ``tol`` inside a
-    fitted primitive (not a mesh) on its own link, open hand at the start. The depth is how far
+    fitted primitive (``meshes``: a collision mesh) on its own link, open hand at the start. The depth is how far
     the primitive reaches beyond the sphere where the sensor faces the object: along the
     direction the sensor moves as the hand closes (:func:`_closing_directions`), the distance
     from its centre to the primitive's boundary minus the radius; for a sensor the hand does not
@@ -574,7 +576,13 @@ def _buried_sensors(robot: RobotModel, tol: float = BURIED_TOL) -> list[tuple[st
     never touch it (the PR2's and Tiago Pro's fingertip boxes, tilted to the mesh's principal
     axes, stand 10-14 mm proud of the pad). The nearest face alone missed the xArm's tilted
     finger boxes: 11.7 mm proud of the pads towards the object, their centres 9.5 mm from the
-    boxes' back faces (1.5 mm: not reported), and the jaws never touched."""
+    boxes' back faces (1.5 mm: not reported), and the jaws never touched.
+
+    A mesh (``meshes``), which may be concave (a jaw kept by ``--mesh-links``): inside is where
+    the generalised winding number of its triangles is over 1/2 in magnitude, the reach along the closing direction is where
+    a march in :data:`MESH_MARCH` steps first leaves it, the nearest face coal's distance. The
+    Unitree Z1's pads as the tests place them lie inside its jaw meshes; in MuJoCo the jaws then
+    took the load and the pads felt no grasp."""
     m, gm = robot.model, robot.collision_model
     data, gd = m.createData(), pin.GeometryData(gm)
     pin.framesForwardKinematics(m, data, robot.q_start)
@@ -593,27 +601,63 @@ def _buried_sensors(robot: RobotModel, tol: float = BURIED_TOL) -> list[tuple[st
         joint = int(m.frames[s.frame_id].parentJoint)
         worst = None
         for i, g in enumerate(gm.geometryObjects):
-            if int(g.parentJoint) != joint or hasattr(g.geometry, "vertices"):
+            if int(g.parentJoint) != joint or hasattr(g.geometry, "vertices") != meshes:
                 continue
             M = gd.oMg[i]
-            d = signed(c, g.geometry, M)
-            if d >= 0:
-                continue                          # the centre is outside: nothing stands proud of it
-            reach = -d                            # nearest face
-            if k in directions:                   # the boundary along the closing direction (convex)
-                u, lo, hi = directions[k], 0.0, 2.0 * -d
-                while signed(c + hi * u, g.geometry, M) < 0 and hi < 10.0:
-                    lo, hi = hi, 2.0 * hi
-                for _ in range(40):
-                    mid = 0.5 * (lo + hi)
-                    lo, hi = (mid, hi) if signed(c + mid * u, g.geometry, M) < 0 else (lo, mid)
-                reach = hi
+            if meshes:
+                mesh_reach = _mesh_reach(c, directions.get(k), g.geometry, M)
+                if mesh_reach is None:
+                    continue                      # the centre is outside
+                reach = mesh_reach
+            else:
+                d = signed(c, g.geometry, M)
+                if d >= 0:
+                    continue                      # the centre is outside: nothing stands proud of it
+                reach = -d                        # nearest face
+                if k in directions:               # the boundary along the closing direction (convex)
+                    u, lo, hi = directions[k], 0.0, 2.0 * -d
+                    while signed(c + hi * u, g.geometry, M) < 0 and hi < 10.0:
+                        lo, hi = hi, 2.0 * hi
+                    for _ in range(40):
+                        mid = 0.5 * (lo + hi)
+                        lo, hi = (mid, hi) if signed(c + mid * u, g.geometry, M) < 0 else (lo, mid)
+                    reach = hi
             depth = reach - s.radius
             if depth >= tol and (worst is None or depth > worst[2]):
                 worst = (s.name, robot.geometry_link[i], depth)
         if worst is not None:
             out.append(worst)
     return out
+
+
+#: [m] the step of the march along a sensor's closing direction through a collision mesh
+MESH_MARCH = 2.5e-4
+
+
+def _mesh_reach(c: np.ndarray, u: np.ndarray | None, bvh: Any, M: pin.SE3) -> float | None:
+    """How far a collision mesh (coal BVH placed at ``M``) reaches beyond the point ``c`` that lies
+    inside it: along ``u`` to where it first leaves it, or (``u`` None) to its nearest face; None if
+    ``c`` is outside (:func:`_buried_sensors`)."""
+    from ..geometry.mesh_sdf import winding_number
+    from ..geometry.surface_distances import coal_unsigned_distances
+
+    verts = np.asarray(bvh.vertices(), dtype=float)
+    faces = np.array([[t[0], t[1], t[2]] for t in (bvh.tri_indices(i) for i in range(bvh.num_tris))], dtype=np.int64)
+    tris = verts[faces] @ np.asarray(M.rotation).T + np.asarray(M.translation)       # world frame
+    inside = lambda p: np.abs(winding_number(p, tris)) > 0.5   # noqa: E731  (a URDF mesh may face inwards)
+    if not inside(np.asarray(c, float)[None])[0]:
+        return None
+    if u is None:
+        local = np.asarray(M.rotation).T @ (np.asarray(c, float) - np.asarray(M.translation))
+        return float(coal_unsigned_distances(bvh, local[None])[0])
+    extent = float(np.linalg.norm(np.ptp(tris.reshape(-1, 3), axis=0)))
+    steps = np.arange(1, int(extent / MESH_MARCH) + 2) * MESH_MARCH
+    for start in range(0, len(steps), 32):          # 8 mm at a time: a pad is usually out within one
+        ts = steps[start:start + 32]
+        outside = ~inside(np.asarray(c, float) + ts[:, None] * u)
+        if outside.any():
+            return float(ts[int(np.argmax(outside))])
+    return extent
 
 
 def _hand_links_without_collision(robot: RobotModel, urdfs: list[Path]) -> list[str]:

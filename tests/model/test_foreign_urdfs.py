@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 
 from ompl_infograsp.model.robot import load_robot
@@ -140,21 +141,7 @@ def test_a_pad_the_fitted_box_stands_proud_of_towards_the_object_is_reported(tmp
     thick with a 12 mm hook: the pad (4 mm, flush with both faces of the slab) is 0.5 mm inside
     the box's back face and 12.5 mm inside it along its closing motion. robot init warns of
     it, offering --mesh-links, and with that flag does not."""
-    robot_dir = tmp_path / "little"
-    box_obj(robot_dir / "meshes" / "base.obj", (0.2, 0.2, 0.1))
-    box_obj(robot_dir / "meshes" / "upper.obj", (0.12, 0.12, 0.6))
-    # slab y in [0, 8] mm (its face towards the object at y = 0: the left jaw closes along -y),
-    # hook y in [-12, 0] mm at the tip
-    box_obj(robot_dir / "meshes" / "jaw.obj", (0.02, 0.008, 0.06), (0.0, 0.004, 0.03),
-            ((0.02, 0.012, 0.005), (0.0, -0.006, 0.0575)))
-    text = ARM.format(base_mesh="meshes/base.obj", upper_mesh="meshes/upper.obj")
-    left = '<link name="left_jaw"><collision><origin xyz="0 0.005 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision></link>'
-    assert left in text
-    text = text.replace(left, '<link name="left_jaw"><collision><geometry><mesh filename="meshes/jaw.obj"/></geometry></collision></link>')
-    urdf = robot_dir / "hooked.urdf"
-    urdf.write_text(text)
-    pad = [{"left_pad=left_jaw:0,0,0.05": "left_pad=left_jaw:0,0.004,0.03", ".*_pad:0.005": ".*_pad:0.004"}.get(a, a)
-           for a in INIT]
+    urdf, pad = _hooked_jaw(tmp_path, 0.004)
     proc = robot_init(urdf, tmp_path / "fitted", tmp_path, base=pad)
     assert proc.returncode == 0, proc.stderr
     line = next((l for l in proc.stderr.splitlines() if "sensors inside their link's collision primitive" in l), "")
@@ -163,6 +150,40 @@ def test_a_pad_the_fitted_box_stands_proud_of_towards_the_object_is_reported(tmp
     assert 11.0 < depth < 14.0, line
     meshed = robot_init(urdf, tmp_path / "meshed", tmp_path, "--mesh-links", "left_jaw", base=pad)
     assert meshed.returncode == 0 and "sensors inside" not in meshed.stderr, meshed.stderr
+
+
+def _hooked_jaw(tmp_path: Path, pad_radius: float) -> tuple[Path, list[str]]:
+    """The little arm with its left jaw a mesh: a slab y in [0, 8] mm (its face towards the object
+    at y = 0: the left jaw closes along -y) and a hook y in [-12, 0] mm at the tip; the left pad
+    at the slab's middle (y = 4 mm) with ``pad_radius``. Returns the URDF and the init flags."""
+    robot_dir = tmp_path / "little"
+    box_obj(robot_dir / "meshes" / "base.obj", (0.2, 0.2, 0.1))
+    box_obj(robot_dir / "meshes" / "upper.obj", (0.12, 0.12, 0.6))
+    box_obj(robot_dir / "meshes" / "jaw.obj", (0.02, 0.008, 0.06), (0.0, 0.004, 0.03),
+            ((0.02, 0.012, 0.005), (0.0, -0.006, 0.0575)))
+    text = ARM.format(base_mesh="meshes/base.obj", upper_mesh="meshes/upper.obj")
+    left = '<link name="left_jaw"><collision><origin xyz="0 0.005 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision></link>'
+    assert left in text
+    text = text.replace(left, '<link name="left_jaw"><collision><geometry><mesh filename="meshes/jaw.obj"/></geometry></collision></link>')
+    urdf = robot_dir / "hooked.urdf"
+    urdf.write_text(text)
+    pad = [{"left_pad=left_jaw:0,0,0.05": "left_pad=left_jaw:0,0.004,0.03", ".*_pad:0.005": f".*_pad:{pad_radius}"}.get(a, a)
+           for a in INIT]
+    return urdf, pad
+
+
+def test_a_pad_buried_in_a_kept_jaw_mesh_is_reported(tmp_path: Path) -> None:
+    """The same slab kept as a mesh (--mesh-links) with a 1 mm pad at its middle: the mesh reaches
+    4 mm beyond the pad's centre along its closing motion, 3 mm beyond its sphere (the march's step
+    is 0.25 mm), so the mesh meets the object first. Only fitted primitives were checked; now the
+    kept meshes are too (winding number, concave parts included)."""
+    urdf, pad = _hooked_jaw(tmp_path, 0.001)
+    proc = robot_init(urdf, tmp_path / "meshed", tmp_path, "--mesh-links", "left_jaw", base=pad)
+    assert proc.returncode == 0, proc.stderr
+    line = next((l for l in proc.stderr.splitlines() if "sensors inside their link's collision mesh" in l), "")
+    assert "left_pad" in line and "right_pad" not in line and "--frame" in line, proc.stderr
+    depth = float(line.split("left_pad ")[1].split(" mm inside left_jaw")[0])
+    assert depth == pytest.approx(3.0, abs=0.3), line
 
 
 FLOATING_ROOT = '<link name="world"/>\n  <joint name="float" type="{kind}"><parent link="world"/><child link="{child}"/></joint>\n  '
