@@ -56,7 +56,8 @@ class SimOptions:
         held object slide out of a grasp with 15 times the friction it needed (the Panda's jaws:
         2 cm in the 3 s of lift and hold, and off-centre grasps dropped). 0: the soft contacts
         alone (benchmarks/trials_x_mujoco* were run so).
-    mesh_parts: integer >= 0, at most this many convex parts of a mesh object
+    mesh_parts: integer >= 0, at most this many convex parts of a mesh object (and of a concave
+        hand mesh, :data:`~ompl_infograsp.sim.mjcf.HULL_GAP`)
         (:mod:`~ompl_infograsp.sim.convex_parts`, CoACD): MuJoCo collides each mesh geom as its
         convex hull, which closes a mug's opening and fills an L-bracket's notch. 0: the one
         hull (as before 2026-12-18).
