@@ -171,7 +171,8 @@ class PhysicsTrial(ObjectiveTrial):
         self._closed_positions = robot.sensor_positions(grasp.q_closed)
         self.closing_checks.append({"kinematic": bool(verdict.success), "physics": bool(grasp.success),
                                     "physics_reason": grasp.reason, "kinematic_reason": verdict.reason,
-                                    "object_rise": float(grasp.object_rise), "slip": float(grasp.slip)})
+                                    "object_rise": float(grasp.object_rise), "slip": float(grasp.slip),
+                                    "held_by": list(grasp.held_by), "arm_holds": bool(grasp.arm_holds)})
         self.closings.append(bool(grasp.success))
         self.reasons.append(grasp.reason if grasp.success else f"{grasp.reason}; kinematic: {verdict.reason}")
         self._sync_true_pose()

@@ -60,8 +60,11 @@ def _agreement(checks: list[dict[str, Any]]) -> dict[str, Any] | None:
     kin = sum(c["kinematic"] and not c["physics"] for c in checks)
     phys = sum(c["physics"] and not c["kinematic"] for c in checks)
     none = len(checks) - both - kin - phys
+    # physics successes with an arm link on the object at the end (wedged, not grasped; records
+    # written before 2026-12-18 do not say and count as not)
+    wedged = sum(c["physics"] and bool(c.get("arm_holds")) for c in checks)
     return {"n": len(checks), "both": both, "kinematic_only": kin, "physics_only": phys, "neither": none,
-            "agreement": (both + none) / len(checks)}
+            "agreement": (both + none) / len(checks), "physics_with_arm": wedged}
 
 
 def summarise(trials: list[dict[str, Any]], objectives: tuple[str, ...], max_replans: int,
@@ -169,12 +172,13 @@ def markdown(summary: dict[str, Any], objectives: tuple[str, ...]) -> str:
     agreements = {n: summary["objectives"][n]["closing_agreement"] for n in objectives}
     if any(a is not None for a in agreements.values()):
         lines += ["", "Kinematic grasp criterion vs the physics lift test on the same closings:", "",
-                  "| objective | closings | both succeed | kinematic only | physics only | neither | agreement |",
-                  "|---|---|---|---|---|---|---|"]
+                  "| objective | closings | both succeed | kinematic only | physics only | neither | agreement "
+                  "| physics successes with an arm link on the object |",
+                  "|---|---|---|---|---|---|---|---|"]
         for name, a in agreements.items():
             if a is not None:
                 lines.append(f"| {name} | {a['n']} | {a['both']} | {a['kinematic_only']} | {a['physics_only']} "
-                             f"| {a['neither']} | {a['agreement']:.2f} |")
+                             f"| {a['neither']} | {a['agreement']:.2f} | {a.get('physics_with_arm', 0)} |")
     if "paired_discordant" in summary:
         lines += ["", "Paired comparisons, information vs each other objective (discordant pairs, exact two-sided sign test):",
                   "", "| vs | success at 1st closing | success within R |", "|---|---|---|"]

@@ -189,7 +189,10 @@ class GraspResult:
     and hold; slip_angle [rad]. contacts_end: robot-object contacts at the end; object_touch_end
     (S,): sensors touching the object at the end; touch_forces_end (S,) [N]: their readings;
     object_touch_closed (S,): sensors touching the object when the hand had closed (before the
-    lift: the tactile reading of a closing).
+    lift: the tactile reading of a closing). held_by: the robot links (and ``sensor:<name>``
+    pads) pressing on the object at the end; arm_holds: one of them is not on the hand (not a
+    hand joint's link, nor the palm frame's): the object is wedged against the arm, e.g. a mug's
+    rim between the fingers and the UR10's wrist, which lifts it without a grasp.
     q_closed (nq,): measured configuration when closed; q_end at the end. object_pose_closed /
     object_pose_end: the object when closed and at the end; peak_force [N].
     """
@@ -210,6 +213,38 @@ class GraspResult:
     object_pose_end: pin.SE3
     peak_force: float
     seconds: dict[str, float] = field(default_factory=dict)
+    held_by: tuple[str, ...] = ()
+    arm_holds: bool = False
+
+
+def _hand_links(robot: RobotModel) -> set[str]:
+    """The hand's links: those a hand joint moves, and the links the hand joints hang from, the
+    palm frame's link and the links fixed below any of them (a hand's base and its mounts). Not
+    the arm link the hand is mounted on (the UR10's wrist 3, rigidly joined to the Allegro's
+    palm), nor a fixed link above the jaws' (the Z1's link06)."""
+    m = robot.model
+    frames = m.frames
+
+    def body_of(f: int) -> int:             # up to the body frame f belongs to
+        while frames[f].type != pin.FrameType.BODY and int(frames[f].parentFrame) != f:
+            f = int(frames[f].parentFrame)
+        return f
+
+    hand_joints = {int(m.getJointId(n)) for n in robot.hand_joint_names}
+    roots = {body_of(robot.palm_frame_id)}
+    roots |= {body_of(int(frames[m.getFrameId(n, pin.FrameType.JOINT)].parentFrame)) for n in robot.hand_joint_names}
+
+    def fixed_below_a_root(f: int) -> bool:
+        while True:
+            if f in roots:
+                return True
+            parent = int(frames[f].parentFrame)
+            if parent == f or frames[parent].type == pin.FrameType.JOINT:
+                return False                # a movable joint above, not a hand joint's
+            f = parent
+
+    return {str(fr.name) for f, fr in enumerate(frames) if fr.type == pin.FrameType.BODY
+            and (int(fr.parentJoint) in hand_joints or fixed_below_a_root(f))}
 
 
 class MujocoExecutor:
@@ -263,6 +298,19 @@ class MujocoExecutor:
         self.robot_geom[robot_geoms] = True
         self.sensor_of_geom = np.full(m.ngeom, -1, dtype=int)
         self.sensor_of_geom[self.sensor_geom_ids] = np.arange(len(self.sensor_geom_ids))
+        # what holds the object (GraspResult.held_by): each robot geom's link (a pad: its sensor),
+        # and whether it is on the hand (_hand_links)
+        hand_links = _hand_links(robot)
+        self.holder_of_geom: dict[int, str] = {}
+        self.hand_geom = np.zeros(m.ngeom, dtype=bool)
+        for g in range(len(robot.collision_model.geometryObjects)):
+            for name in self.mjcf.geoms_of(g):
+                gid = name2id(m, obj.mjOBJ_GEOM, name)
+                self.holder_of_geom[gid] = robot.geometry_link[g]
+                self.hand_geom[gid] = robot.geometry_link[g] in hand_links
+        for k, gid in enumerate(self.sensor_geom_ids):
+            self.holder_of_geom[int(gid)] = f"sensor:{robot.sensors[k].name}"
+            self.hand_geom[gid] = True
         self._force = np.zeros(6)
         self.q_reset: np.ndarray | None = None
         #: URDF mimic couplings as q indices: (follower, leader, multiplier, offset), follower =
@@ -307,6 +355,13 @@ class MujocoExecutor:
             else:
                 link = max(link, f)
         return per_sensor, link, total, n
+
+    def holders(self) -> tuple[tuple[str, ...], bool]:
+        """The robot links (``sensor:<name>`` for a pad) pressing on the object now, and whether
+        one of them is off the hand (:class:`GraspResult` ``held_by``, ``arm_holds``)."""
+        pressing = [g for g, f in self._robot_object_contacts() if f > 0.0]
+        return (tuple(sorted({self.holder_of_geom[g] for g in pressing})),
+                bool(any(not self.hand_geom[g] for g in pressing)))
 
     def _robot_object_contacts(self):
         """(robot geom id, normal force [N]) of every robot-object contact now."""
@@ -698,6 +753,7 @@ class MujocoExecutor:
         pose_end = self.object_pose()
         palm_end = robot.frame_placement(q_end, robot.palm_frame)
         per_sensor, _, _, n_contacts = self.object_contacts()
+        held_by, arm_holds = self.holders()
         rel0 = palm_closed.actInv(pose_closed)
         rel1 = palm_end.actInv(pose_end)
         rise = float(pose_end.translation[2] - pose_closed.translation[2])
@@ -713,4 +769,4 @@ class MujocoExecutor:
             slip=float(np.linalg.norm(rel1.translation - rel0.translation)), slip_angle=_angle(rel0, rel1),
             contacts_end=int(n_contacts), object_touch_end=per_sensor > 0.0, touch_forces_end=self.touch_readings(),
             q_closed=q_closed, q_end=q_end, object_touch_closed=touch_closed, object_pose_closed=pose_closed, object_pose_end=pose_end,
-            peak_force=float(peak), seconds=secs)
+            peak_force=float(peak), seconds=secs, held_by=held_by, arm_holds=arm_holds)

@@ -106,6 +106,9 @@ def test_grasp_and_lift_the_cylinder_at_its_true_pose(scenario):
     assert grasp.palm_rise == pytest.approx(0.07, abs=0.005)
     assert grasp.contacts_end >= 3
     assert grasp.object_touch_end.sum() >= 2           # at least thumb + one finger pad on it
+    # held by the hand alone: its pads and finger links, no arm link
+    assert grasp.held_by and not grasp.arm_holds, grasp.held_by
+    assert sum(h.startswith("sensor:") for h in grasp.held_by) >= 2, grasp.held_by
 
 
 @pytest.mark.parametrize("dx", [0.0, 0.006])
@@ -127,6 +130,7 @@ def test_the_panda_lifts_the_cylinder_and_holds_it(dx):
     jaws = grasp.q_end[robot.hand_idx_q]
     assert abs(jaws[0] - jaws[1]) < 1e-3 and jaws.max() < 0.039    # symmetric, neither at its open limit
     assert grasp.object_touch_end[:2].all()                        # both pads still on the cylinder
+    assert not grasp.arm_holds and {f"sensor:{n}" for n in robot.sensor_names[:2]} <= set(grasp.held_by), grasp.held_by
 
 
 @pytest.mark.parametrize("config", ["configs/panda_x_uncertainty.yaml", "configs/default.yaml"])

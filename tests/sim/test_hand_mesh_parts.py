@@ -30,7 +30,7 @@ STILL = SimOptions(settle_time=0.0)
 
 URDF = """<?xml version="1.0"?>
 <robot name="ljaw">
-  <link name="base"/>
+  <link name="base"><collision><origin xyz="0.03 0 -0.06"/><geometry><box size="0.04 0.04 0.02"/></geometry></collision></link>
   <joint name="j_arm" type="revolute"><parent link="base"/><child link="palm"/><axis xyz="0 0 1"/>
     <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
   <link name="palm"><inertial><mass value="0.3"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial>
@@ -152,3 +152,34 @@ def test_self_collision_pairs_cover_every_part(tmp_path: Path) -> None:
     pairs_with_jaw = [cp for cp in robot.collision_model.collisionPairs if g in (int(cp.first), int(cp.second))]
     lines = [line for line in mj.xml.splitlines() if "<pair " in line and any(f'"{n}"' in line for n in names)]
     assert pairs_with_jaw and len(lines) == len(pairs_with_jaw) * len(names)
+
+
+def test_what_presses_on_the_object_is_named_and_an_arm_link_is_told_apart(tmp_path: Path) -> None:
+    """GraspResult.held_by / arm_holds (a UR10's wrist wedged a mug's rim against the fingers and
+    MuJoCo lifted it): a cube pressed into the jaw's foot is held by the hand (the jaw's link); one
+    pressed into the base box, which no hand joint moves, is held by the arm."""
+    robot = ljaw_robot(tmp_path)
+    ex = MujocoExecutor(robot, cube_at(robot, FOOT), options=STILL, self_collision=False)
+    ex.reset(robot.full_q(np.zeros(1)))
+    assert ex.holders() == (("jaw",), False)
+    base = np.array([0.03, 0.0, -0.06 + 0.01])                  # the base box's top face (q = 0: jaw frame = palm frame)
+    ex = MujocoExecutor(robot, cube_at(robot, base), options=STILL, self_collision=False)
+    ex.reset(robot.full_q(np.zeros(1)))
+    held_by, arm = ex.holders()
+    assert held_by == ("base",) and arm, held_by
+
+
+@pytest.mark.parametrize("name,hand,arm", [
+    ("ur5_allegro", {"palm_link", "link_15.0_tip", "link_3.0"}, {"wrist_3_link", "ee_link", "forearm_link"}),
+    ("ur5_fivefinger", {"palm", "thumb_tip", "index_phalanx1"}, {"wrist_3_link", "upper_arm_link"}),
+    ("panda", {"panda_hand", "panda_leftfinger", "panda_rightfinger"}, {"panda_link7", "panda_link0"}),
+])
+def test_the_hand_ends_where_the_arm_it_is_mounted_on_begins(name, hand, arm) -> None:
+    """A mounted hand is rigidly joined to the arm's last link (the Allegro's palm to the UR's wrist
+    3: one body for the kinematics), but the wrist is the arm's: an object wedged against it is
+    not held by the hand."""
+    from ompl_infograsp.model.robot import load_robot
+    from ompl_infograsp.sim.execute import _hand_links
+
+    links = _hand_links(load_robot(name))
+    assert hand <= links and not (arm & links), (hand - links, arm & links)
