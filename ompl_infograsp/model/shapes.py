@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -295,7 +296,7 @@ def _scale_text(sc: np.ndarray) -> str:
     return f"{sc[0]:g}" if np.all(sc == sc[0]) else "[" + ", ".join(f"{v:g}" for v in sc) + "]"
 
 
-def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
+def load_mesh(uri: str | os.PathLike[str], scale: float | tuple[float, float, float] = 1.0,
               origin_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0),
               origin_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0),
               base_dir: Path | None = None, sdf_resolution: float = 0.0025,
@@ -304,7 +305,7 @@ def load_mesh(uri: str, scale: float | tuple[float, float, float] = 1.0,
     on any problem; a part of the mesh whose triangles face inwards is turned outwards
     (:func:`_orient_components`). ``sha256``: the file's bytes must have this hash (a config
     recorded in result.json names the mesh it read)."""
-    uri = validate.string(FILE_KEY, uri)
+    uri = validate.string(FILE_KEY, os.fspath(uri) if isinstance(uri, os.PathLike) else uri)   # a Path too
     path = _resolve(uri, base_dir)
     try:
         data = path.read_bytes()

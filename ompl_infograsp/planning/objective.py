@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
+from typing import Any
 
 import numpy as np
 from ompl import base as ob
@@ -272,10 +273,21 @@ class InformationGainObjective(ob.OptimizationObjective):
             self._node_cache[key] = hit
         return hit
 
+    def _arm_q(self, q: Any, name: str) -> np.ndarray:
+        """``q`` as the (n,) arm configuration the compiled kernels read; ValueError otherwise.
+        The kernels do not check bounds: 5 values were read with a 6th from past the array, 7
+        gave a joint-limit penalty read from past the limit arrays (both plausible numbers)."""
+        a = np.ascontiguousarray(q, dtype=float)
+        if a.shape != (self.n,):
+            raise ValueError(f"{name}: expected {self.n} arm joint values, got shape {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError(f"{name}: must be finite, got {a.tolist()}")
+        return a
+
     def node_cost(self, q: np.ndarray) -> float:
         """c1-bar (Eq. 1): alpha d(x, x_root) + beta d_Q(x, goal) + gamma d_cfg(x)."""
         w = self.weights
-        q = np.ascontiguousarray(q, dtype=float)
+        q = self._arm_q(q, "q")
         kernels.heuristic_terms(q, np.ascontiguousarray(self.problem.q_root, dtype=float), *self._kconst, self._hterms)
         d_root, _, dq, _, dcfg, _ = self._hterms
         return w.alpha * float(d_root) + w.beta * float(dq) + w.gamma * float(dcfg)
@@ -360,16 +372,20 @@ class InformationGainObjective(ob.OptimizationObjective):
 
     def edge_terms(self, q_a: np.ndarray, q_b: np.ndarray) -> EdgeTerms:
         """All terms of the symmetric edge weight w(x, x') (see the module docstring)."""
-        cost, j, j_eff = self._edge_cost(np.ascontiguousarray(q_a, dtype=float), np.ascontiguousarray(q_b, dtype=float))
+        cost, j, j_eff = self._edge_cost(self._arm_q(q_a, "q_a"), self._arm_q(q_b, "q_b"))
         t = self._terms
         db = float(t[0] + self.weights.joint_weight * t[1])
         return EdgeTerms(j, j_eff, db, float(t[2]), float(t[3]), float(t[4]), float(t[5]), cost, int(t[6]))
 
     def edge_cost(self, q_a: np.ndarray, q_b: np.ndarray) -> float:
-        return self._edge_cost(np.ascontiguousarray(q_a, dtype=float), np.ascontiguousarray(q_b, dtype=float))[0]
+        """w(x, x') of the edge q_a -> q_b (each (n,) arm joint values)."""
+        return self._edge_cost(self._arm_q(q_a, "q_a"), self._arm_q(q_b, "q_b"))[0]
 
     def heuristic(self, q_a: np.ndarray, q_b: np.ndarray) -> float:
         """The admissible lower bound h(x, y) of the module docstring."""
+        return self._heuristic(self._arm_q(q_a, "q_a"), self._arm_q(q_b, "q_b"))
+
+    def _heuristic(self, q_a: np.ndarray, q_b: np.ndarray) -> float:
         if np.array_equal(q_a, q_b):
             return 0.0
         w = self.weights
@@ -389,7 +405,7 @@ class InformationGainObjective(ob.OptimizationObjective):
 
     def motionCostHeuristic(self, s1, s2) -> ob.Cost:  # noqa: N802
         self.heuristic_calls += 1
-        return ob.Cost(self.heuristic(state_to_array(s1, self.n), state_to_array(s2, self.n)))
+        return ob.Cost(self._heuristic(state_to_array(s1, self.n), state_to_array(s2, self.n)))
 
 
 def make_objective(

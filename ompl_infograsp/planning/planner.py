@@ -256,6 +256,12 @@ class RoadmapSession:
             return "failed", None, text
         path = self.pdef.getSolutionPath()
         exact = self.pdef.hasExactSolution() or self.pdef.getSolutionDifference() <= 1e-12
+        if exact and not self.pdef.hasExactSolution():
+            # PRM's zero-time query files a path that reaches the goal as approximate (difference
+            # 0); filed again as exact, so that pdef.hasExactSolution() agrees with the status
+            self.pdef.clearSolutionPaths()
+            self.pdef.addSolutionPath(path, False, 0.0, self.planner.getName())
+            path = self.pdef.getSolutionPath()
         return ("exact" if exact else "approximate"), path, text
 
 

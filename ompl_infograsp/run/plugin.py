@@ -15,8 +15,8 @@ and the goal configuration, and hands it to any OMPL planner::
 No description YAML, collision checker or CLI pipeline is involved: the objective needs only
 kinematics (the palm placement along edges and the sensors' offsets from the palm with the hand
 held at ``q_hand``), the object's shape and the particles. The state's values ``0..n-1`` are the
-arm joints named by ``arm_joints`` (default: the model's first ``n`` 1-DOF joints, ``n`` the
-state space's dimension).
+arm joints named by ``arm_joints`` (default: the model's first ``n`` joints, ``n`` the state
+space's dimension).
 
 PRM and PRM* deadlock in ompl 2.0.1 with any Python objective; use :func:`solve_roadmap` (or
 :class:`~ompl_infograsp.planning.planner.RoadmapSession` for anytime growth and re-queries), which grows
@@ -27,7 +27,7 @@ may be run as usual, e.g. through ``og.SimpleSetup``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping, Sequence, Union
+from typing import Any, Mapping, Sequence, Union
 
 import numpy as np
 import pinocchio as pin
@@ -37,7 +37,7 @@ from ..belief.particles import PoseBelief
 from ..errors import ConfigError, ModelError
 from ..planning.objective import InformationGainObjective, ObjectiveWeights
 from ..belief.observation import ObservationModel
-from ..planning.planner import PlannerSpec, PlanResult, solve
+from ..planning.planner import ROADMAP_PLANNERS, PlannerSpec, PlanResult, solve
 from ..planning.problem import PlanningProblem
 from ..model.robot import TactileSensor, frame_index
 from ..model.scene import Box, Cylinder, Sphere
@@ -47,6 +47,31 @@ __all__ = ["KinematicRobot", "ObjectModel", "information_objective", "solve_road
 
 #: the object shapes the objective's distance step supports (closed forms; a mesh's SDF grid)
 ObjectShape = Union[Cylinder, Box, Sphere, Capsule, Mesh]
+
+
+def _sensor_triples(sensors: Any) -> list[tuple[str, str, float]]:
+    """``{frame: radius}`` or ``[(name, frame, radius), ...]`` as (name, frame, radius) triples;
+    ConfigError("sensors") for anything else (a list of frame names raised numpy's unpacking
+    error)."""
+    form = "{frame: radius} or [(name, frame, radius), ...]"
+    if isinstance(sensors, Mapping):
+        raw = [(f, f, r) for f, r in sensors.items()]
+    elif isinstance(sensors, (str, bytes)) or not isinstance(sensors, Sequence):
+        raise ConfigError("sensors", f"expected {form}, got {type(sensors).__name__}")
+    else:
+        raw = []
+        for item in sensors:
+            if isinstance(item, (str, bytes)) or not isinstance(item, Sequence) or len(item) != 3:
+                raise ConfigError("sensors", f"expected {form}, got the item {item!r}")
+            raw.append(tuple(item))
+    if not raw:
+        raise ConfigError("sensors", "need at least one sensor frame")
+    out = []
+    for n, f, r in raw:
+        if isinstance(r, bool) or not isinstance(r, (int, float, np.integer, np.floating)):
+            raise ConfigError("sensors", f"{f}: the radius must be a number [m], got {r!r}")
+        out.append((str(n), str(f), float(r)))
+    return out
 
 
 class KinematicRobot:
@@ -65,6 +90,9 @@ class KinematicRobot:
         self.model = model
         self.name = model.name or "robot"
         self.data = model.createData()
+        dup = sorted({j for j in arm_joints if list(arm_joints).count(j) > 1})
+        if dup:       # six copies of one name planned six values onto that one joint
+            raise ConfigError("arm_joints", f"listed more than once: {', '.join(map(str, dup))}")
         for jn in arm_joints:
             if not model.existJointName(jn):
                 raise ConfigError("arm_joints", f"{jn!r} is not a joint of the model")
@@ -99,11 +127,8 @@ class KinematicRobot:
         self.q_hand_open = q_open
         self.palm_frame = palm_frame
         self.palm_frame_id = self.frame_id(palm_frame, "palm_frame")
-        items = sensors.items() if isinstance(sensors, Mapping) else None
-        triples = ([(f, f, r) for f, r in items] if items is not None else list(sensors))
-        if not triples:
-            raise ConfigError("sensors", "need at least one sensor frame")
-        self.sensors = tuple(TactileSensor(str(n), str(f), self.frame_id(f, "sensors"), float(r)) for n, f, r in triples)
+        triples = _sensor_triples(sensors)
+        self.sensors = tuple(TactileSensor(n, f, self.frame_id(f, "sensors"), r) for n, f, r in triples)
         for s in self.sensors:
             if not s.radius > 0:
                 raise ConfigError("sensors", f"{s.name}: radius must be > 0, got {s.radius}")
@@ -181,19 +206,26 @@ def information_objective(
     if weights is not None and not isinstance(weights, ObjectiveWeights):
         raise ConfigError("weights", f"must be an ObjectiveWeights or None, got {type(weights).__name__}")
     n = int(si.getStateDimension())
-    if arm_joints is None:
-        arm_joints = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nq == 1][:n]
+    named = arm_joints is not None
+    if arm_joints is None:    # the model's first n joints (skipping a 2-value one took a finger instead)
+        arm_joints = [model.names[j] for j in range(1, min(model.njoints, n + 1))]
     if len(arm_joints) != n:
-        raise ConfigError("arm_joints", f"the state space has {n} dimensions but {len(arm_joints)} arm joints were named")
+        raise ConfigError("arm_joints", f"the state space has {n} dimensions but "
+                          + (f"{len(arm_joints)} arm joints were named" if named else
+                             f"the model has only {len(arm_joints)} joints"))
     try:
         robot = KinematicRobot(model, arm_joints, palm_frame, sensors, q_hand)
     except ModelError as exc:  # pragma: no cover - KinematicRobot raises ConfigError itself
         raise ConfigError("model", str(exc)) from None
     def values(name: str, q: Sequence[float]) -> np.ndarray:
         try:
-            return np.asarray(q, dtype=float)
+            a = np.asarray(q, dtype=float)
         except (TypeError, ValueError):
             raise ConfigError(name, f"expected {n} arm joint values, got {q!r}") from None
+        if a.shape != (n,) or not np.isfinite(a).all():   # was q_root's ValueError for a bad q_goal
+            raise ConfigError(name, f"expected {n} finite arm joint values (the state space's "
+                                    f"dimension), got {a.tolist() if a.ndim else q!r}")
+        return a
 
     q_goal = values("q_goal", q_goal)
     root = q_goal if q_root is None else values("q_root", q_root)
@@ -224,6 +256,9 @@ def solve_roadmap(si: ob.SpaceInformation, pdef: ob.ProblemDefinition, planner: 
     after ``seconds``. ``max_edge`` [rad]: the longest motion the roadmap connects (the paper's
     neighbour threshold; the state space's distance); for the call, ``si``'s motion validator
     also refuses longer motions, and it is restored afterwards."""
+    if planner not in ROADMAP_PLANNERS:   # "RRTstar" ran RRT* for all of ``seconds``, max_milestones ignored
+        raise ConfigError("planner", f"solve_roadmap runs {' or '.join(ROADMAP_PLANNERS)}, got {planner!r}; "
+                                     "run a tree planner through og.SimpleSetup or its own solve()")
     spec = PlannerSpec(type=f"geometric::{planner}", time=seconds, max_milestones=max_milestones,
                        max_edge=max_edge)
     obj = pdef.getOptimizationObjective()
@@ -246,7 +281,17 @@ def path_information(objective: InformationGainObjective, path: np.ndarray) -> d
     """J along a path (W, n) and the share of particles p^2..p^k a sensor came within d_max of."""
     from .pipeline import evaluate_path
 
-    ev = evaluate_path(objective, np.asarray(path, dtype=float))
+    if not isinstance(objective, InformationGainObjective):
+        raise ConfigError("objective", f"must be the objective information_objective returned, got "
+                                       f"{type(objective).__name__}")
+    try:
+        q = np.asarray(path, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError("path", f"expected (W, {objective.n}) arm waypoints, got {path!r}") from None
+    if q.ndim != 2 or q.shape[1] != objective.n or len(q) == 0 or not np.isfinite(q).all():
+        raise ConfigError("path", f"expected (W, {objective.n}) finite arm waypoints, W >= 1, got shape {q.shape}"
+                                  + ("" if np.isfinite(q).all() else " with non-finite values"))
+    ev = evaluate_path(objective, q)
     return {
         "information_cost": float(ev.edge_costs.sum()),
         "J_mean": float(ev.J_edges.mean()) if len(ev.J_edges) else 1.0,

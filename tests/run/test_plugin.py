@@ -122,6 +122,14 @@ def test_the_objective_runs_under_an_ompl_planner_with_a_mesh(panda, scenario, t
     ({"observation": None}, "observation"),
     ({"weights": {"alpha": 1.0}}, "weights"),
     ({"q_goal": "home"}, "q_goal"),            # was numpy's "could not convert string to float"
+    # found by a probe (UR10): q_root's ValueError for a short q_goal; numpy's unpacking errors
+    ({"q_goal": [0.0] * 6}, "q_goal"),
+    ({"q_goal": [0.0] * 6 + [math.nan]}, "q_goal"),
+    ({"q_goal": None}, "q_goal"),
+    ({"sensors": ["panda_leftfinger", "panda_rightfinger"]}, "sensors"),
+    ({"sensors": [("panda_leftfinger", 0.01)]}, "sensors"),
+    ({"sensors": {"panda_leftfinger": "x"}}, "sensors"),
+    ({"arm_joints": [ARM[0]] * 7}, "arm_joints"),   # seven values onto one joint, silently
 ])
 def test_bad_arguments_name_the_argument(panda, scenario, kwargs, key) -> None:
     si, belief, (q_goal, _) = scenario
@@ -195,6 +203,62 @@ def test_continuous_joint_is_refused_with_the_way_out() -> None:
     with pytest.raises(ConfigError) as err:
         KinematicRobot(raw, arm, "j2s6s200_end_effector", {"j2s6s200_end_effector": 0.01})
     assert err.value.key == "arm_joints" and "continuous" in str(err.value) and "urdf_text" in str(err.value)
+    # by default the arm is the model's first joints: the continuous one is named, not skipped (a
+    # finger joint took its place and the error said "5 arm joints were named")
+    space = ob.RealVectorStateSpace(6)
+    bounds = ob.RealVectorBounds(6)
+    bounds.setLow(-3.0)
+    bounds.setHigh(3.0)
+    space.setBounds(bounds)
+    belief = PoseBelief(np.eye(3)[None], np.array([[0.5, 0.0, 0.1]]))
+    with pytest.raises(ConfigError) as err:
+        information_objective(ob.SpaceInformation(space), raw, palm_frame="j2s6s200_end_effector",
+                              sensors={"j2s6s200_end_effector": 0.01}, belief=belief,
+                              observation=ObservationModel(), q_goal=np.zeros(6), object_shape=Box(SIZE))
+    assert err.value.key == "arm_joints" and "continuous" in str(err.value) and "urdf_text" in str(err.value)
     fixed = pin.buildModelFromXML(urdf_text(path))
     kin = KinematicRobot(fixed, arm, "j2s6s200_end_effector", {"j2s6s200_end_effector": 0.01})
     assert len(kin.arm_idx_q) == 6 and fixed.nq == fixed.nv
+
+
+def test_the_objectives_numpy_costs_refuse_wrong_configurations(panda, scenario) -> None:
+    """The compiled kernels do not check bounds: edge_cost on 6 of the Panda's 7 values read a
+    7th from past the array and returned a plausible cost; now a ValueError names the argument."""
+    si, belief, (q_goal, q_side) = scenario
+    obj = objective(si, panda, belief, q_goal, Box(SIZE))
+    assert obj.edge_cost(q_side, q_goal) > 0.0
+    for bad in (q_side[:6], np.r_[q_side, 0.0], np.full(7, np.nan)):
+        for call in (lambda: obj.edge_cost(bad, q_goal), lambda: obj.edge_terms(q_goal, bad),
+                     lambda: obj.heuristic(bad, q_goal), lambda: obj.node_cost(bad)):
+            with pytest.raises(ValueError, match="expected 7 arm joint values|must be finite"):
+                call()
+
+
+def test_solve_roadmap_runs_roadmaps_only_and_leaves_an_exact_solution_in_pdef(panda, scenario) -> None:
+    """solve_roadmap('RRTstar') ran RRT* for all of its seconds; and after an exact PRM* query
+    OMPL's pdef said 'approximate' (PRM's zero-time query files it so), which a user checking
+    pdef.hasExactSolution() misread."""
+    from ompl_infograsp.planning.space import arm_state
+    from ompl_infograsp.run.plugin import path_information, solve_roadmap
+
+    si, belief, (q_goal, q_side) = scenario
+    pdef = ob.ProblemDefinition(si)
+    pdef.setStartAndGoalStates(arm_state(si, q_side), arm_state(si, q_goal))
+    obj = objective(si, panda, belief, q_goal, Box(SIZE))
+    pdef.setOptimizationObjective(obj)
+    with pytest.raises(ConfigError) as err:
+        solve_roadmap(si, pdef, "RRTstar", max_milestones=10, seconds=1.0)
+    assert err.value.key == "planner"
+    res = solve_roadmap(si, pdef, "PRMstar", max_milestones=200, max_edge=1.0)
+    assert res.status == "exact" and pdef.hasExactSolution() and pdef.getSolutionDifference() == 0.0
+    info = path_information(obj, res.path)
+    assert 0.0 < info["J_min"] <= info["J_mean"] <= 1.0
+    for bad, key in ((res.path[:, :6], "path"), (res.path[0], "path"), (ob.PathLengthOptimizationObjective(si), "objective")):
+        with pytest.raises(ConfigError) as err:
+            path_information(bad, res.path) if key == "objective" else path_information(obj, bad)
+        assert err.value.key == key
+
+
+def test_a_mesh_path_may_be_a_pathlib_path(tmp_path: Path) -> None:
+    mesh = load_mesh(box_obj(tmp_path / "box.obj", SIZE))          # a Path, not only a str
+    assert mesh.faces.shape == (12, 3)
