@@ -35,7 +35,7 @@ import coal
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["coal_unsigned_distances", "unsigned_distances", "usable_cpus", "bvh_of", "PARALLEL_AFTER_S",
+__all__ = ["coal_unsigned_distances", "unsigned_distances", "usable_cpus", "bvh_of", "bvh_arrays", "PARALLEL_AFTER_S",
            "MAX_PROCESSES"]
 
 _log = logging.getLogger(__name__)
@@ -71,6 +71,14 @@ def usable_cpus() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:              # macOS, Windows
         return os.cpu_count() or 1
+
+
+def bvh_arrays(bvh: Any) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """The vertices (V, 3) and triangles (F, 3) of a coal BVH, as stored (scale applied at load)."""
+    v = np.asarray(bvh.vertices(), dtype=float).reshape(-1, 3)
+    f = np.array([[t[0], t[1], t[2]] for t in (bvh.tri_indices(i) for i in range(bvh.num_tris))],
+                 dtype=np.int64).reshape(-1, 3)
+    return v, f
 
 
 def bvh_of(triangles: NDArray[np.float64]) -> Any:

@@ -639,10 +639,9 @@ def _mesh_reach(c: np.ndarray, u: np.ndarray | None, bvh: Any, M: pin.SE3) -> fl
     inside it: along ``u`` to where it first leaves it, or (``u`` None) to its nearest face; None if
     ``c`` is outside (:func:`_buried_sensors`)."""
     from ..geometry.mesh_sdf import winding_number
-    from ..geometry.surface_distances import coal_unsigned_distances
+    from ..geometry.surface_distances import bvh_arrays, coal_unsigned_distances
 
-    verts = np.asarray(bvh.vertices(), dtype=float)
-    faces = np.array([[t[0], t[1], t[2]] for t in (bvh.tri_indices(i) for i in range(bvh.num_tris))], dtype=np.int64)
+    verts, faces = bvh_arrays(bvh)
     tris = verts[faces] @ np.asarray(M.rotation).T + np.asarray(M.translation)       # world frame
     inside = lambda p: np.abs(winding_number(p, tris)) > 0.5   # noqa: E731  (a URDF mesh may face inwards)
     if not inside(np.asarray(c, float)[None])[0]:

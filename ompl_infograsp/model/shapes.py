@@ -41,6 +41,7 @@ from .. import validate
 from ..errors import ConfigError, ModelError
 from .resources import captured_stderr
 from ..geometry.mesh_sdf import MAX_NODES, finest_fitting, grid_layout
+from ..geometry.surface_distances import bvh_arrays
 
 __all__ = ["Capsule", "Mesh", "load_mesh", "mesh_edges_ok", "object_shape", "OBJECT_SHAPES",
            "object_record", "grasp_axis"]
@@ -328,8 +329,7 @@ def load_mesh(uri: str | os.PathLike[str], scale: float | tuple[float, float, fl
     n = int(bvh.num_tris)
     if n == 0:
         raise ConfigError(FILE_KEY, f"mesh has no triangles: {path}")
-    verts = np.asarray(bvh.vertices(), dtype=float)
-    idx = np.array([[t[0], t[1], t[2]] for t in (bvh.tri_indices(i) for i in range(n))], dtype=np.int64)
+    verts, idx = bvh_arrays(bvh)
     tris = verts[idx]
     ext = float(np.max(np.ptp(verts, axis=0)))
     if not np.all(np.isfinite(tris)) or ext <= 0.0:

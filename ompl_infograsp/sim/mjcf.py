@@ -82,6 +82,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ModelError
+from ..geometry.surface_distances import bvh_arrays, bvh_of, coal_unsigned_distances
 from ..model.robot import RobotModel
 from ..model.scene import Box, Cylinder, Scene, Sphere
 from ..model.shapes import Capsule, Mesh
@@ -169,9 +170,7 @@ def _joint_kind(jm: Any) -> tuple[str, np.ndarray]:
 def _mesh_arrays(geom: Any) -> tuple[np.ndarray, np.ndarray]:
     """(V, 3) vertices and (F, 3) faces of a coal BVH / convex geometry."""
     if hasattr(geom, "num_vertices") and hasattr(geom, "tri_indices"):
-        v = np.array([np.asarray(geom.vertex(i)) for i in range(geom.num_vertices)], dtype=float)
-        f = np.array([[t[0], t[1], t[2]] for t in (geom.tri_indices(i) for i in range(geom.num_tris))], dtype=int)
-        return v, f
+        return bvh_arrays(geom)
     if hasattr(geom, "points"):
         v = np.asarray(geom.points(), dtype=float)
         return v, np.zeros((0, 3), dtype=int)
@@ -212,7 +211,6 @@ def hull_gap(v: np.ndarray, f: np.ndarray) -> float:
     0 if the hull is degenerate (flat: MuJoCo's hull of it is flat too)."""
     from scipy.spatial import ConvexHull, QhullError
 
-    from ..geometry.surface_distances import bvh_of, coal_unsigned_distances
 
     if len(f) == 0 or len(v) < 4:
         return 0.0
