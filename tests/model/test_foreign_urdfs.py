@@ -33,6 +33,15 @@ def box_obj(path: Path, size: tuple[float, float, float], centre=(0.0, 0.0, 0.0)
     path.write_text("\n".join(lines) + "\n")
 
 
+#: two prismatic jaws (links ``{l}``, ``{r}``, joints ``{l}_joint``, ``{r}_joint``) on link ``{parent}``
+JAWS = """  <joint name="{l}_joint" type="prismatic"><parent link="{parent}"/><child link="{l}"/>
+    <origin xyz="0 0.02 0.05"/><axis xyz="0 1 0"/><limit lower="0" upper="0.03" effort="1" velocity="1"/></joint>
+  <link name="{l}"><collision><origin xyz="0 0.005 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision></link>
+  <joint name="{r}_joint" type="prismatic"><parent link="{parent}"/><child link="{r}"/>
+    <origin xyz="0 -0.02 0.05"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.03" effort="1" velocity="1"/></joint>
+  <link name="{r}"><collision><origin xyz="0 -0.005 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision></link>
+"""
+
 ARM = """<?xml version="1.0"?>
 <robot name="little">
   <link name="base"><collision><geometry><mesh filename="{base_mesh}"/></geometry></collision></link>
@@ -43,13 +52,7 @@ ARM = """<?xml version="1.0"?>
   <joint name="j2" type="revolute"><parent link="upper"/><child link="wrist"/>
     <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
   <link name="wrist"><collision><geometry><box size="0.04 0.08 0.04"/></geometry></collision></link>
-  <joint name="left_jaw_joint" type="prismatic"><parent link="wrist"/><child link="left_jaw"/>
-    <origin xyz="0 0.02 0.05"/><axis xyz="0 1 0"/><limit lower="0" upper="0.03" effort="1" velocity="1"/></joint>
-  <link name="left_jaw"><collision><origin xyz="0 0.005 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision></link>
-  <joint name="right_jaw_joint" type="prismatic"><parent link="wrist"/><child link="right_jaw"/>
-    <origin xyz="0 -0.02 0.05"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.03" effort="1" velocity="1"/></joint>
-  <link name="right_jaw"><collision><origin xyz="0 -0.005 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision></link>
-</robot>
+""" + JAWS.format(parent="wrist", l="left_jaw", r="right_jaw") + """</robot>
 """
 
 INIT = ["--hand-joints", "left_jaw_joint,right_jaw_joint", "--palm-frame", "palm=wrist:0,0,0.06",
@@ -205,13 +208,7 @@ def _little_arm(robot_dir: Path, with_jaws: bool = True, root_joint: str | None 
 HAND = """<?xml version="1.0"?>
 <robot name="jaws">
   {root}<link name="{base}"><collision><geometry><box size="0.04 0.08 0.04"/></geometry></collision></link>
-  <joint name="hl_joint" type="prismatic"><parent link="{base}"/><child link="hl"/>
-    <origin xyz="0 0.02 0.05"/><axis xyz="0 1 0"/><limit lower="0" upper="0.03" effort="1" velocity="1"/></joint>
-  <link name="hl"><collision><origin xyz="0 0.005 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision></link>
-  <joint name="hr_joint" type="prismatic"><parent link="{base}"/><child link="hr"/>
-    <origin xyz="0 -0.02 0.05"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.03" effort="1" velocity="1"/></joint>
-  <link name="hr"><collision><origin xyz="0 -0.005 0.03"/><geometry><box size="0.02 0.01 0.06"/></geometry></collision></link>
-</robot>
+""" + JAWS.format(parent="{base}", l="hl", r="hr") + """</robot>
 """
 
 MOUNTED = ["--mount-frame", "wrist", "--palm-frame", "palm=hand_base:0,0,0.06",
