@@ -221,7 +221,10 @@ def _hand_links(robot: RobotModel) -> set[str]:
     """The hand's links: those a hand joint moves, and the links the hand joints hang from, the
     palm frame's link and the links fixed below any of them (a hand's base and its mounts). Not
     the arm link the hand is mounted on (the UR10's wrist 3, rigidly joined to the Allegro's
-    palm), nor a fixed link above the jaws' (the Z1's link06)."""
+    palm), nor a fixed link above the jaws' (the Z1's link06). Wider than ``robot.hand_links``,
+    which in one URDF counts a gripper's fixed base (the Panda's panda_hand, the Z1's
+    gripperStator) with the arm, as the collision checks need, and lists only links with
+    geometry."""
     m = robot.model
     frames = m.frames
 
