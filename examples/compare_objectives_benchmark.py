@@ -73,6 +73,7 @@ def main() -> None:
         bench.setPostRunEvent(post_run)
         request = ot.Request()
         request.maxTime, request.runCount, request.displayProgress = args.time, args.runs, False
+        request.saveConsoleOutput = False   # else OMPL writes <host>_<date>.console into the cwd
         bench.benchmark(request)
         log = out / f"{name}.log"
         bench.saveResultsToFile(str(log))

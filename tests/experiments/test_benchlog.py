@@ -193,7 +193,9 @@ def test_format_matches_a_log_written_by_ompl_benchmark(tmp_path: Path) -> None:
     bench = ot.Benchmark(ss, "tiny")
     bench.addExperimentParameter("alpha", "REAL", "1.5")
     bench.addPlanner(og.RRTConnect(ss.getSpaceInformation()))
-    bench.benchmark(ot.Request(0.05, 100.0, 2))
+    request = ot.Request(0.05, 100.0, 2)
+    request.saveConsoleOutput = False      # OMPL's default writes <host>_<date>.console into the cwd
+    bench.benchmark(request)
     bench.saveResultsToFile(str(tmp_path / "ompl.log"))
     ompl_text = (tmp_path / "ompl.log").read_text()
 
