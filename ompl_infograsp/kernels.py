@@ -461,30 +461,37 @@ def grid_distances(pts, prad, n, a, b, values, n0, n1, n2, lo, h, box_c, box_hal
     value is <= ``cutoff`` gets it. ``inf``: the grid everywhere.
 
     Per sensor row, four loops, so that the arithmetic runs on SIMD lanes and only the gather is
-    scalar: (1) every particle's object frame and bounding-box bound (no branch); (2) the pairs
-    within the cutoff, compacted (branch-free: the write index advances by the test);
-    (3) their cells, fractions and far field (no branch, no gather); (4) the 8 corner reads
-    (4 cache lines: z-neighbours are adjacent) and the interpolation. Measured at k = 64
-    (benchmarks/bench_mesh_distances.py; README "Objects"): 2.1-2.6 us per configuration at
-    the 1.5 cm cutoff (2.9-3.7x the cylinder's closed form), 5.4-6.8 us exact, against
-    3.1-4.4 / 6.6-7.3 us for the two-loop kernel on an 8-corner cell table that it replaced
-    (that table took 8x the memory: 90 MB for the mug)."""
+    scalar: (1) every particle's object frame and bounding-box bound (no branch); (2) the indices
+    of the pairs within the cutoff, compacted (branch-free: the write index advances by the
+    test), and their frames gathered (unless all are within: exact); (3) their cells, fractions
+    and far field (no branch, no gather); (4) the 8 corner reads (4 cache lines: z-neighbours are
+    adjacent; unsigned indices, which numba does not test for wraparound) and the interpolation.
+    Measured at k = 64 against the cylinder's closed form, 2026-12-18: 1.4-1.6x on the sensor
+    rows a PRM plan hands the objective's distance step
+    (``benchmarks/bench_mesh_distances_planning.py``), 2.2-3.1x on sensors uniform within 10 cm
+    of the object (``benchmarks/bench_mesh_distances.py``), 6.9-8.9x exact; the kernel before
+    (compacting four arrays per pair in (2), signed indices) 1.9-2.5x, 2.8-3.5x and 7.5-9.4x on
+    the same rows. That kernel replaced a two-loop one on an 8-corner cell table (8x the memory:
+    90 MB for the mug)."""
     k = a.shape[2]
     inv_h = 1.0 / h
     u_max, v_max, w_max = n0 - 1.0, n1 - 1.0, n2 - 1.0
     i_max, j_max, k_max = np.int32(n0 - 2), np.int32(n1 - 2), np.int32(n2 - 2)
-    s0 = np.int32(n1 * n2)
-    s1 = np.int32(n2)
+    s0 = np.uint32(n1 * n2)
+    s1 = np.uint32(n2)
+    # the 8 corners' offsets from a cell's first node, unsigned (as every index below): numba
+    # tests a signed index for wraparound on each read
+    o1, o2, o3 = np.uint64(1), np.uint64(s1), np.uint64(s1 + 1)
+    o4, o5, o6, o7 = np.uint64(s0), np.uint64(s0 + 1), np.uint64(s0 + s1), np.uint64(s0 + s1 + 1)
     flat = values.ravel()
     xs = np.empty(k)
     ys = np.empty(k)
     zs = np.empty(k)
-    bound = np.empty(k)
-    near = np.empty(k, np.int32)
+    near = np.empty(k, np.uint32)
     nx = np.empty(k)
     ny = np.empty(k)
     nz = np.empty(k)
-    cell = np.empty(k, np.int32)
+    cell = np.empty(k, np.uint32)
     fxs = np.empty(k)
     fys = np.empty(k)
     fzs = np.empty(k)
@@ -503,20 +510,24 @@ def grid_distances(pts, prad, n, a, b, values, n0, n1, n2, lo, h, box_c, box_hal
             qx = max(abs(x - cx) - hx, 0.0)
             qy = max(abs(y - cy) - hy, 0.0)
             qz = max(abs(z - cz) - hz, 0.0)
-            bd = math.sqrt(qx * qx + qy * qy + qz * qz) - rr
-            bound[i] = bd
-            d[r, i] = bd
+            d[r, i] = math.sqrt(qx * qx + qy * qy + qz * qz) - rr
         m = 0
-        for i in range(k):                                   # (2) compaction
-            near[m] = i
-            nx[m] = xs[i]
-            ny[m] = ys[i]
-            nz[m] = zs[i]
-            m += bound[i] <= cutoff
+        for i in range(k):                                   # (2) compaction (indices only)
+            near[m] = np.uint32(i)
+            m += d[r, i] <= cutoff
+        if m == k:                                           # all within (exact): as they are
+            sx, sy, sz = xs, ys, zs
+        else:                                                # the few within, gathered
+            for t in range(m):
+                j = near[t]
+                nx[t] = xs[j]
+                ny[t] = ys[j]
+                nz[t] = zs[j]
+            sx, sy, sz = nx, ny, nz
         for t in range(m):                                   # (3) cells, fractions, far field
-            u = (nx[t] - lx) * inv_h
-            v = (ny[t] - ly) * inv_h
-            w = (nz[t] - lz) * inv_h
+            u = (sx[t] - lx) * inv_h
+            v = (sy[t] - ly) * inv_h
+            w = (sz[t] - lz) * inv_h
             uc = min(max(u, 0.0), u_max)
             vc = min(max(v, 0.0), v_max)
             wc = min(max(w, 0.0), w_max)
@@ -526,22 +537,22 @@ def grid_distances(pts, prad, n, a, b, values, n0, n1, n2, lo, h, box_c, box_hal
             fxs[t] = uc - np.float64(fi)
             fys[t] = vc - np.float64(fj)
             fzs[t] = wc - np.float64(fk)
-            cell[t] = fi * s0 + fj * s1 + fk
+            cell[t] = np.uint32(fi) * s0 + np.uint32(fj) * s1 + np.uint32(fk)
             ou = u - uc
             ov = v - vc
             ow = w - wc
             far[t] = h * math.sqrt(ou * ou + ov * ov + ow * ow)      # 0 inside the grid
         for t in range(m):                                   # (4) gather, trilinear
-            c = cell[t]
+            c = np.uint64(cell[t])
             fx, fy, fz = fxs[t], fys[t], fzs[t]
             v0 = flat[c]
-            v1 = flat[c + 1]
-            v2 = flat[c + s1]
-            v3 = flat[c + s1 + 1]
-            v4 = flat[c + s0]
-            v5 = flat[c + s0 + 1]
-            v6 = flat[c + s0 + s1]
-            v7 = flat[c + s0 + s1 + 1]
+            v1 = flat[c + o1]
+            v2 = flat[c + o2]
+            v3 = flat[c + o3]
+            v4 = flat[c + o4]
+            v5 = flat[c + o5]
+            v6 = flat[c + o6]
+            v7 = flat[c + o7]
             a00 = v0 + fz * (v1 - v0)
             a01 = v2 + fz * (v3 - v2)
             a10 = v4 + fz * (v5 - v4)

@@ -309,6 +309,7 @@ class ParticleFrames:
         tr = np.asarray(translations, dtype=float)
         self.k = int(rot.shape[0])
         self.shape = shape
+        self.cutoff = float(cutoff)
         self.kind = shape_kind(shape)
         self.a = np.ascontiguousarray(rot.transpose(2, 1, 0))                      # (3 i, 3 j, K)
         self.b = np.ascontiguousarray(np.einsum("kji,kj->ik", rot, tr))            # (3, K)
@@ -331,7 +332,7 @@ class ParticleFrames:
             n0, n1, n2 = (int(v) for v in sdf.n)
             lo, hi = (np.asarray(v, dtype=float) for v in shape.aabb)
             self._dims = (sdf.values, n0, n1, n2, np.asarray(sdf.lo, dtype=float), float(sdf.h),
-                          0.5 * (lo + hi), 0.5 * (hi - lo), float(cutoff))
+                          0.5 * (lo + hi), 0.5 * (hi - lo), self.cutoff)
 
     def distances(self, pts: NDArray[np.float64], prad: NDArray[np.float64], n: int,
                   out: NDArray[np.float64]) -> None:
