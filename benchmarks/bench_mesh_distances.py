@@ -5,10 +5,13 @@
     python benchmarks/bench_mesh_distances.py [--waypoints 64] [--repeats 20]
 
 One "configuration" = one waypoint: the robot's S sensor spheres against the object at each of
-the k particle poses, as the objective J evaluates them (``distances.ParticleFrames.
+the k particle poses, through the objective's distance step (``distances.ParticleFrames.
 point_distances`` on W waypoints x S sensors in one batch, divided by W). Sensor centres are
-random within 10 cm of the object, particle poses x-uncertain (std 4 cm / 2.5 mm) with yaw noise
-0.2 rad. Goal (issue 13): mesh at most 2x the cylinder at k = 64. Prints a Markdown table.
+random within 10 cm of the object, a stress case: about 16% of the pairs are within 1.5 cm of
+the object's box and read the grid, against 2-7% of the rows real plans hand to the step
+(``bench_mesh_distances_planning.py`` times those). Particle poses x-uncertain (std 4 cm /
+2.5 mm) with yaw noise 0.2 rad. Goal (issue 13): mesh at most 2x the cylinder at k = 64. Prints
+a Markdown table.
 
 Each mesh is measured exact everywhere (``cutoff`` inf) and as the objective calls it
 (``ParticleFrames(..., cutoff=d_max)``: pairs whose bounding-box distance exceeds ``d_max`` skip
