@@ -37,17 +37,25 @@ ROOT = Path(__file__).resolve().parent.parent
 RESOLUTION = {"bottle": 0.0025, "mug": 0.002, "box": 0.0025, "bracket": 0.0025}
 
 
-def bench(shape, k: int, points: np.ndarray, repeats: int, rng: np.random.Generator,
-          cutoff: float = math.inf) -> float:
+def frames_for(shape, k: int, rng: np.random.Generator, cutoff: float = math.inf) -> ParticleFrames:
+    """The shape at k x-uncertain particle poses (std 4 cm / 2.5 mm, yaw noise 0.2 rad)."""
     rot = np.stack([pin.rpy.rpyToMatrix(0.0, 0.0, a) for a in rng.normal(0.0, 0.2, k)])
     tr = np.column_stack([rng.normal(0, 0.04, k), rng.normal(0, 0.0025, k), np.zeros(k)])
-    frames = ParticleFrames(rot, tr, shape, cutoff=cutoff)
-    frames.point_distances(points)                      # warm-up (and builds the grid once)
-    best = np.inf
+    return ParticleFrames(rot, tr, shape, cutoff=cutoff)
+
+
+def best_times(frames: list[ParticleFrames], points: np.ndarray, repeats: int) -> list[float]:
+    """Best-of-``repeats`` seconds of ``point_distances(points)`` for each of ``frames``, timed
+    round-robin (every repeat times every case once), so that a disturbance of the machine
+    hits them alike."""
+    for f in frames:
+        f.point_distances(points)                      # warm-up (and builds the grid once)
+    best = [math.inf] * len(frames)
     for _ in range(repeats):
-        t = time.perf_counter()
-        frames.point_distances(points)
-        best = min(best, time.perf_counter() - t)
+        for i, f in enumerate(frames):
+            t = time.perf_counter()
+            f.point_distances(points)
+            best[i] = min(best[i], time.perf_counter() - t)
     return best
 
 
@@ -66,12 +74,24 @@ def main() -> None:
         mesh = load_mesh(str(ROOT / "objects" / f"{name}.obj"), sdf_resolution=res)
         cases += [(name, mesh, c) for c in a.cutoffs]
     ks = (16, 64, 256)
+    # each mesh case is timed round-robin with the cylinder at the same k, one pair at a time:
+    # the mesh's grid stays in cache between its repeats (as one object's grid does in a plan),
+    # and the cylinder, timed next to every case, is the best of all its timings
+    cyl = {k: frames_for(cases[0][1], k, np.random.default_rng(k)) for k in ks}
+    cyl_best = {k: math.inf for k in ks}
     rows = []
-    for name, shape, cutoff in cases:
-        rows.append((name, cutoff, [bench(shape, k, points, a.repeats, np.random.default_rng(k), cutoff)
-                                    / a.waypoints * 1e6 for k in ks]))
+    for name, shape, cutoff in cases[1:]:
+        v = []
+        for k in ks:
+            t_cyl, t_mesh = best_times([cyl[k], frames_for(shape, k, np.random.default_rng(k), cutoff)],
+                                       points, a.repeats)
+            cyl_best[k] = min(cyl_best[k], t_cyl)
+            v.append(t_mesh / a.waypoints * 1e6)
+        rows.append((name, cutoff, v))
+    rows.insert(0, (cases[0][0], math.inf, [cyl_best[k] / a.waypoints * 1e6 for k in ks]))
     base = rows[0][2]
-    print(f"us per configuration ({a.sensors} sensors, batch of {a.waypoints} waypoints; best of {a.repeats})\n")
+    print(f"us per configuration ({a.sensors} sensors, batch of {a.waypoints} waypoints; best of {a.repeats}, "
+          "each next to the cylinder)\n")
     print("| object | cutoff | " + " | ".join(f"k = {k}" for k in ks) + " | ratio at k = 64 |")
     print("|---|---|" + "---|" * (len(ks) + 1))
     for name, cutoff, v in rows:

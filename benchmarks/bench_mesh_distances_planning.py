@@ -10,7 +10,7 @@ shipped object config, seed and particle count k, PRM (``--milestones``) plans w
 information objective, whose distance step is wrapped to keep every batch of sensor rows it is
 asked for. These are the rows left after the objective's own culling (``kernels.segment_rows``):
 only rows that can be within d_max of some particle reach the step. The recorded rows are then
-replayed in batches of ``--batch`` rows, best of ``--repeats``, through
+replayed in batches of ``--batch`` rows, best of ``--repeats`` (timed round-robin), through
 (a) the mesh's grid kernel as the objective calls it (cutoff d_max), and
 (b) the closed form of the default scenario's cylinder (``configs/x_uncertainty.yaml``) at the
     same particle poses.
@@ -83,19 +83,23 @@ def cylinder_at(frames: ParticleFrames, cylinder: object) -> ParticleFrames:
     return ParticleFrames(rot, np.einsum("kij,jk->ki", rot, frames.b), cylinder)
 
 
-def replay(frames: ParticleFrames, pts: np.ndarray, prad: np.ndarray, batch: int, repeats: int) -> float:
-    """Best-of-``repeats`` seconds to compute all rows in batches of ``batch``."""
-    out = np.empty((batch, frames.k))
+def replay(frames: list[ParticleFrames], pts: np.ndarray, prad: np.ndarray, batch: int,
+           repeats: int) -> list[float]:
+    """Best-of-``repeats`` seconds for each of ``frames`` to compute all rows in batches of
+    ``batch``, timed round-robin (each repeat times every case once)."""
+    out = np.empty((batch, frames[0].k))
     chunks = [(np.ascontiguousarray(pts[i:i + batch]), np.ascontiguousarray(prad[i:i + batch]))
               for i in range(0, len(pts), batch)]
-    for p, r in chunks[:2]:
-        frames.distances(p, r, len(p), out)             # warm-up
-    best = np.inf
+    for f in frames:
+        for p, r in chunks[:2]:
+            f.distances(p, r, len(p), out)              # warm-up
+    best = [np.inf] * len(frames)
     for _ in range(repeats):
-        t = time.perf_counter()
-        for p, r in chunks:
-            frames.distances(p, r, len(p), out)
-        best = min(best, time.perf_counter() - t)
+        for i, f in enumerate(frames):
+            t = time.perf_counter()
+            for p, r in chunks:
+                f.distances(p, r, len(p), out)
+            best[i] = min(best[i], time.perf_counter() - t)
     return best
 
 
@@ -127,8 +131,7 @@ def main() -> None:
                     cells.append("0 | - | -")
                     continue
                 cyl = cylinder_at(frames, cyl_shape)
-                t_mesh = replay(frames, pts, prad, a.batch, a.repeats)
-                t_cyl = replay(cyl, pts, prad, a.batch, a.repeats)
+                t_mesh, t_cyl = replay([frames, cyl], pts, prad, a.batch, a.repeats)
                 d = np.empty((len(pts), k))
                 frames.distances(pts, prad, len(pts), d)
                 near = float(np.mean(d <= frames.cutoff))           # pairs that read the grid

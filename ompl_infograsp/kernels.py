@@ -461,18 +461,19 @@ def grid_distances(pts, prad, n, a, b, values, n0, n1, n2, lo, h, box_c, box_hal
     value is <= ``cutoff`` gets it. ``inf``: the grid everywhere.
 
     Per sensor row, four loops, so that the arithmetic runs on SIMD lanes and only the gather is
-    scalar: (1) every particle's object frame and bounding-box bound (no branch); (2) the indices
-    of the pairs within the cutoff, compacted (branch-free: the write index advances by the
-    test), and their frames gathered (unless all are within: exact); (3) their cells, fractions
+    scalar: (1) every particle's object frame and bounding-box bound, and how many are within
+    the cutoff (no branch; a row with none within is done: most rows a plan asks for); (2) the
+    indices of the pairs within, compacted (branch-free: the write index advances by the test),
+    and their frames gathered (unless all are within, as when exact); (3) their cells, fractions
     and far field (no branch, no gather); (4) the 8 corner reads (4 cache lines: z-neighbours are
     adjacent; unsigned indices, which numba does not test for wraparound) and the interpolation.
-    Measured at k = 64 against the cylinder's closed form, 2026-12-18: 1.4-1.6x on the sensor
-    rows a PRM plan hands the objective's distance step
-    (``benchmarks/bench_mesh_distances_planning.py``), 2.2-3.1x on sensors uniform within 10 cm
-    of the object (``benchmarks/bench_mesh_distances.py``), 6.9-8.9x exact; the kernel before
-    (compacting four arrays per pair in (2), signed indices) 1.9-2.5x, 2.8-3.5x and 7.5-9.4x on
-    the same rows. That kernel replaced a two-loop one on an 8-corner cell table (8x the memory:
-    90 MB for the mug)."""
+    Measured at k = 64 against the cylinder's closed form, 2026-12-18: 1.1-1.7x on the sensor
+    rows PRM plans hand the objective's distance step
+    (``benchmarks/bench_mesh_distances_planning.py``, seeds 1-4), 2.3-3.1x on sensors uniform
+    within 10 cm of the object (``benchmarks/bench_mesh_distances.py``), 6.3-8.3x exact. The
+    kernel before (no count in (1), four arrays compacted per pair in (2), signed indices):
+    1.9-2.5x, 2.8-3.5x and 7.5-9.4x on the same rows. That kernel replaced a two-loop one on an
+    8-corner cell table (8x the memory: 90 MB for the mug)."""
     k = a.shape[2]
     inv_h = 1.0 / h
     u_max, v_max, w_max = n0 - 1.0, n1 - 1.0, n2 - 1.0
@@ -502,7 +503,8 @@ def grid_distances(pts, prad, n, a, b, values, n0, n1, n2, lo, h, box_c, box_hal
     for r in range(n):
         px, py, pz = pts[r, 0], pts[r, 1], pts[r, 2]
         rr = prad[r]
-        for i in range(k):                                   # (1) frames and bounds
+        m = 0
+        for i in range(k):                                   # (1) frames, bounds, count within
             x, y, z = _object_frame(px, py, pz, a, b, i)
             xs[i] = x
             ys[i] = y
@@ -510,14 +512,20 @@ def grid_distances(pts, prad, n, a, b, values, n0, n1, n2, lo, h, box_c, box_hal
             qx = max(abs(x - cx) - hx, 0.0)
             qy = max(abs(y - cy) - hy, 0.0)
             qz = max(abs(z - cz) - hz, 0.0)
-            d[r, i] = math.sqrt(qx * qx + qy * qy + qz * qz) - rr
-        m = 0
-        for i in range(k):                                   # (2) compaction (indices only)
-            near[m] = np.uint32(i)
-            m += d[r, i] <= cutoff
+            bd = math.sqrt(qx * qx + qy * qy + qz * qz) - rr
+            d[r, i] = bd
+            m += bd <= cutoff
+        if m == 0:                                           # none within: the bounds stand
+            continue
         if m == k:                                           # all within (exact): as they are
+            for i in range(k):
+                near[i] = np.uint32(i)
             sx, sy, sz = xs, ys, zs
-        else:                                                # the few within, gathered
+        else:                                                # the few within, compacted
+            m = 0
+            for i in range(k):                               # (2) branch-free: indices only
+                near[m] = np.uint32(i)
+                m += d[r, i] <= cutoff
             for t in range(m):
                 j = near[t]
                 nx[t] = xs[j]

@@ -533,6 +533,44 @@ def test_grid_step_cutoff_keeps_every_value_up_to_it(cutoff: float) -> None:
         assert j_exact[0] == j_cut[0] and j_exact[0] < 1.0
 
 
+@pytest.mark.parametrize("cutoff", [0.015, math.inf])
+def test_grid_step_rows_with_none_some_or_all_pairs_within_the_cutoff(cutoff: float) -> None:
+    """The compiled step takes a different path for a sensor row with no pair within the cutoff
+    (bounds only), with every pair within (no compaction) and with some; rows of the three kinds
+    in any order give the numpy grid's values (``sensor_object_distances``) wherever those are
+    <= cutoff. (A row with every pair within once wrote to the columns of the row before it.)"""
+    from ompl_infograsp.geometry.distances import ParticleFrames
+
+    mesh = object_shape({"shape": "mesh", "file": str(OBJECTS / "mug.obj"), "sdf_resolution": RESOLUTION["mug"]},
+                        OBJECTS)
+    rng = np.random.default_rng(5)
+    k = 20
+    rot = np.stack([_yaw(a) for a in rng.normal(0.0, 0.2, k)])
+    tr = np.column_stack([rng.normal(0.0, 0.03, k), rng.normal(0.0, 0.002, k), np.zeros(k)])
+    lo, hi = (np.asarray(v, dtype=float) for v in mesh.aabb)
+    centre = 0.5 * (lo + hi)
+    kinds = {"all": centre, "none": centre + np.array([0.0, 0.0, 0.5]),
+             "some": np.array([hi[0] + 0.01, centre[1], centre[2]])}
+    order = rng.permutation(["all", "none", "some"] * 20)
+    pts = np.array([kinds[o] for o in order]) + rng.normal(0.0, 0.001, (len(order), 3))
+    prad = np.full(len(pts), 0.002)
+    ref = sensor_object_distances(pts[:, None, :], prad[:1], rot, tr, mesh)[:, 0, :]
+    out = np.full((len(pts), k), np.nan)
+    ParticleFrames(rot, tr, mesh, cutoff=cutoff).distances(pts, prad, len(pts), out)
+    # which pairs the kernel sends to the grid: bounding-box distance - radius <= cutoff
+    local = np.einsum("kji,pj->pki", rot, pts) - np.einsum("kji,kj->ki", rot, tr)[None]
+    box = np.linalg.norm(np.maximum(np.abs(local - centre) - 0.5 * (hi - lo), 0.0), axis=2) - prad[:, None]
+    to_grid = box <= cutoff
+    if math.isfinite(cutoff):
+        share = {o: to_grid[order == o].mean(axis=1) for o in kinds}
+        assert (share["all"] == 1).all() and (share["none"] == 0).all()
+        assert ((share["some"] > 0) & (share["some"] < 1)).mean() > 0.5    # most "some" rows are mixed
+    within = ref <= cutoff
+    assert np.allclose(out[within], ref[within], rtol=0, atol=1e-12)
+    assert np.allclose(out[to_grid], ref[to_grid], rtol=0, atol=1e-12)
+    assert np.all(out[~within] > cutoff)
+
+
 def test_compiled_capsule_step_equals_the_closed_form() -> None:
     from ompl_infograsp.geometry.distances import ParticleFrames
 
