@@ -572,19 +572,26 @@ def grid_distances(pts, prad, n, a, b, values, n0, n1, n2, lo, h, box_c, box_hal
 
 # ----------------------------------------------------------------------------- Eq. 3
 @_jit
-def information_factors(d, starts, n, eta, lam, d_max, noise_var, j_min, out):
+def information_factors(d, starts, n, eta, lam, d_max, noise_var, j_min, wts, out):
     """``J`` (Eq. 3) of edges owning row segments ``starts[e]:starts[e + 1]`` (the last runs to
     ``n``) of the distances ``d`` (rows, K; particle p^1 in column 0) into ``out``.
 
     ``h(d) = eta exp(-lambda max(d, 0))`` for ``d <= d_max``, else 0 (Sec. II.A);
     ``Phi_i = sum_rows (h_i - h_1)^2 / noise_var``; ``J = sum_{i >= 2} exp(-Phi_i) / (k - 1)``
     clipped to ``[j_min, 1]`` (:meth:`ObservationModel.information_factor`); 1 for k = 1.
+    ``wts`` empty: that plain mean (Eq. 3). ``wts`` (K,): the belief's weighted mean
+    ``sum_{i >= 2} w_i exp(-Phi_i) / sum_{i >= 2} w_i`` instead (1 if those weights are all 0).
     """
     k = d.shape[1]
     ne = len(starts)
     if k <= 1:
         out[:ne] = 1.0
         return
+    weighted = len(wts) > 0
+    w_rest = 0.0
+    if weighted:
+        for i in range(1, k):
+            w_rest += wts[i]
     phi = np.empty(k)
     h = np.empty(k)
     for e in range(ne):
@@ -607,7 +614,12 @@ def information_factors(d, starts, n, eta, lam, d_max, noise_var, j_min, out):
                 df = h[i] - h1
                 phi[i] += df * df
         total = 0.0
-        for i in range(1, k):
-            total += math.exp(-(phi[i] / noise_var))
-        j = total / (k - 1)
+        if weighted:
+            for i in range(1, k):
+                total += wts[i] * math.exp(-(phi[i] / noise_var))
+            j = total / w_rest if w_rest > 0.0 else 1.0
+        else:
+            for i in range(1, k):
+                total += math.exp(-(phi[i] / noise_var))
+            j = total / (k - 1)
         out[e] = max(min(j, 1.0), j_min)

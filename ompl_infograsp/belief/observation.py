@@ -93,7 +93,8 @@ class ObservationModel:
         diff = h[:, :, 1:] - h[:, :, :1]
         return np.einsum("wsk,wsk->k", diff, diff) / (self.noise_std ** 2)
 
-    def information_factor(self, distances: ArrayLike, n_far: int = 0) -> float:
+    def information_factor(self, distances: ArrayLike, n_far: int = 0,
+                           weights: ArrayLike | None = None) -> float:
         """``J`` of Eq. 3 from the (W, S, K) sensor-object distances along one edge.
 
         Eq. 3 prints ``J = 1/k * sum_{i=2..k} exp(-Phi_i)``, which is at most ``(k-1)/k`` and so
@@ -110,9 +111,26 @@ class ObservationModel:
         ``n_far`` further particles may be left out of ``distances`` when they are known to be
         beyond ``d_max`` of every sensor at every waypoint: their h is 0 throughout, so each has
         ``Phi = sum h(p^1)^2 / noise_std^2`` and the result is the same as with them included.
+
+        ``weights`` (K,), the belief's (``objective.j_weighted``): the weighted mean
+        ``J = sum_{i>=2} w_i exp(-Phi_i) / sum_{i>=2} w_i`` instead (1 if those weights are all
+        0); equal to the plain mean for equal weights. Not with ``n_far``.
         """
         d = _as_wsk(distances)
         k = d.shape[2] + n_far
+        if weights is not None:
+            w = np.asarray(weights, dtype=float)
+            if n_far:
+                raise ValueError("weights need every particle's distances: not with n_far")
+            if w.shape != (d.shape[2],) or not np.all(np.isfinite(w)) or (w < 0).any():
+                raise ValueError(f"weights must be {d.shape[2]} finite values >= 0, got shape {w.shape}")
+            if k <= 1:
+                return 1.0
+            rest = float(w[1:].sum())
+            if rest <= 0.0:
+                return 1.0
+            j = float(np.dot(w[1:], np.exp(-self.phi(d)))) / rest
+            return max(min(j, 1.0), J_MIN)
         if k <= 1:
             return 1.0
         total = float(np.sum(np.exp(-self.phi(d))))

@@ -75,7 +75,9 @@ class ObjectiveWeights:
     rotation into length in d and d_Q; ``joint_weight`` [m/rad] is d_bound's joint-space share;
     ``j_floor`` in [0, 1) bounds J_eff below; ``position_floor`` [m] regularises Q in d_Q;
     ``cfg_margin`` [rad] is d_cfg's band near a joint limit; ``edge_step`` [rad] is the largest
-    joint step between the waypoints at which J is evaluated along an edge.
+    joint step between the waypoints at which J is evaluated along an edge. ``j_weighted``: J
+    as the belief's weighted mean over p^2..p^k (``sum w_i exp(-Phi_i) / sum w_i``) instead of
+    Eq. 3's plain mean; the two are equal when the weights are (a fresh or resampled belief).
     """
 
     alpha: float = 1.0
@@ -88,17 +90,21 @@ class ObjectiveWeights:
     position_floor: float = 0.0025
     cfg_margin: float = 0.3
     edge_step: float = 0.05
+    j_weighted: bool = False
 
     def __post_init__(self) -> None:
         for f in fields(self):   # alpha .. delta, rotation_weight, joint_weight (and new fields): >= 0
             key, v = f"objective.{f.name}", getattr(self, f.name)
+            if f.name == "j_weighted":
+                object.__setattr__(self, f.name, validate.boolean(key, v))
+                continue
             if f.name == "j_floor":
                 x = validate.number(key, v, lo=0.0, hi=1.0, hi_open=True)
             else:
                 x = validate.number(key, v, lo=0.0, lo_open=f.name in ("position_floor", "cfg_margin", "edge_step"))
             object.__setattr__(self, f.name, x)
 
-    def as_dict(self) -> dict[str, float]:
+    def as_dict(self) -> dict[str, float | bool]:
         return asdict(self)
 
 
@@ -215,7 +221,10 @@ class InformationGainObjective(ob.OptimizationObjective):
                         np.ascontiguousarray(g.goal_rotation), np.ascontiguousarray(g.metric),
                         self.lower, self.upper, params)
         self._centre_c = np.ascontiguousarray(self._centre, dtype=float)
-        self._obs_args = (float(obs.eta), float(obs.lam), float(obs.d_max), float(obs.noise_std) ** 2, J_MIN)
+        # J's particle weights (j_weighted), or none: Eq. 3's plain mean
+        wts = np.asarray(self.problem.belief.weights, dtype=float) if w.j_weighted else np.empty(0)
+        self._obs_args = (float(obs.eta), float(obs.lam), float(obs.d_max), float(obs.noise_std) ** 2, J_MIN,
+                          np.ascontiguousarray(wts))
         self._terms = np.empty(7)
         self._hterms = np.empty(6)
         self._j = np.empty(1)

@@ -213,7 +213,7 @@ def test_compiled_information_factors_equal_information_factor():
         d = np.ascontiguousarray(np.concatenate(rows))
         starts = np.cumsum([0] + [len(r) for r in rows[:-1]]).astype(np.int64)
         out = np.empty(3)
-        kernels.information_factors(d, starts, len(d), M.eta, M.lam, M.d_max, M.noise_std ** 2, J_MIN, out)
+        kernels.information_factors(d, starts, len(d), M.eta, M.lam, M.d_max, M.noise_std ** 2, J_MIN, np.empty(0), out)
         assert out == pytest.approx(refs, rel=1e-12, abs=1e-300)
         if trial % 10 == 0:
             assert out[1] == 1.0

@@ -528,8 +528,8 @@ def test_grid_step_cutoff_keeps_every_value_up_to_it(cutoff: float) -> None:
     if cutoff > 0:
         j_exact, j_cut = np.empty(1), np.empty(1)
         starts = np.zeros(1, dtype=np.int64)
-        kernels.information_factors(exact, starts, 300, 1.0, 100.0, cutoff, 0.01, 0.0, j_exact)
-        kernels.information_factors(cut, starts, 300, 1.0, 100.0, cutoff, 0.01, 0.0, j_cut)
+        kernels.information_factors(exact, starts, 300, 1.0, 100.0, cutoff, 0.01, 0.0, np.empty(0), j_exact)
+        kernels.information_factors(cut, starts, 300, 1.0, 100.0, cutoff, 0.01, 0.0, np.empty(0), j_cut)
         assert j_exact[0] == j_cut[0] and j_exact[0] < 1.0
 
 

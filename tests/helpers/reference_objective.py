@@ -43,9 +43,10 @@ class NumpyParticleFrames:
         return point_sphere_signed_distance(xyz, float(self.shape.radius))
 
 
-def information_factors_rows(obs: ObservationModel, d: np.ndarray, starts: np.ndarray) -> np.ndarray:
+def information_factors_rows(obs: ObservationModel, d: np.ndarray, starts: np.ndarray,
+                             weights: np.ndarray | None = None) -> np.ndarray:
     """J (Eq. 3) of several edges from one (P, K) distance array; edge e owns rows
-    ``starts[e]:starts[e + 1]``."""
+    ``starts[e]:starts[e + 1]``. ``weights`` (K,): the weighted mean over p^2..p^k instead."""
     k = d.shape[1]
     if k <= 1:
         return np.ones(len(starts))
@@ -55,14 +56,19 @@ def information_factors_rows(obs: ObservationModel, d: np.ndarray, starts: np.nd
     diff = h[:, 1:] - h[:, :1]
     diff *= diff
     phi = np.add.reduceat(diff, starts, axis=0) / (obs.noise_std ** 2)
-    j = np.exp(-phi).sum(axis=1) / (k - 1)
+    if weights is None:
+        j = np.exp(-phi).sum(axis=1) / (k - 1)
+    elif weights[1:].sum() > 0:
+        j = np.exp(-phi) @ weights[1:] / weights[1:].sum()
+    else:
+        j = np.ones(len(starts))
     return np.clip(j, J_MIN, 1.0)
 
 
-def information_factor_rows(obs: ObservationModel, d: np.ndarray) -> float:
+def information_factor_rows(obs: ObservationModel, d: np.ndarray, weights: np.ndarray | None = None) -> float:
     if d.shape[1] <= 1 or not (d <= obs.d_max).any():
         return 1.0
-    return float(information_factors_rows(obs, d, np.zeros(1, dtype=np.int64))[0])
+    return float(information_factors_rows(obs, d, np.zeros(1, dtype=np.int64), weights)[0])
 
 
 class ReferenceObjective:
@@ -104,7 +110,8 @@ class ReferenceObjective:
         centres = np.einsum("wij,sj->wsi", rot, self.hand.sensor_offsets) + pos[:, None, :]
         d = self.frames.point_distances(centres.reshape(-1, 3))
         d -= np.tile(self.hand.sensor_radii, len(pos))[:, None]
-        return information_factor_rows(obj.problem.observation, d)
+        weights = np.asarray(obj.problem.belief.weights, dtype=float) if obj.weights.j_weighted else None
+        return information_factor_rows(obj.problem.observation, d, weights)
 
     def edge_terms(self, q_a: np.ndarray, q_b: np.ndarray) -> EdgeTerms:
         w = self.w

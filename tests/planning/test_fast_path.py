@@ -207,7 +207,7 @@ def test_compiled_kernels_load_from_cache_in_a_new_process(world):
         "from ompl_infograsp import kernels as k\n"
         "import numpy as np\n"
         "f = np.empty(1); d = np.zeros((1, 2)); s = np.zeros(1, dtype=np.int64)\n"
-        "k.information_factors(d, s, 1, 1.0, 50.0, 0.05, 0.01, 1e-300, f)\n"
+        "k.information_factors(d, s, 1, 1.0, 50.0, 0.05, 0.01, 1e-300, np.empty(0), f)\n"
         "print(sum(k.information_factors.stats.cache_hits.values()),"
         " sum(k.information_factors.stats.cache_misses.values()))\n"
     )
