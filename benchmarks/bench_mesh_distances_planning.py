@@ -3,6 +3,7 @@
 hand to the objective's distance step (issue 13's kernel goal, on the objective's own rows).
 
     python benchmarks/bench_mesh_distances_planning.py [--milestones 600] [--seeds 1 2] [--ks 16 64 256]
+    python benchmarks/bench_mesh_distances_planning.py --configs my_object.yaml    (your own mesh)
 
 ``bench_mesh_distances.py`` times sensor centres drawn uniformly within 10 cm of the object, a
 stress case: about 16% of its pairs read the grid. Here the rows are recorded instead. For each
@@ -23,11 +24,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from ompl_infograsp.errors import InfograspError
 from ompl_infograsp.geometry.distances import ParticleFrames
 from ompl_infograsp.planning.objective import InformationGainObjective
 from ompl_infograsp.planning.planner import PlannerSpec, solve
@@ -54,12 +57,12 @@ class RecordingStep:
         self.inner.distances(pts, prad, n, out)
 
 
-def record(name: str, seed: int, milestones: int, k: int, yaw_std: float
+def record(config: Path, seed: int, milestones: int, k: int, yaw_std: float
            ) -> tuple[np.ndarray, np.ndarray, ParticleFrames, int]:
     """Sensor rows (centres, radii) the information objective's distance step saw in one PRM plan
-    on ``configs/<name>.yaml`` (seed ``seed``, ``k`` particles, yaw noise ``yaw_std``); the
-    frames; sensors per configuration."""
-    cfg = load_config(ROOT / "configs" / f"{name}.yaml")
+    on ``config`` (seed ``seed``, ``k`` particles, yaw noise ``yaw_std``); the frames; sensors
+    per configuration."""
+    cfg = load_config(config)
     cfg = dataclasses.replace(cfg, seed=seed, belief=dataclasses.replace(cfg.belief, k=k, yaw_std=yaw_std))
     setup = pipeline.build_setup(cfg)
     query, _ = pipeline.first_query(cfg, setup)
@@ -113,8 +116,18 @@ def main() -> None:
                     help="particle counts (the configs ship 32; the goal is at 64)")
     ap.add_argument("--yaw-std", type=float, default=0.2,
                     help="belief yaw noise [rad] (as bench_mesh_distances.py; the configs ship 0)")
-    ap.add_argument("--objects", nargs="+", default=list(OBJECTS), choices=OBJECTS)
+    ap.add_argument("--objects", nargs="+", default=list(OBJECTS), choices=OBJECTS,
+                    help="shipped object configs (configs/<name>.yaml)")
+    ap.add_argument("--configs", nargs="+", type=Path, default=[],
+                    help="any other run configs (a mesh object of your own); replaces --objects")
     a = ap.parse_args()
+    configs = a.configs or [ROOT / "configs" / f"{name}.yaml" for name in a.objects]
+    for config in configs:                                # bad input: one line, exit 2
+        try:
+            load_config(config).scene.shape()
+        except InfograspError as e:
+            print(f"{Path(__file__).name}: {config}: {e}", file=sys.stderr)
+            raise SystemExit(2) from None
     quiet_ompl()
     seed_ompl(a.seeds[0])                                 # once per process
     cyl_shape = load_config(ROOT / "configs" / "x_uncertainty.yaml").scene.shape()
@@ -122,11 +135,12 @@ def main() -> None:
           f"yaw std {a.yaw_std} rad; batches of {a.batch} rows, best of {a.repeats}\n")
     print("| object | seed | " + " | ".join(f"k = {k}: rows, near | mesh / cyl [us] | ratio" for k in a.ks) + " |")
     print("|---|---|" + "---|---|---|" * len(a.ks))
-    for name in a.objects:
+    for config in configs:
+        name = config.stem
         for seed in a.seeds:
             cells = []
             for k in a.ks:
-                pts, prad, frames, sensors = record(name, seed, a.milestones, k, a.yaw_std)
+                pts, prad, frames, sensors = record(config, seed, a.milestones, k, a.yaw_std)
                 if not len(pts):
                     cells.append("0 | - | -")
                     continue

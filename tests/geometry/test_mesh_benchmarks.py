@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -30,6 +31,27 @@ def test_planning_benchmark_prints_a_ratio_per_object_and_k(tmp_path: Path) -> N
     assert int(row.group(1)) > 0 and int(row.group(6)) > 0            # rows reached the distance step
     assert 0.0 <= float(row.group(2)) <= 1.0 and float(row.group(5)) > 0
     assert list(tmp_path.iterdir()) == []                               # nothing written
+
+
+def test_planning_benchmark_takes_a_users_config(tmp_path: Path) -> None:
+    """``--configs``: any run config with a mesh of the user's own (here the shipped box OBJ,
+    scaled, from a config outside the repository); a bad one exits 2 in one line."""
+    import shutil
+
+    shutil.copy(ROOT / "objects" / "box.obj", tmp_path / "part.obj")
+    cfg = yaml.safe_load((ROOT / "configs" / "box.yaml").read_text())
+    cfg["scene"]["object"].update(file="part.obj", scale=0.9)
+    (tmp_path / "mine.yaml").write_text(yaml.safe_dump(cfg))
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    out = _run("bench_mesh_distances_planning.py", "--configs", str(tmp_path / "mine.yaml"), "--seeds", "1",
+               "--milestones", "60", "--ks", "16", "--repeats", "1", cwd=cwd)
+    assert re.search(r"^\| mine \| 1 \| \d+, [\d.]+ \| [\d.]+ / [\d.]+ \| [\d.]+ \|$", out, re.M), out
+    (tmp_path / "bad.yaml").write_text("belief: {k: 0}\n")
+    proc = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_mesh_distances_planning.py"),
+                           "--configs", str(tmp_path / "bad.yaml")], cwd=cwd, capture_output=True, text=True)
+    assert proc.returncode == 2 and "belief.k" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert list(cwd.iterdir()) == []
 
 
 def test_recorded_rows_are_the_rows_the_objective_computed() -> None:
