@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -44,19 +45,24 @@ def frames_for(shape, k: int, rng: np.random.Generator, cutoff: float = math.inf
     return ParticleFrames(rot, tr, shape, cutoff=cutoff)
 
 
-def best_times(frames: list[ParticleFrames], points: np.ndarray, repeats: int) -> list[float]:
-    """Best-of-``repeats`` seconds of ``point_distances(points)`` for each of ``frames``, timed
-    round-robin (every repeat times every case once), so that a disturbance of the machine
-    hits them alike."""
-    for f in frames:
-        f.point_distances(points)                      # warm-up (and builds the grid once)
-    best = [math.inf] * len(frames)
+def best_of(calls: list[Callable[[], object]], repeats: int) -> list[float]:
+    """Best-of-``repeats`` seconds of each of ``calls``, timed round-robin (every repeat times
+    every call once, after one warm-up each), so that a disturbance of the machine hits them
+    alike."""
+    for call in calls:
+        call()                                         # warm-up (and builds a grid once)
+    best = [math.inf] * len(calls)
     for _ in range(repeats):
-        for i, f in enumerate(frames):
+        for i, call in enumerate(calls):
             t = time.perf_counter()
-            f.point_distances(points)
+            call()
             best[i] = min(best[i], time.perf_counter() - t)
     return best
+
+
+def best_times(frames: list[ParticleFrames], points: np.ndarray, repeats: int) -> list[float]:
+    """:func:`best_of` ``point_distances(points)`` for each of ``frames``."""
+    return best_of([lambda f=f: f.point_distances(points) for f in frames], repeats)
 
 
 def main() -> None:

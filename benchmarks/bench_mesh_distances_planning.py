@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +36,9 @@ from ompl_infograsp.planning.planner import PlannerSpec, solve
 from ompl_infograsp.run import pipeline
 from ompl_infograsp.run.config import load_config
 from ompl_infograsp.seeding import quiet_ompl, seed_ompl
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_mesh_distances import best_of  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 OBJECTS = ("bottle", "mug", "box", "bracket")
@@ -89,21 +91,16 @@ def cylinder_at(frames: ParticleFrames, cylinder: object) -> ParticleFrames:
 def replay(frames: list[ParticleFrames], pts: np.ndarray, prad: np.ndarray, batch: int,
            repeats: int) -> list[float]:
     """Best-of-``repeats`` seconds for each of ``frames`` to compute all rows in batches of
-    ``batch``, timed round-robin (each repeat times every case once)."""
+    ``batch``, timed round-robin (:func:`bench_mesh_distances.best_of`)."""
     out = np.empty((batch, frames[0].k))
     chunks = [(np.ascontiguousarray(pts[i:i + batch]), np.ascontiguousarray(prad[i:i + batch]))
               for i in range(0, len(pts), batch)]
-    for f in frames:
-        for p, r in chunks[:2]:
-            f.distances(p, r, len(p), out)              # warm-up
-    best = [np.inf] * len(frames)
-    for _ in range(repeats):
-        for i, f in enumerate(frames):
-            t = time.perf_counter()
-            for p, r in chunks:
-                f.distances(p, r, len(p), out)
-            best[i] = min(best[i], time.perf_counter() - t)
-    return best
+
+    def all_rows(f: ParticleFrames) -> None:
+        for p, r in chunks:
+            f.distances(p, r, len(p), out)
+
+    return best_of([lambda f=f: all_rows(f) for f in frames], repeats)
 
 
 def main() -> None:
