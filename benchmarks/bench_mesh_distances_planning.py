@@ -18,6 +18,8 @@ replayed in batches of ``--batch`` rows, best of ``--repeats`` (timed round-robi
 Prints a Markdown table per object and seed: rows recorded, the share of pairs within the
 cutoff (they read the grid), us per configuration (``S`` sensor rows) and the ratio mesh /
 cylinder. The configs' belief is used with k and the yaw noise (``--yaw-std``) replaced.
+OMPL's RNG is seeded once per process (with the first seed), so a plan's roadmap also depends on
+the plans before it in the same invocation: the same command repeats the same rows.
 """
 
 from __future__ import annotations
