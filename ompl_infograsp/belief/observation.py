@@ -124,20 +124,17 @@ class ObservationModel:
                 raise ValueError("weights need every particle's distances: not with n_far")
             if w.shape != (d.shape[2],) or not np.all(np.isfinite(w)) or (w < 0).any():
                 raise ValueError(f"weights must be {d.shape[2]} finite values >= 0, got shape {w.shape}")
-            if k <= 1:
-                return 1.0
-            rest = float(w[1:].sum())
-            if rest <= 0.0:
-                return 1.0
-            j = float(np.dot(w[1:], np.exp(-self.phi(d)))) / rest
-            return max(min(j, 1.0), J_MIN)
         if k <= 1:
             return 1.0
-        total = float(np.sum(np.exp(-self.phi(d))))
-        if n_far:
-            h1 = np.asarray(self.likelihood(d[:, :, 0]))
-            total += n_far * math.exp(-float(np.sum(h1 * h1)) / self.noise_std**2)
-        j = total / (k - 1)
+        if weights is None:
+            total = float(np.sum(np.exp(-self.phi(d))))
+            if n_far:
+                h1 = np.asarray(self.likelihood(d[:, :, 0]))
+                total += n_far * math.exp(-float(np.sum(h1 * h1)) / self.noise_std**2)
+            j = total / (k - 1)
+        else:
+            rest = float(w[1:].sum())
+            j = float(np.dot(w[1:], np.exp(-self.phi(d)))) / rest if rest > 0.0 else 1.0
         return max(min(j, 1.0), J_MIN)
 
 
