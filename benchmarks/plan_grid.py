@@ -45,3 +45,38 @@ def coverage_ratio(s: dict[str, Any]) -> float:
     """information's mean coverage over path_length's (inf when path_length covers nothing)."""
     pl = s["path_length"]["coverage"]
     return s["information"]["coverage"] / pl if pl > 0 else float("inf")
+
+
+def seed_spread(information: dict[int, float], path_length: dict[int, float], window: int = 4,
+                resamples: int = 10_000, seed: int = 0) -> dict[str, Any]:
+    """How much the coverage ratio (information's mean over path_length's) rests on the seeds.
+
+    ``information`` / ``path_length``: coverage per seed; only the seeds in both count. Returns the
+    ratio over all of them, the ratio of each run of ``window`` consecutive seeds (in seed order;
+    a shorter last run is left out), how many seeds information covers more / as many / fewer
+    particles on, and a 95% paired bootstrap interval of the ratio (``resamples`` draws of the
+    seeds with replacement, a numpy Generator seeded with ``seed``; a draw whose path_length mean
+    is 0 is left out).
+    """
+    import numpy as np
+
+    seeds = sorted(set(information) & set(path_length))
+    a = np.array([information[s] for s in seeds], dtype=float)
+    b = np.array([path_length[s] for s in seeds], dtype=float)
+
+    def ratio(x: np.ndarray, y: np.ndarray) -> float:
+        return float(x.mean() / y.mean()) if y.mean() > 0 else float("inf")
+
+    windows = [{"seeds": [seeds[i], seeds[i + window - 1]], "ratio": ratio(a[i:i + window], b[i:i + window])}
+               for i in range(0, len(seeds) - window + 1, window)]
+    ci: list[float] | None = None
+    if len(seeds) >= 2:
+        idx = np.random.default_rng(seed).integers(0, len(seeds), size=(resamples, len(seeds)))
+        den = b[idx].mean(axis=1)
+        keep = den > 0
+        if keep.any():
+            draws = a[idx].mean(axis=1)[keep] / den[keep]
+            ci = [float(v) for v in np.percentile(draws, [2.5, 97.5])]
+    return {"seeds": len(seeds), "ratio": ratio(a, b) if seeds else float("nan"), "windows": windows,
+            "more": int((a > b).sum()), "equal": int((a == b).sum()), "fewer": int((a < b).sum()),
+            "ci95": ci}
