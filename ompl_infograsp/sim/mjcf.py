@@ -73,6 +73,7 @@ for each pinocchio joint, geometry and sensor, so :mod:`.execute` maps q and rea
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from typing import Any
 from xml.sax.saxutils import quoteattr
@@ -205,21 +206,36 @@ def _mesh_geom(name: str, v: np.ndarray, f: np.ndarray, attrs: str, assets: list
     return f'<geom name={quoteattr(name)} type="mesh" mesh={mesh} {attrs}/>'
 
 
+_HULL_GAPS: dict[bytes, float] = {}     # hull_gap by the digest of its arrays (this process)
+_HULL_GAPS_MAX = 256
+
+
 def hull_gap(v: np.ndarray, f: np.ndarray) -> float:
     """[m] How far the convex hull of a mesh (vertices ``v``, faces ``f``) stands off the mesh: the
     largest distance from a hull face's centre to the mesh's triangles (coal). 0 for a convex mesh;
-    0 if the hull is degenerate (flat: MuJoCo's hull of it is flat too)."""
-    from scipy.spatial import ConvexHull, QhullError
+    0 if the hull is degenerate (flat: MuJoCo's hull of it is flat too).
 
+    Kept per process by the arrays' bytes, so that an MJCF built again (one per trial) does not
+    recompute the hull and the distances of every kept hand mesh (0.3 s for the Z1 probe's)."""
+    from scipy.spatial import ConvexHull, QhullError
 
     if len(f) == 0 or len(v) < 4:
         return 0.0
+    v = np.ascontiguousarray(v, dtype=float)
+    f = np.ascontiguousarray(f, dtype=np.int64)
+    key = hashlib.sha1(v.tobytes() + f.tobytes() + repr((v.shape, f.shape)).encode()).digest()
+    if key in _HULL_GAPS:
+        return _HULL_GAPS[key]
     try:
         hull = ConvexHull(v)
     except (QhullError, ValueError):
-        return 0.0
-    centres = v[hull.simplices].mean(axis=1)
-    return float(coal_unsigned_distances(bvh_of(v[f]), centres).max())
+        gap = 0.0
+    else:
+        gap = float(coal_unsigned_distances(bvh_of(v[f]), v[hull.simplices].mean(axis=1)).max())
+    if len(_HULL_GAPS) >= _HULL_GAPS_MAX:
+        _HULL_GAPS.clear()
+    _HULL_GAPS[key] = gap
+    return gap
 
 
 def _shape_geom(name: str, shape: Any, attrs: str, assets: list[str]) -> str:

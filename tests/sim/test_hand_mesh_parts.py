@@ -183,3 +183,23 @@ def test_the_hand_ends_where_the_arm_it_is_mounted_on_begins(name, hand, arm) ->
 
     links = _hand_links(load_robot(name))
     assert hand <= links and not (arm & links), (hand - links, arm & links)
+
+
+def test_the_hull_gap_is_kept_per_mesh(tmp_path: Path) -> None:
+    """An MJCF built again reads each kept mesh's hull gap from memory; another mesh (the same
+    vertices scaled) gets its own value, and the kept value is the computed one."""
+    from ompl_infograsp.sim import mjcf
+
+    v = np.array([[0, 0, 0], [0.06, 0, 0], [0.06, 0.01, 0], [0.01, 0.01, 0], [0.01, 0.05, 0], [0, 0.05, 0]], float)
+    v = np.vstack([v, v + [0, 0, 0.02]])        # an L prism (6 + 6 vertices), triangulated by its hull
+    from scipy.spatial import ConvexHull
+    f = ConvexHull(v).simplices                # the hull's own faces: a convex mesh, gap 0
+    mjcf._HULL_GAPS.clear()
+    assert hull_gap(v, f) < 1e-9 and len(mjcf._HULL_GAPS) == 1
+    assert hull_gap(v.copy(), f.copy()) < 1e-9 and len(mjcf._HULL_GAPS) == 1    # same bytes: kept
+    key = next(iter(mjcf._HULL_GAPS))
+    mjcf._HULL_GAPS[key] = 0.5                 # the kept value is what is returned
+    assert hull_gap(v, f) == 0.5
+    mjcf._HULL_GAPS.clear()
+    assert hull_gap(2 * v, f) < 1e-9 and len(mjcf._HULL_GAPS) == 1
+    assert hull_gap(v, f) < 1e-9 and len(mjcf._HULL_GAPS) == 2
