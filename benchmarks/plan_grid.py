@@ -16,10 +16,12 @@ ROOT = Path(__file__).resolve().parent.parent
 OBJECTIVES = ("information", "path_length")
 
 
-def plan(config: Path, objective: str, seed: int, out: Path) -> tuple[dict[str, Any] | None, dict[str, Any]]:
-    """Run ``plan`` on ``config``: (result.json or None, a row with status (and error) filled)."""
+def plan(config: Path, objective: str, seed: int, out: Path,
+         planner: str | None = None) -> tuple[dict[str, Any] | None, dict[str, Any]]:
+    """Run ``plan`` on ``config`` (``planner``: ``plan --planner``, else the config's):
+    (result.json or None, a row with status (and error) filled)."""
     cmd = [sys.executable, "-m", "ompl_infograsp", "plan", str(config), "--objective", objective,
-           "--seed", str(seed), "--out", str(out)]
+           "--seed", str(seed), "--out", str(out)] + ([] if planner is None else ["--planner", planner])
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     if proc.returncode != 0:
         return None, {"status": f"rc {proc.returncode}",

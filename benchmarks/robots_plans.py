@@ -2,12 +2,12 @@
 """Plan every shipped robot with ``information`` and ``path_length`` on 4 seeds (README "Robots").
 
     python benchmarks/robots_plans.py [--seeds 1 2 3 4] [--robots ur5_fivefinger ur5_allegro panda]
-                                      [--json benchmarks/robots_plans.json]
+                                      [--planner PRMstar] [--json benchmarks/robots_plans.json]
 
 Each run is ``ompl-infograsp plan <config> --objective O --seed S`` in a fresh process (OMPL's
 RNG seed is process-global), one after the other. The configs: ``configs/x_uncertainty.yaml``
 (ur5_fivefinger), ``configs/ur5_allegro_x_uncertainty.yaml``, ``configs/panda_x_uncertainty.yaml``
-(x uncertainty, k = 32, PRM with 2,000 milestones). Reported per run: status, whether every
+(x uncertainty, k = 32, PRM with 2,000 milestones; ``--planner`` runs another, as ``plan --planner``). Reported per run: status, whether every
 finger / jaw closed onto the object on the true pose (= p^1: ``plan`` closes on the most likely
 pose), the largest penetration, and the particle coverage (fraction of particles some sensor
 comes within d_max of along the path), and the robot's grasp criterion on the closed posture
@@ -55,9 +55,9 @@ def judge(robot: str, q: list[float]) -> dict:
     return {"grasp_ok": bool(v.success), "grasp_reason": v.reason}
 
 
-def run_one(robot: str, objective: str, seed: int, out: Path) -> dict:
+def run_one(robot: str, objective: str, seed: int, out: Path, planner: str | None = None) -> dict:
     """One ``plan`` in a subprocess; the summary of its result.json."""
-    r, status = plan(ROOT / "configs" / CONFIGS[robot], objective, seed, out)
+    r, status = plan(ROOT / "configs" / CONFIGS[robot], objective, seed, out, planner)
     row: dict = {"robot": robot, "objective": objective, "seed": seed, **status}
     if r is None:
         return row
@@ -68,14 +68,16 @@ def run_one(robot: str, objective: str, seed: int, out: Path) -> dict:
                max_penetration=closure.get("max_penetration"),
                coverage=r["metrics"]["particle_coverage"],
                joint_path_length=r["metrics"]["joint_path_length"],
+               planner=(r.get("planner") or {}).get("type"),
                planning_time=(r.get("timing") or {}).get("planning"))
     if closure.get("q"):
         row.update(judge(robot, closure["q"]))
     return row
 
 
-def run_all(robots: tuple[str, ...] = tuple(CONFIGS), seeds: tuple[int, ...] = (1, 2, 3, 4)) -> list[dict]:
-    return run_grid(robots, seeds, run_one)
+def run_all(robots: tuple[str, ...] = tuple(CONFIGS), seeds: tuple[int, ...] = (1, 2, 3, 4),
+            planner: str | None = None) -> list[dict]:
+    return run_grid(robots, seeds, lambda *a: run_one(*a, planner=planner))
 
 
 def summary(rows: list[dict]) -> list[dict]:
@@ -126,9 +128,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4])
     ap.add_argument("--robots", nargs="+", default=list(CONFIGS), choices=list(CONFIGS))
+    ap.add_argument("--planner", help="plan with this planner.type instead of the configs' (plan --planner)")
     ap.add_argument("--json", help="also write the rows and the summary here")
     a = ap.parse_args()
-    rows = run_all(tuple(a.robots), tuple(a.seeds))
+    rows = run_all(tuple(a.robots), tuple(a.seeds), a.planner)
     summ = summary(rows)
     if a.json:
         Path(a.json).write_text(json.dumps({"rows": rows, "summary": summ}, indent=1) + "\n")
