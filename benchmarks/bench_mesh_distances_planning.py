@@ -71,8 +71,7 @@ def record(config: Path, seed: int, milestones: int, k: int, yaw_std: float
     setup = pipeline.build_setup(cfg)
     query, _ = pipeline.first_query(cfg, setup)
     problem = query.problem
-    frames = ParticleFrames(problem.belief.rotations, problem.belief.translations,
-                            problem.scene.object_shape, cutoff=problem.observation.d_max)
+    frames = InformationGainObjective.default_distance_step(problem)
     step = RecordingStep(frames)
     objective = InformationGainObjective(query.si, problem, cfg.weights, distance_step=step)
     spec = PlannerSpec(type="geometric::PRM", max_milestones=milestones, max_edge=cfg.planner.max_edge)

@@ -153,6 +153,16 @@ class InformationGainObjective(ob.OptimizationObjective):
     :class:`~ompl_infograsp.geometry.distances.ParticleFrames` of the scene's shape at the particles).
     """
 
+    @staticmethod
+    def default_distance_step(problem: PlanningProblem) -> ParticleFrames:
+        """The distance step the objective uses unless given one: the scene's object shape at the
+        belief's particles, cut off at d_max (J reads distances only up to d_max, h = 0 beyond,
+        so a mesh may skip its grid there). A wrapper of it (a benchmark recording the rows) is
+        passed back as ``distance_step``."""
+        belief = problem.belief
+        return ParticleFrames(belief.rotations, belief.translations, problem.scene.object_shape,
+                              cutoff=problem.observation.d_max)
+
     def __init__(
         self,
         si: ob.SpaceInformation,
@@ -175,9 +185,7 @@ class InformationGainObjective(ob.OptimizationObjective):
         self._rotations = np.ascontiguousarray(belief.rotations)
         self._translations = np.ascontiguousarray(belief.translations)
         self._shape = problem.scene.object_shape
-        # J reads the distances only up to d_max (h = 0 beyond): a mesh may skip its grid there
-        self._frames: DistanceStep = distance_step or ParticleFrames(
-            self._rotations, self._translations, self._shape, cutoff=problem.observation.d_max)
+        self._frames: DistanceStep = distance_step or self.default_distance_step(problem)
         # Broad phase: a sensor can be within d_max of a particle only if the palm is within
         # `near` of its origin, hence within `near + rho` of the centre of all particle origins.
         near = self.hand.reach_radius + problem.observation.d_max + bounding_radius(self._shape)

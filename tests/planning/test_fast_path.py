@@ -172,6 +172,20 @@ def test_pluggable_distance_step_gives_the_same_costs(world):
         assert step.calls > 20
 
 
+def test_the_default_distance_step_handed_back_gives_the_same_costs(world):
+    """``InformationGainObjective.default_distance_step`` is what the objective builds itself (the
+    object at the particles, cut off at d_max): passed back as ``distance_step`` (as a benchmark
+    that wraps it does), every edge costs the same."""
+    robot, scene, si = world
+    prob = make_problem(world, 32)
+    step = InformationGainObjective.default_distance_step(prob)
+    assert step.k == 32 and step.cutoff == prob.observation.d_max and step.shape is prob.scene.object_shape
+    handed = InformationGainObjective(si, prob, distance_step=step)
+    native = InformationGainObjective(si, prob)
+    for a, b in edges(world, prob, 60, 30, seed=5):
+        assert handed.edge_cost(a, b) == native.edge_cost(a, b)
+
+
 def test_box_and_sphere_distance_kernels_equal_numpy():
     from ompl_infograsp.geometry.distances import ParticleFrames
     from ompl_infograsp.model.scene import Cylinder
