@@ -14,9 +14,9 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 PANDA_RATIO = pytest.mark.xfail(
-    strict=True, reason="the Panda's coverage ratio on seeds 1-4 is 1.23 (0.597 / 0.484); over seeds 1-24 it is "
-    "1.38 (0.661 / 0.480, bootstrap 1.22-1.55), and seeds 5-8 alone give 1.12 (README 'Other robots', "
-    "benchmarks/robots_plans_24seeds.json)")
+    strict=True, reason="the Panda's coverage ratio on seeds 1-4 is 1.23 (0.597 / 0.484); over seeds 1-48 it is "
+    "1.36 (0.656 / 0.484, bootstrap 1.25-1.47), and half of its twelve 4-seed windows miss 1.3 (README "
+    "'Other robots', benchmarks/robots_plans_panda_48seeds.json)")
 
 
 @pytest.mark.experiment
