@@ -186,8 +186,9 @@ def test_the_hand_ends_where_the_arm_it_is_mounted_on_begins(name, hand, arm) ->
 
 
 def test_the_hull_gap_is_kept_per_mesh(tmp_path: Path) -> None:
-    """An MJCF built again reads each kept mesh's hull gap from memory; another mesh (the same
-    vertices scaled) gets its own value, and the kept value is the computed one."""
+    """An MJCF built again reads each kept mesh's hull gap from memory (the same arrays, or a
+    copy of them: one entry, and what is kept is what is returned); another mesh (the same
+    vertices scaled) gets an entry of its own."""
     from ompl_infograsp.sim import mjcf
 
     v = np.array([[0, 0, 0], [0.06, 0, 0], [0.06, 0.01, 0], [0.01, 0.01, 0], [0.01, 0.05, 0], [0, 0.05, 0]], float)
