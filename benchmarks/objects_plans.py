@@ -9,7 +9,8 @@ process (OMPL's RNG seed is process-global). Reported per run: status, the grasp
 contacts on the true pose (= p^1 here: ``plan`` closes the fingers on the most likely pose), and
 the particle coverage (fraction of particles some sensor comes within d_max of along the path).
 Prints a Markdown table: per object and objective, exact runs / seeds, min tip contacts, mean
-coverage, and the information / path_length coverage ratio.
+coverage, and the information / path_length coverage ratio; with 8 seeds or more, per object, how
+the ratio varies with them (``plan_grid.seed_spread``).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from plan_grid import OBJECTIVES, ROOT, coverage_ratio, plan, run_grid  # noqa: E402
+from plan_grid import OBJECTIVES, ROOT, coverage_ratio, plan, run_grid, spread_lines, spread_of  # noqa: E402
 
 OBJECTS = ("bottle", "mug", "box", "bracket")
 
@@ -52,6 +53,7 @@ def summary(rows: list[dict]) -> list[dict]:
                             "min_contacts": min((r["tip_contacts"] for r in ok), default=0),
                             "coverage": sum(r["coverage"] for r in ok) / len(ok) if ok else float("nan")}
         s["ratio"] = coverage_ratio(s)
+        s["spread"] = spread_of(rows, "object", obj)
         out.append(s)
     return out
 
@@ -65,7 +67,7 @@ def table(summ: list[dict]) -> str:
         lines.append(f"| {s['object']} | {i['exact']}/{i['runs']} | {p['exact']}/{p['runs']} | "
                      f"{i['min_contacts']} / {p['min_contacts']} | {i['coverage']:.3f} | "
                      f"{p['coverage']:.3f} | {s['ratio']:.2f} |")
-    return "\n".join(lines)
+    return "\n".join(lines + spread_lines(summ, "object"))
 
 
 def main() -> None:

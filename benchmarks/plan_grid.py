@@ -1,6 +1,6 @@
 """Shared by ``objects_plans.py`` and ``robots_plans.py``: one ``ompl-infograsp plan`` per
 (name, objective, seed) in its own process (OMPL's RNG is seeded once per process), one after
-another, and the coverage ratio of a summary row."""
+another, the coverage ratio of a summary row, and how that ratio varies with the seeds."""
 
 from __future__ import annotations
 
@@ -82,3 +82,25 @@ def seed_spread(information: dict[int, float], path_length: dict[int, float], wi
     return {"seeds": len(seeds), "ratio": ratio(a, b) if seeds else float("nan"), "windows": windows,
             "more": int((a > b).sum()), "equal": int((a == b).sum()), "fewer": int((a < b).sum()),
             "ci95": ci}
+
+
+def spread_of(rows: list[dict[str, Any]], key: str, name: str) -> dict[str, Any]:
+    """:func:`seed_spread` of the exact runs whose ``key`` (``robot``, ``object``) is ``name``."""
+    per = {o: {r["seed"]: r["coverage"] for r in rows
+               if r[key] == name and r["objective"] == o and r["status"] == "exact"} for o in OBJECTIVES}
+    return seed_spread(per["information"], per["path_length"])
+
+
+def spread_lines(summ: list[dict[str, Any]], key: str) -> list[str]:
+    """A line per summary row with two windows of seeds or more (8 seeds): how its ratio varies."""
+    out = []
+    for s in summ:
+        sp = s["spread"]
+        if len(sp["windows"]) < 2:
+            continue
+        ci = "" if sp["ci95"] is None else f" (95% paired bootstrap over the seeds: {sp['ci95'][0]:.2f}-{sp['ci95'][1]:.2f})"
+        windows = ", ".join(f"{w['ratio']:.2f}" for w in sp["windows"])
+        out.append(f"\n{s[key]}: {sp['seeds']} seeds, ratio {sp['ratio']:.2f}{ci}; by 4 consecutive seeds {windows}; "
+                   f"information covers more particles on {sp['more']} seeds, as many on {sp['equal']}, "
+                   f"fewer on {sp['fewer']}.")
+    return out

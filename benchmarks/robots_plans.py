@@ -26,7 +26,7 @@ from functools import lru_cache
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from plan_grid import OBJECTIVES, ROOT, coverage_ratio, plan, run_grid, seed_spread  # noqa: E402
+from plan_grid import OBJECTIVES, ROOT, coverage_ratio, plan, run_grid, spread_lines, spread_of  # noqa: E402
 
 import numpy as np
 
@@ -94,10 +94,7 @@ def summary(rows: list[dict]) -> list[dict]:
                             "coverage": sum(r["coverage"] for r in ok) / len(ok) if ok else float("nan"),
                             "coverage_per_seed": [round(r["coverage"], 3) for r in ok]}
         s["ratio"] = coverage_ratio(s)
-        per_seed = {o: {r["seed"]: r["coverage"] for r in rows
-                        if r["robot"] == robot and r["objective"] == o and r["status"] == "exact"}
-                    for o in OBJECTIVES}
-        s["spread"] = seed_spread(per_seed["information"], per_seed["path_length"])
+        s["spread"] = spread_of(rows, "robot", robot)
         out.append(s)
     return out
 
@@ -113,15 +110,7 @@ def table(summ: list[dict]) -> str:
                      f"{i['coverage']:.3f} ({', '.join(f'{c:.2f}' for c in i['coverage_per_seed'])}) | "
                      f"{p['coverage']:.3f} ({', '.join(f'{c:.2f}' for c in p['coverage_per_seed'])}) | "
                      f"{s['ratio']:.2f} |")
-    return "\n".join(lines + [spread_line(s["robot"], s["spread"]) for s in summ if s["spread"]["windows"][1:]])
-
-
-def spread_line(robot: str, sp: dict) -> str:
-    """One line on how the ratio varies with the seeds (printed when there are two windows or more)."""
-    ci = "" if sp["ci95"] is None else f" (95% paired bootstrap over the seeds: {sp['ci95'][0]:.2f}-{sp['ci95'][1]:.2f})"
-    windows = ", ".join(f"{w['ratio']:.2f}" for w in sp["windows"])
-    return (f"\n{robot}: {sp['seeds']} seeds, ratio {sp['ratio']:.2f}{ci}; by 4 consecutive seeds {windows}; "
-            f"information covers more particles on {sp['more']} seeds, as many on {sp['equal']}, fewer on {sp['fewer']}.")
+    return "\n".join(lines + spread_lines(summ, "robot"))
 
 
 def main() -> None:

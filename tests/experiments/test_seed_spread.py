@@ -1,6 +1,7 @@
 """``benchmarks/plan_grid.seed_spread``: how the coverage ratio of ``robots_plans.py`` varies
 with the seeds (windows of 4 seeds, seeds won / tied / lost, a paired bootstrap interval),
-against hand computation; and the line ``robots_plans.table`` prints from it."""
+against hand computation; and the lines ``robots_plans.table`` and ``objects_plans.table`` print
+from it."""
 
 from __future__ import annotations
 
@@ -68,3 +69,16 @@ def test_table_prints_the_spread_with_two_windows_or_more() -> None:
     long = rp.table(rp.summary(rows(range(1, 9))))
     assert ("arm: 8 seeds, ratio 1.50 (95% paired bootstrap over the seeds: 1.50-1.50); by 4 consecutive "
             "seeds 1.50, 1.50; information covers more particles on 8 seeds, as many on 0, fewer on 0.") in long
+
+
+def test_objects_table_prints_the_spread_per_object() -> None:
+    import objects_plans as op
+
+    rows = [{"object": name, "objective": o, "seed": s, "status": "exact", "tip_contacts": 5,
+             "coverage": cov if o == "information" else 0.5}
+            for name, cov in (("mug", 0.5), ("box", 0.75)) for o in ("information", "path_length") for s in range(1, 10)]
+    rows[0]["status"] = "approximate"           # mug, information, seed 1: not counted
+    out = op.table(op.summary(rows))
+    assert "mug: 8 seeds, ratio 1.00" in out and "information covers more particles on 0 seeds, as many on 8" in out
+    assert "box: 9 seeds, ratio 1.50 (95% paired bootstrap over the seeds: 1.50-1.50)" in out
+    assert op.table(op.summary([r for r in rows if r["seed"] <= 7])).count("consecutive") == 0  # one window
