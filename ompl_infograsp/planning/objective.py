@@ -182,7 +182,6 @@ class InformationGainObjective(ob.OptimizationObjective):
         self.lower = np.ascontiguousarray(problem.robot.arm_lower, dtype=float)
         self.upper = np.ascontiguousarray(problem.robot.arm_upper, dtype=float)
         belief = problem.belief
-        self._rotations = np.ascontiguousarray(belief.rotations)
         self._translations = np.ascontiguousarray(belief.translations)
         self._shape = problem.scene.object_shape
         self._frames: DistanceStep = distance_step or self.default_distance_step(problem)

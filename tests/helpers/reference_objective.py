@@ -78,7 +78,8 @@ class ReferenceObjective:
         self.obj = obj
         self.w = obj.weights
         self.hand = obj.hand
-        self.frames = NumpyParticleFrames(obj._rotations, obj._translations, obj._shape)
+        belief = obj.problem.belief     # from the problem, not from the objective's own copies
+        self.frames = NumpyParticleFrames(belief.rotations, belief.translations, obj.problem.scene.object_shape)
         self.cache: dict[bytes, tuple] = {}
 
     def node(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
