@@ -86,12 +86,19 @@ def convex_parts_of(vertices: NDArray[np.float64], faces: NDArray[np.int64], lab
     _require_coacd()
     import coacd
 
+    v, f, blob = mesh_arrays_key(vertices, faces, int(max_parts), float(concavity), COACD_SEED,
+                                 sorted(COACD_SEARCH.items()), getattr(coacd, "__version__", "?"))
+    return _parts(v, f, label, blob, max_parts, concavity)
+
+
+def mesh_arrays_key(vertices: NDArray[np.float64], faces: NDArray[np.int64],
+                    *extra: object) -> tuple[NDArray[np.float64], NDArray[np.int64], str]:
+    """A triangle mesh's arrays made contiguous (float64 vertices, int64 faces) and a key of
+    their bytes, their shapes and ``extra`` (the options a cached result depends on)."""
     v = np.ascontiguousarray(vertices, dtype=float)
     f = np.ascontiguousarray(faces, dtype=np.int64)
-    blob = hashlib.sha256(v.tobytes() + f.tobytes() + repr((
-        v.shape, f.shape, int(max_parts), float(concavity), COACD_SEED, sorted(COACD_SEARCH.items()),
-        getattr(coacd, "__version__", "?"))).encode()).hexdigest()[:24]
-    return _parts(v, f, label, blob, max_parts, concavity)
+    key = hashlib.sha256(v.tobytes() + f.tobytes() + repr((v.shape, f.shape, *extra)).encode()).hexdigest()[:24]
+    return v, f, key
 
 
 def _parts(vertices: NDArray[np.float64], faces: NDArray[np.int64], label: str, key: str,

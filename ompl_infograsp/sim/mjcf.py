@@ -73,7 +73,6 @@ for each pinocchio joint, geometry and sensor, so :mod:`.execute` maps q and rea
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from typing import Any
 from xml.sax.saxutils import quoteattr
@@ -88,7 +87,7 @@ from ..model.robot import RobotModel
 from ..model.scene import Box, Cylinder, Scene, Sphere
 from ..model.shapes import Capsule, Mesh
 from .options import SimOptions
-from .convex_parts import closed_volume, convex_parts, convex_parts_of
+from .convex_parts import closed_volume, convex_parts, convex_parts_of, mesh_arrays_key
 
 __all__ = ["MjcfModel", "build_mjcf", "compile_model", "TOUCH_MARGIN", "OBJECT_BODY", "TABLE_GEOM"]
 
@@ -206,7 +205,7 @@ def _mesh_geom(name: str, v: np.ndarray, f: np.ndarray, attrs: str, assets: list
     return f'<geom name={quoteattr(name)} type="mesh" mesh={mesh} {attrs}/>'
 
 
-_HULL_GAPS: dict[bytes, float] = {}     # hull_gap by the digest of its arrays (this process)
+_HULL_GAPS: dict[str, float] = {}     # hull_gap by the key of its arrays (this process)
 _HULL_GAPS_MAX = 256
 
 
@@ -222,9 +221,7 @@ def hull_gap(v: np.ndarray, f: np.ndarray) -> float:
 
     if len(f) == 0 or len(v) < 4:
         return 0.0
-    v = np.ascontiguousarray(v, dtype=float)
-    f = np.ascontiguousarray(f, dtype=np.int64)
-    key = hashlib.sha1(v.tobytes() + f.tobytes() + repr((v.shape, f.shape)).encode()).digest()
+    v, f, key = mesh_arrays_key(v, f)
     if key in _HULL_GAPS:
         return _HULL_GAPS[key]
     try:
